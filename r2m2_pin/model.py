@@ -1,0 +1,162 @@
+"""Pinocchio model of a vehicle with live mass properties and centroidal diagnostics.
+
+How propellant burn reaches Pinocchio
+-------------------------------------
+Pinocchio keeps mass properties in ``model.inertias`` (one spatial inertia per joint). The URDF's
+tank links sit on fixed joints, so the parser merges them, with the structure links, into the
+free-flyer body (joint 1). :class:`VehicleModel` therefore stores the *dry* base inertia (all
+structures and fixed engines, computed from the layout) and rebuilds joint 1's inertia as
+
+    model.inertias[1] = I_dry + sum_k I_tank_k(m_k)
+
+whenever the tank masses change (:meth:`VehicleModel.set_tank_masses`). Every Pinocchio algorithm
+rebuilds its composite inertias from ``model.inertias`` on each call, so nothing else needs
+refreshing.
+
+Because this mutates the ``pinocchio.Model``, each :class:`VehicleModel` owns its own ``Model`` and
+``Data``, parsed from the URDF text when it is created: a run, a Monte Carlo worker or a thread
+builds its own ``VehicleModel`` and never shares one. Nothing in this module keeps a model at
+module level.
+
+Frames: A is the assembly (body) frame, the free-flyer's joint frame. Pinocchio's world is an
+inertial frame parallel to PCI with the base placed at its origin (precision, see the project's
+Pinocchio notes section 7); the inertial position of the base is kept by the simulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .vehicle.layout import VehicleLayout
+from .vehicle.tanks import tank_state
+from .vehicle.urdf import ROOT_LINK, layout_to_urdf
+
+BASE_JOINT = 1
+
+
+@dataclass(frozen=True)
+class Centroidal:
+    """Whole-vehicle mass and centroidal quantities at one configuration.
+
+    ``com_A`` CoM in the assembly frame (m); ``com_W`` CoM relative to the base origin in world
+    (PCI-parallel) axes; ``vcom_W`` inertial CoM velocity in world axes (m/s), exact for moving
+    joints; ``h_G`` centroidal momentum [linear, angular] about the CoM in world axes;
+    ``inertia_G_W`` locked inertia about the CoM in world axes, ``inertia_G_A`` the same in A axes.
+    """
+
+    mass: float
+    com_A: np.ndarray
+    com_W: np.ndarray
+    vcom_W: np.ndarray
+    h_G: np.ndarray
+    inertia_G_W: np.ndarray
+    inertia_G_A: np.ndarray
+
+    def com_I(self, r_base_I: np.ndarray) -> np.ndarray:
+        """CoM position in PCI given the base (assembly-frame origin) position r_base_I (m)."""
+        return np.asarray(r_base_I) + self.com_W
+
+
+def dry_base_inertia(layout: VehicleLayout) -> pin.Inertia:
+    """Spatial inertia of everything rigidly attached to the base except propellant, in A."""
+    total = pin.Inertia.Zero()
+    for part in layout.structures:
+        total += pin.Inertia(part.mass, part.com_A, part.inertia_C_A)
+    for eng in layout.engines:
+        if not eng.gimballed:
+            total += pin.Inertia(eng.mass, eng.pivot_A + np.array([eng.com_offset, 0.0, 0.0]),
+                                 eng.inertia_C_E)
+    return total
+
+
+def tank_inertia(layout: VehicleLayout, index: int, mass: float) -> pin.Inertia:
+    """Spatial inertia of ``mass`` kg of propellant in tank ``index``, in A (tank axis = x_A)."""
+    tank = layout.tanks[index]
+    s = tank_state(tank.geometry, mass)
+    com = tank.origin_A + np.array([s.com_x, 0.0, 0.0])
+    return pin.Inertia(s.mass, com, np.diag([s.i_axial, s.i_transverse, s.i_transverse]))
+
+
+class VehicleModel:
+    """One run's Pinocchio model and data of a vehicle (see the module docstring).
+
+    Attributes: ``layout``; ``model``/``data`` (pinocchio); ``engine_joints`` list of
+    (pitch_id, yaw_id) or None per engine; ``engine_frames``, ``fin_frames``, ``thruster_frames``
+    frame ids; ``gimbal_q``/``gimbal_v`` index arrays (pitch, yaw per gimballed engine) and
+    ``fin_q``/``fin_v`` (one per fin) into q and v.
+    """
+
+    def __init__(self, layout: VehicleLayout, urdf: str | None = None):
+        self.layout = layout
+        self.urdf = urdf if urdf is not None else layout_to_urdf(layout)
+        self.model = pin.buildModelFromXML(self.urdf, pin.JointModelFreeFlyer(), "root_joint")
+        self.data = self.model.createData()
+        m = self.model
+        self.engine_joints: list[tuple[int, int] | None] = []
+        gq, gv = [], []
+        for eng in layout.engines:
+            if eng.gimballed:
+                jp, jy = m.getJointId(f"{eng.name}_pitch"), m.getJointId(f"{eng.name}_yaw")
+                self.engine_joints.append((jp, jy))
+                gq += [m.idx_qs[jp], m.idx_qs[jy]]
+                gv += [m.idx_vs[jp], m.idx_vs[jy]]
+            else:
+                self.engine_joints.append(None)
+        self.gimbal_q, self.gimbal_v = np.array(gq, int), np.array(gv, int)
+        self.fin_joints = [m.getJointId(f"{fin.name}_hinge") for fin in layout.fins]
+        self.fin_q = np.array([m.idx_qs[j] for j in self.fin_joints], int)
+        self.fin_v = np.array([m.idx_vs[j] for j in self.fin_joints], int)
+        self.engine_frames = [m.getFrameId(e.name) for e in layout.engines]
+        self.fin_frames = [m.getFrameId(f.name) for f in layout.fins]
+        self.thruster_frames = [m.getFrameId(t.name) for t in layout.thrusters]
+        self.root_frame = m.getFrameId(ROOT_LINK)
+        self.inertia_dry = dry_base_inertia(layout)
+        self.tank_masses = np.array([t.initial_mass for t in layout.tanks], float)
+        self.set_tank_masses(self.tank_masses)
+
+    # ------------------------------------------------------------------ mass properties
+    def set_tank_masses(self, masses) -> None:
+        """Set the propellant mass of every tank (kg, layout order) and update the base inertia."""
+        inertia = self.inertia_dry.copy()
+        for k, mass in enumerate(masses):
+            inertia += tank_inertia(self.layout, k, float(mass))
+        self.model.inertias[BASE_JOINT] = inertia
+        self.tank_masses = np.array(masses, float)
+
+    def neutral(self) -> np.ndarray:
+        """Configuration with the base at the origin, attitude identity and all joints at zero."""
+        return pin.neutral(self.model)
+
+    def centroidal(self, q: np.ndarray, v: np.ndarray | None = None) -> Centroidal:
+        """Mass, CoM, CoM velocity, centroidal momentum and inertia at (q, v).
+
+        ``q`` free-flyer + joint configuration (base position as given; pass the base at the
+        origin for PCI-scale runs), ``v`` body-frame free-flyer velocity + joint rates.
+        """
+        model, data = self.model, self.data
+        if v is None:
+            v = np.zeros(model.nv)
+        pin.ccrba(model, data, q, v)  # fills com[0], hg, Ig, Ag and oMi (not data.mass)
+        com_world = data.com[0].copy()
+        mass = float(data.Ig.mass)
+        vcom = data.hg.linear / mass
+        R_WA = data.oMi[BASE_JOINT].rotation
+        p_WA = data.oMi[BASE_JOINT].translation
+        inertia_w = data.Ig.inertia.copy()
+        return Centroidal(
+            mass=mass,
+            com_A=R_WA.T @ (com_world - p_WA),
+            com_W=com_world - p_WA,
+            vcom_W=np.array(vcom),
+            h_G=data.hg.vector.copy(),
+            inertia_G_W=inertia_w,
+            inertia_G_A=R_WA.T @ inertia_w @ R_WA,
+        )
+
+
+def load_vehicle_model(layout: VehicleLayout) -> VehicleModel:
+    """A fresh, unshared :class:`VehicleModel` for one run."""
+    return VehicleModel(layout)

@@ -1,0 +1,316 @@
+"""Resolved vehicle layout: every part of a validated spec as SI records in the assembly frame A.
+
+Patterns are expanded here (engine clusters, RCS rings, fin sets, strap-on boosters), so the URDF
+emitter, the mass-properties table and the dynamics all read one flat description.
+Azimuths are measured about +x from +y towards +z: a point at azimuth phi and radius r sits at
+(x, r cos phi, r sin phi).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .spec import (
+    EngineSpec,
+    FinSpec,
+    RcsSpec,
+    StructureSpec,
+    TankSpec,
+    VehicleSpec,
+    inertia_matrix,
+)
+from .tanks import TankGeometry
+
+
+def rot_x(angle: float) -> np.ndarray:
+    """Rotation about x by ``angle`` rad: maps rotated-frame components into the parent frame."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """Visual cylinder along the x-axis of its part, from x_bottom to x_bottom + length."""
+
+    radius: float
+    length: float
+    x_bottom: float
+    nose_length: float = 0.0
+
+
+@dataclass(frozen=True)
+class RigidPart:
+    """A rigid dry part lumped into the base body: mass kg, CoM in A (m), inertia about CoM in A."""
+
+    name: str
+    kind: str  # "stage", "payload" or "booster"
+    mass: float
+    com_A: np.ndarray
+    inertia_C_A: np.ndarray
+    visual: Cylinder
+    R_A_P: np.ndarray = field(default_factory=lambda: np.eye(3))  # part frame -> A
+    origin_A: np.ndarray = field(default_factory=lambda: np.zeros(3))  # part frame origin in A
+
+
+@dataclass(frozen=True)
+class Tank:
+    """A tank, axis along A's x, aft-end centre at ``origin_A``; masses in kg."""
+
+    name: str
+    contents: str
+    geometry: TankGeometry
+    initial_mass: float
+    residual_mass: float
+    origin_A: np.ndarray
+
+    @property
+    def burn(self) -> str:
+        return self.geometry.burn
+
+
+@dataclass(frozen=True)
+class Engine:
+    """An engine with its gimbal pivot at ``pivot_A``; engine frame E parallel to A at zero
+    deflection, thrust along +x_E at the pivot. Offsets (m) are along x_E from the pivot."""
+
+    name: str
+    pivot_A: np.ndarray
+    mass: float
+    inertia_C_E: np.ndarray
+    com_offset: float
+    thrust_max: float
+    isp: float
+    of_ratio: float | None
+    feeds: tuple[int, ...]
+    exit_radius: float
+    exit_offset: float
+    gimbal_max: float
+    gimbal_rate_max: float
+    visual_length: float
+    visual_radius: float
+
+    @property
+    def gimballed(self) -> bool:
+        return self.gimbal_max > 0.0
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """RCS thruster at ``position_A``; frame T with z along the exhaust; force -thrust_max z_T."""
+
+    name: str
+    position_A: np.ndarray
+    R_A_T: np.ndarray
+    thrust_max: float
+    visual_radius: float
+    visual_length: float
+
+
+@dataclass(frozen=True)
+class Fin:
+    """Fin with hinge at ``hinge_A``; fin frame F (x up, y outward, z = x cross y) -> A by R_A_F.
+    The hinge axis is y_F; ``com_F`` and ``cp_F`` are in F at zero deflection."""
+
+    name: str
+    hinge_A: np.ndarray
+    R_A_F: np.ndarray
+    area: float
+    cn_max: float
+    max_deflection: float
+    rate_max: float
+    mass: float
+    inertia_C_F: np.ndarray
+    com_F: np.ndarray
+    cp_F: np.ndarray
+    chord: float
+    span: float
+    thickness: float
+
+
+@dataclass(frozen=True)
+class AeroRef:
+    reference_area: float
+    reference_length: float
+    tables: dict[str, Path]
+
+
+@dataclass(frozen=True)
+class VehicleLayout:
+    """All parts of a vehicle, SI units, assembly frame A."""
+
+    name: str
+    description: str
+    source: str
+    structures: tuple[RigidPart, ...]
+    tanks: tuple[Tank, ...]
+    engines: tuple[Engine, ...]
+    thrusters: tuple[Thruster, ...]
+    fins: tuple[Fin, ...]
+    aero: AeroRef | None
+
+    def tank_index(self, name: str) -> int:
+        return [t.name for t in self.tanks].index(name)
+
+
+# --------------------------------------------------------------------------- patterns
+def pattern_offsets(pattern: str, count: int | None, radius: float, azimuth: float,
+                    axis_offset: tuple[float, float]) -> list[tuple[float, float]]:
+    """(y, z) positions of the engines of one cluster pattern."""
+    def ring(n: int) -> list[tuple[float, float]]:
+        return [(radius * math.cos(azimuth + 2 * math.pi * k / n),
+                 radius * math.sin(azimuth + 2 * math.pi * k / n)) for k in range(n)]
+
+    if pattern == "single":
+        return [tuple(axis_offset)]
+    if pattern == "cross5":
+        return [(0.0, 0.0)] + ring(4)
+    if pattern == "ring":
+        return ring(int(count))
+    if pattern == "ring_around_one":
+        return [(0.0, 0.0)] + ring(int(count))
+    raise ValueError(f"unknown engine pattern {pattern!r}")
+
+
+def _frame_from_z(z_axis: np.ndarray) -> np.ndarray:
+    """Rotation whose third column is ``z_axis`` (normalised), x as close to A's x as possible."""
+    z = np.asarray(z_axis, float) / np.linalg.norm(z_axis)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = ref - z * (ref @ z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+def _brick_inertia(mass: float, a: float, b: float, c: float) -> np.ndarray:
+    """Solid box of edges a, b, c along x, y, z: inertia about its centre."""
+    return mass / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+
+
+# --------------------------------------------------------------------------- assembly
+class _Placement:
+    """Rigid placement of a booster frame in A: p_A = origin + R p_local."""
+
+    def __init__(self, R: np.ndarray, origin: np.ndarray):
+        self.R, self.origin = R, origin
+
+    def point(self, p) -> np.ndarray:
+        return self.origin + self.R @ np.asarray(p, float)
+
+    def inertia(self, inertia: np.ndarray) -> np.ndarray:
+        return self.R @ inertia @ self.R.T
+
+
+_IDENTITY = _Placement(np.eye(3), np.zeros(3))
+
+
+def _structure(s: StructureSpec, kind: str, name: str, place: _Placement) -> RigidPart:
+    return RigidPart(
+        name=name, kind=kind, mass=s.dry_mass, com_A=place.point(s.com),
+        inertia_C_A=place.inertia(inertia_matrix(s.inertia)),
+        visual=Cylinder(s.radius, s.length, s.x_bottom), R_A_P=place.R,
+        origin_A=place.origin.copy())
+
+
+def _tank(t: TankSpec, name: str, place: _Placement) -> Tank:
+    area = math.pi * t.radius**2
+    density = t.density if t.density is not None else t.initial_mass / (area * t.length)
+    geometry = TankGeometry(t.burn, t.radius, t.length, density)
+    load = t.initial_mass if t.initial_mass is not None else geometry.capacity
+    return Tank(name, t.contents, geometry, float(load), float(t.residual_mass),
+                place.point([t.x_bottom, *t.axis_offset]))
+
+
+def _engines(e: EngineSpec, tank_index: dict[str, int], prefix: str,
+             place: _Placement) -> list[Engine]:
+    offsets = pattern_offsets(e.pattern, e.count, e.pattern_radius, e.pattern_azimuth,
+                              e.axis_offset)
+    out = []
+    for k, (y, z) in enumerate(offsets):
+        name = prefix + (e.name if e.pattern == "single" else f"{e.name}_{k}")
+        out.append(Engine(
+            name=name, pivot_A=place.point([e.pivot_x, y, z]), mass=e.mass,
+            inertia_C_E=inertia_matrix(e.inertia), com_offset=e.com_offset,
+            thrust_max=e.thrust_max, isp=e.isp_s, of_ratio=e.of_ratio,
+            feeds=tuple(tank_index[f] for f in e.feeds), exit_radius=e.exit_radius,
+            exit_offset=e.exit_offset, gimbal_max=e.gimbal_max,
+            gimbal_rate_max=e.gimbal_rate_max, visual_length=e.visual_length,
+            visual_radius=e.visual_radius))
+    return out
+
+
+def _thrusters(r: RcsSpec) -> list[Thruster]:
+    if r.pattern == "single":
+        frames = [(np.asarray(r.position, float), _frame_from_z(np.asarray(r.direction)))]
+    else:
+        frames = []
+        for k in range(r.stations):
+            phi = r.station_azimuth + 2 * math.pi * k / r.stations
+            radial = np.array([0.0, math.cos(phi), math.sin(phi)])
+            tangent = np.array([0.0, -math.sin(phi), math.cos(phi)])
+            pos = np.array([r.x, 0.0, 0.0]) + r.radius * radial
+            dirs = [radial] if r.kind == "radial" else [tangent, -tangent]
+            frames += [(pos, _frame_from_z(d)) for d in dirs]
+    return [Thruster(f"{r.name}_{k}", p, R, r.thrust_max, r.visual_radius, r.visual_length)
+            for k, (p, R) in enumerate(frames)]
+
+
+def _fins(f: FinSpec) -> list[Fin]:
+    out = []
+    inertia = (inertia_matrix(f.inertia) if f.inertia is not None
+               else _brick_inertia(f.mass, f.chord, f.span, f.thickness))
+    for k in range(f.count):
+        phi = f.azimuth + 2 * math.pi * k / f.count
+        hinge = np.array([f.x, f.radius * math.cos(phi), f.radius * math.sin(phi)])
+        out.append(Fin(
+            name=f"{f.name}_{k}" if f.count > 1 else f.name, hinge_A=hinge, R_A_F=rot_x(phi),
+            area=f.area, cn_max=f.cn_max, max_deflection=f.max_deflection, rate_max=f.rate_max,
+            mass=f.mass, inertia_C_F=inertia, com_F=np.array([f.com_offset, 0.5 * f.span, 0.0]),
+            cp_F=np.array([f.cp_offset, 0.5 * f.span, 0.0]), chord=f.chord, span=f.span,
+            thickness=f.thickness))
+    return out
+
+
+def build_layout(spec: VehicleSpec, source: str = "<dict>",
+                 base_dir: Path | None = None) -> VehicleLayout:
+    """Expand a validated spec into the flat SI layout (pure, deterministic)."""
+    base_dir = base_dir or Path(".")
+    structures: list[RigidPart] = [_structure(s, "stage", s.name, _IDENTITY) for s in spec.stages]
+    if spec.payload is not None:
+        p = spec.payload
+        structures.append(RigidPart(
+            name=p.name, kind="payload", mass=p.mass, com_A=np.asarray(p.com, float),
+            inertia_C_A=inertia_matrix(p.inertia),
+            visual=Cylinder(p.radius, p.length, p.x_bottom, p.nose_length)))
+    tanks = [_tank(t, t.name, _IDENTITY) for t in spec.tanks]
+    index = {t.name: i for i, t in enumerate(tanks)}
+    engines = [eng for e in spec.engines for eng in _engines(e, index, "", _IDENTITY)]
+
+    for booster in spec.boosters:
+        for k in range(booster.count):
+            phi = booster.azimuth + 2 * math.pi * k / booster.count
+            place = _Placement(rot_x(phi), np.array([
+                booster.x_bottom, booster.radial_offset * math.cos(phi),
+                booster.radial_offset * math.sin(phi)]))
+            prefix = f"{booster.name}{k}_"
+            structures.append(_structure(booster.structure, "booster",
+                                         prefix + booster.structure.name, place))
+            local = {}
+            for t in booster.tanks:
+                local[t.name] = len(tanks)
+                tanks.append(_tank(t, prefix + t.name, place))
+            for e in booster.engines:
+                engines += _engines(e, local, prefix, place)
+
+    aero = None
+    if spec.aero is not None:
+        aero = AeroRef(spec.aero.reference_area, spec.aero.reference_length,
+                       {k: (base_dir / v) for k, v in spec.aero.tables.items()})
+    return VehicleLayout(
+        name=spec.name, description=spec.description, source=source,
+        structures=tuple(structures), tanks=tuple(tanks), engines=tuple(engines),
+        thrusters=tuple(t for r in spec.rcs for t in _thrusters(r)),
+        fins=tuple(f for fs in spec.fins for f in _fins(fs)), aero=aero)

@@ -1,0 +1,531 @@
+"""Vehicle specification: the TOML schema a user writes, its loader and its validation.
+
+A spec lists the vehicle's parts in SI units with positions in the assembly frame A (origin at the
+first stage's lower end, x up the vehicle axis, y and z completing a right-handed frame; paper
+section 2.5). Any field may instead be given with a unit suffix, converted on load:
+``_deg`` (degrees -> rad), ``_deg_s`` (deg/s -> rad/s), ``_kN`` (kN -> N), ``_km`` (km -> m).
+
+Errors name the file, the field path (``engines[2].isp_s``) and the value, as a
+:class:`~r2m2_pin.errors.SpecError`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+)
+
+from ..errors import MISSING, SpecError
+
+# --------------------------------------------------------------------------- unit suffixes
+UNIT_SUFFIXES: dict[str, float] = {
+    "_deg_s": math.pi / 180.0,
+    "_deg": math.pi / 180.0,
+    "_kN": 1.0e3,
+    "_km": 1.0e3,
+}
+
+
+def _scale(value: Any, factor: float) -> Any:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        return value * factor
+    if isinstance(value, list):
+        return [_scale(v, factor) for v in value]
+    return value  # left for the schema to reject with its own message
+
+
+def normalize_units(raw: Any, path: tuple = (), provenance: dict | None = None):
+    """Convert suffixed keys to their SI names, recursively.
+
+    Returns ``(converted, provenance)`` where ``provenance`` maps the SI field path (a tuple as
+    pydantic reports it) to ``(user_key, user_value)`` so errors can quote what the user wrote.
+    """
+    if provenance is None:
+        provenance = {}
+    if isinstance(raw, dict):
+        out: dict[str, Any] = {}
+        for key, value in raw.items():
+            si_key = key
+            for suffix, factor in UNIT_SUFFIXES.items():
+                if isinstance(key, str) and key.endswith(suffix):
+                    si_key = key[: -len(suffix)]
+                    provenance[path + (si_key,)] = (key, value)
+                    if si_key in raw:
+                        loc = _fmt_loc(path + (key,))
+                        raise _DuplicateUnit(loc, value, f"given twice, also as '{si_key}'")
+                    value = _scale(value, factor)
+                    break
+            out[si_key] = normalize_units(value, path + (si_key,), provenance)[0]
+        return out, provenance
+    if isinstance(raw, list):
+        return [normalize_units(v, path + (i,), provenance)[0] for i, v in enumerate(raw)], provenance
+    return raw, provenance
+
+
+class _DuplicateUnit(Exception):
+    def __init__(self, loc: str, value: Any, message: str):
+        self.loc, self.value, self.message = loc, value, message
+
+
+def _fmt_loc(loc: tuple) -> str:
+    text = ""
+    for part in loc:
+        if isinstance(part, int):
+            text += f"[{part}]"
+        else:
+            text += ("." if text else "") + str(part)
+    return text or "<root>"
+
+
+# --------------------------------------------------------------------------- field validators
+def _inertia(values: tuple[float, ...]) -> tuple[float, ...]:
+    """[Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the part's CoM, kg m^2."""
+    if len(values) not in (3, 6):
+        raise ValueError("inertia needs 3 values [Ixx, Iyy, Izz] or 6 [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
+    full = tuple(values) + (0.0, 0.0, 0.0) if len(values) == 3 else tuple(values)
+    matrix = inertia_matrix(full)
+    principal = np.linalg.eigvalsh(matrix)
+    if principal[0] <= 0.0:
+        raise ValueError(f"inertia is not positive definite (principal moments {principal.tolist()})")
+    a, b, c = principal
+    tol = 1e-9 * c
+    if a + b < c - tol:
+        raise ValueError(
+            "inertia violates the triangle inequality (principal moments "
+            f"{a:.6g} + {b:.6g} < {c:.6g}): no rigid body has it"
+        )
+    return full
+
+
+def inertia_matrix(six: tuple[float, ...]) -> np.ndarray:
+    """3x3 symmetric inertia from (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) with the tensor's sign convention.
+
+    The off-diagonal entries are the tensor elements (Ixy = -sum m x y), as in URDF.
+    """
+    ixx, iyy, izz, ixy, ixz, iyz = six
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)
+
+
+Pos = Annotated[float, Field(gt=0.0)]
+NonNeg = Annotated[float, Field(ge=0.0)]
+Vec3 = tuple[float, float, float]
+Vec2 = tuple[float, float]
+Inertia = Annotated[tuple[float, ...], AfterValidator(_inertia)]
+Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+
+
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+# --------------------------------------------------------------------------- parts
+class StructureSpec(_Spec):
+    """Dry structure of a stage: a rigid part drawn as a cylinder from x_bottom to x_bottom+length."""
+
+    name: Name
+    x_bottom: float = 0.0
+    length: Pos
+    radius: Pos
+    dry_mass: Pos
+    com: Vec3
+    inertia: Inertia
+
+
+class PayloadSpec(_Spec):
+    """Everything above the first stage as one rigid part (the paper's 'Payload')."""
+
+    name: Name = "payload"
+    x_bottom: float
+    length: Pos
+    radius: Pos
+    nose_length: NonNeg = 0.0
+    mass: Pos
+    com: Vec3
+    inertia: Inertia
+
+
+class TankSpec(_Spec):
+    """A cylindrical propellant tank or solid grain, axis along x, from x_bottom upwards."""
+
+    name: Name
+    stage: Name | None = None
+    contents: Literal["fuel", "oxidizer", "solid"]
+    burn: Literal["uniform", "end", "inverse_end", "centripetal", "centrifugal"]
+    density: Pos | None = None
+    initial_mass: Pos | None = None
+    radius: Pos
+    length: Pos
+    x_bottom: float
+    axis_offset: Vec2 = (0.0, 0.0)
+    residual_mass: NonNeg = 0.0
+
+
+class EngineSpec(_Spec):
+    """One engine, or a cluster generated from a pattern (names get a suffix _0, _1, ...)."""
+
+    name: Name
+    stage: Name | None = None
+    pattern: Literal["single", "cross5", "ring", "ring_around_one"] = "single"
+    count: Annotated[int, Field(ge=2)] | None = None
+    pattern_radius: NonNeg = 0.0
+    pattern_azimuth: float = 0.0
+    axis_offset: Vec2 = (0.0, 0.0)
+    pivot_x: float
+    mass: Pos
+    inertia: Inertia
+    com_offset: float
+    thrust_max: Pos
+    isp_s: Pos
+    of_ratio: Pos | None = None
+    feeds: Annotated[list[Name], Field(min_length=1)]
+    exit_radius: Pos
+    exit_offset: float
+    gimbal_max: NonNeg = 0.0
+    gimbal_rate_max: Pos = 1.0
+    visual_length: Pos
+    visual_radius: Pos
+
+
+class RcsSpec(_Spec):
+    """RCS thrusters: one (position + exhaust direction) or a ring of stations (paper Fig. 11).
+
+    Each thruster frame has its z-axis along the exhaust (pointing out of the vehicle); the thrust
+    force acts along -z (paper section 2.6.2).
+    """
+
+    name: Name
+    stage: Name | None = None
+    pattern: Literal["single", "ring"] = "ring"
+    thrust_max: Pos
+    x: float | None = None
+    radius: Pos | None = None
+    stations: Annotated[int, Field(ge=1)] = 4
+    station_azimuth: float = 0.0
+    kind: Literal["tangential_pairs", "radial"] = "tangential_pairs"
+    position: Vec3 | None = None
+    direction: Vec3 | None = None
+    visual_radius: Pos = 0.05
+    visual_length: Pos = 0.25
+
+
+class FinSpec(_Spec):
+    """Aerodynamic control surfaces, ``count`` of them spaced evenly in azimuth.
+
+    Fin frame F (paper section 2.6.3): y outward from the body, x up the vehicle when undeflected,
+    z = x cross y. The hinge is the fin frame's y-axis at (x, radius) in the assembly frame.
+    """
+
+    name: Name
+    stage: Name | None = None
+    count: Annotated[int, Field(ge=1)] = 1
+    azimuth: float = 0.0
+    x: float
+    radius: Pos
+    area: Pos
+    cn_max: Pos
+    max_deflection: Pos
+    rate_max: Pos
+    mass: Pos
+    chord: Pos
+    span: Pos
+    thickness: Pos
+    inertia: Inertia | None = None
+    com_offset: float = 0.0
+    cp_offset: float = 0.0
+
+
+class BoosterSpec(_Spec):
+    """Strap-on boosters: ``count`` copies of one structure with its tanks and engines.
+
+    Parts are described in the booster frame (x up its axis from the booster's own lower end, y
+    radially outward from the core); copy k sits at azimuth ``azimuth + k 360/count`` and distance
+    ``radial_offset`` from the core axis, at height ``x_bottom``.
+    """
+
+    name: Name
+    count: Annotated[int, Field(ge=1)] = 2
+    azimuth: float = 0.0
+    radial_offset: Pos
+    x_bottom: float = 0.0
+    structure: StructureSpec
+    tanks: list[TankSpec] = []
+    engines: list[EngineSpec] = []
+
+
+class AeroSpec(_Spec):
+    """Aerodynamic reference values and the coefficient tables to use (files next to the spec)."""
+
+    reference_area: Pos
+    reference_length: Pos
+    tables: dict[str, str] = {}
+
+
+class VehicleSpec(_Spec):
+    """A whole vehicle. ``stages`` are listed bottom to top."""
+
+    name: Name
+    description: str = ""
+    stages: Annotated[list[StructureSpec], Field(min_length=1)]
+    payload: PayloadSpec | None = None
+    boosters: list[BoosterSpec] = []
+    tanks: list[TankSpec] = []
+    engines: list[EngineSpec] = []
+    rcs: list[RcsSpec] = []
+    fins: list[FinSpec] = []
+    aero: AeroSpec | None = None
+
+
+# --------------------------------------------------------------------------- loading
+def load_toml(path: str | Path) -> dict:
+    """Read a TOML file; a syntax error becomes a SpecError naming the file."""
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise SpecError(str(path), "<file>", MISSING, "file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(str(path), "<file>", MISSING, f"not valid TOML: {exc}") from None
+
+
+def validation_error(source: str, exc: ValidationError, provenance: dict, model: type) -> SpecError:
+    """Turn the first pydantic error into a SpecError with the user's field name and value."""
+    err = exc.errors()[0]
+    loc = tuple(err["loc"])
+    kind = err["type"]
+    if loc in provenance:
+        user_key, value = provenance[loc]
+        loc = loc[:-1] + (user_key,)
+    else:
+        value = err.get("input", MISSING)
+    message = err["msg"]
+    if kind == "missing":
+        value = MISSING
+        message = "required field is missing"
+    elif kind == "extra_forbidden":
+        message = "unknown field" + _suggest(loc, model)
+    if message.startswith("Value error, "):
+        message = message[len("Value error, "):]
+    return SpecError(source, _fmt_loc(loc), value, message)
+
+
+def _suggest(loc: tuple, model: type) -> str:
+    """' (did you mean ...?)' for an unknown key, from the schema's field names."""
+    fields = _fields_at(model, loc[:-1])
+    close = difflib.get_close_matches(str(loc[-1]), fields, n=3) if fields else []
+    return f" (did you mean {', '.join(close)}?)" if close else ""
+
+
+def _fields_at(model: type, loc: tuple) -> list[str]:
+    current: Any = model
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return []
+        info = current.model_fields.get(part)
+        if info is None:
+            return []
+        current = _inner_model(info.annotation)
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def _inner_model(annotation: Any) -> Any:
+    args = getattr(annotation, "__args__", None)
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in args or ():
+        found = _inner_model(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def parse_spec(raw: dict, source: str, model: type[BaseModel]) -> BaseModel:
+    """Validate a raw TOML mapping against a schema, after unit-suffix conversion."""
+    try:
+        converted, provenance = normalize_units(raw)
+    except _DuplicateUnit as dup:
+        raise SpecError(source, dup.loc, dup.value, dup.message) from None
+    try:
+        return model.model_validate(converted)
+    except ValidationError as exc:
+        raise validation_error(source, exc, provenance, model) from None
+
+
+def load_vehicle_spec(path: str | Path) -> VehicleSpec:
+    """Load and validate ``path``; cross-part consistency is checked by :func:`check_vehicle`."""
+    path = Path(path)
+    spec = parse_spec(load_toml(path), str(path), VehicleSpec)
+    check_vehicle(spec, str(path), path.parent)
+    return spec
+
+
+def vehicle_spec_from_dict(raw: dict, source: str = "<dict>", base_dir: Path | None = None):
+    """Same as :func:`load_vehicle_spec` for an in-memory mapping (e.g. a Monte Carlo draw)."""
+    spec = parse_spec(raw, source, VehicleSpec)
+    check_vehicle(spec, source, base_dir or Path("."))
+    return spec
+
+
+# --------------------------------------------------------------------------- consistency
+def tank_capacity(tank: TankSpec) -> float | None:
+    """Propellant mass of a completely full tank, kg (None without a density)."""
+    if tank.density is None:
+        return None
+    return tank.density * math.pi * tank.radius**2 * tank.length
+
+
+def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
+    """Checks that need more than one field: references, fits, propellant loads."""
+
+    def fail(field: str, value: Any, message: str) -> None:
+        raise SpecError(source, field, value, message)
+
+    names: dict[str, str] = {}
+
+    def claim(name: str, field: str) -> None:
+        if name in names:
+            fail(field, name, f"name already used by {names[name]}")
+        names[name] = field
+
+    stages = {s.name: s for s in spec.stages}
+    for i, stage in enumerate(spec.stages):
+        claim(stage.name, f"stages[{i}].name")
+    if spec.payload is not None:
+        claim(spec.payload.name, "payload.name")
+
+    def check_tanks(tanks, where: str, hosts: dict[str, StructureSpec], default: str | None):
+        for i, tank in enumerate(tanks):
+            field = f"{where}[{i}]"
+            claim(tank.name, f"{field}.name")
+            host_name = tank.stage or default
+            if host_name is None:
+                fail(f"{field}.stage", MISSING, "required when the vehicle has several stages")
+            if host_name not in hosts:
+                fail(f"{field}.stage", tank.stage, f"no such stage (have {sorted(hosts)})")
+            host = hosts[host_name]
+            reach = tank.radius + math.hypot(*tank.axis_offset)
+            if reach > host.radius * (1 + 1e-12):
+                fail(f"{field}.radius", tank.radius,
+                     f"tank does not fit in stage '{host.name}' of radius {host.radius} m "
+                     f"(tank radius + axis offset = {reach:.6g} m)")
+            lo, hi = host.x_bottom, host.x_bottom + host.length
+            if tank.x_bottom < lo - 1e-9 or tank.x_bottom + tank.length > hi + 1e-9:
+                fail(f"{field}.x_bottom", tank.x_bottom,
+                     f"tank [{tank.x_bottom}, {tank.x_bottom + tank.length}] m lies outside "
+                     f"stage '{host.name}' [{lo}, {hi}] m")
+            if tank.density is None and tank.initial_mass is None:
+                fail(f"{field}.density", MISSING, "give density, initial_mass or both")
+            capacity = tank_capacity(tank)
+            load = tank.initial_mass if tank.initial_mass is not None else capacity
+            if capacity is not None and load > capacity * (1 + 1e-9):
+                fail(f"{field}.initial_mass", tank.initial_mass,
+                     f"more than the tank holds ({capacity:.6g} kg = density x volume)")
+            if tank.residual_mass >= load:
+                fail(f"{field}.residual_mass", tank.residual_mass,
+                     f"residual must be smaller than the load ({load:.6g} kg)")
+
+    def check_engines(engines, where: str, tanks, hosts, default: str | None):
+        by_name = {t.name: t for t in tanks}
+        for i, eng in enumerate(engines):
+            field = f"{where}[{i}]"
+            claim(eng.name, f"{field}.name")
+            host_name = eng.stage or default
+            if host_name not in hosts:
+                fail(f"{field}.stage", eng.stage, f"no such stage (have {sorted(hosts)})")
+            for j, feed in enumerate(eng.feeds):
+                if feed not in by_name:
+                    fail(f"{field}.feeds[{j}]", feed,
+                         f"no such tank (have {sorted(by_name) or 'none'})")
+            contents = {by_name[f].contents for f in eng.feeds}
+            if contents == {"solid"}:
+                if eng.of_ratio is not None:
+                    fail(f"{field}.of_ratio", eng.of_ratio, "a solid motor has no O/F ratio")
+            elif contents == {"fuel", "oxidizer"}:
+                if eng.of_ratio is None:
+                    fail(f"{field}.of_ratio", MISSING, "required for a liquid engine")
+            else:
+                fail(f"{field}.feeds", list(eng.feeds),
+                     "feed either solid tanks, or at least one fuel and one oxidizer tank "
+                     f"(got {sorted(contents)})")
+            if eng.pattern == "single":
+                if eng.count is not None:
+                    fail(f"{field}.count", eng.count, "only for pattern ring or ring_around_one")
+            else:
+                if eng.pattern in ("ring", "ring_around_one") and eng.count is None:
+                    fail(f"{field}.count", MISSING, f"required for pattern '{eng.pattern}'")
+                if eng.pattern == "cross5" and eng.count is not None:
+                    fail(f"{field}.count", eng.count, "cross5 always has 5 engines")
+                if eng.pattern_radius <= 0.0:
+                    fail(f"{field}.pattern_radius", eng.pattern_radius,
+                         f"must be > 0 for pattern '{eng.pattern}'")
+            if eng.exit_offset >= 0.0:
+                fail(f"{field}.exit_offset", eng.exit_offset,
+                     "the nozzle exit must lie aft of the pivot (negative offset along the thrust axis)")
+
+    default_stage = spec.stages[0].name if len(spec.stages) == 1 else None
+    check_tanks(spec.tanks, "tanks", stages, default_stage)
+    check_engines(spec.engines, "engines", spec.tanks, stages, default_stage)
+
+    for b, booster in enumerate(spec.boosters):
+        claim(booster.name, f"boosters[{b}].name")
+        hosts = {booster.structure.name: booster.structure}
+        where = f"boosters[{b}]"
+        saved = dict(names)
+        names.clear()  # booster part names are local to the booster (prefixed on assembly)
+        check_tanks(booster.tanks, f"{where}.tanks", hosts, booster.structure.name)
+        check_engines(booster.engines, f"{where}.engines", booster.tanks, hosts,
+                      booster.structure.name)
+        names.clear()
+        names.update(saved)
+
+    for i, rcs in enumerate(spec.rcs):
+        field = f"rcs[{i}]"
+        claim(rcs.name, f"{field}.name")
+        _check_host(fail, f"{field}.stage", rcs.stage, stages, default_stage)
+        if rcs.pattern == "ring":
+            for key in ("x", "radius"):
+                if getattr(rcs, key) is None:
+                    fail(f"{field}.{key}", MISSING, "required for pattern 'ring'")
+        else:
+            for key in ("position", "direction"):
+                if getattr(rcs, key) is None:
+                    fail(f"{field}.{key}", MISSING, "required for pattern 'single'")
+            if np.linalg.norm(rcs.direction) < 1e-9:
+                fail(f"{field}.direction", list(rcs.direction), "must be a non-zero vector")
+
+    for i, fin in enumerate(spec.fins):
+        field = f"fins[{i}]"
+        claim(fin.name, f"{field}.name")
+        _check_host(fail, f"{field}.stage", fin.stage, stages, default_stage)
+        if fin.max_deflection >= math.pi / 2:
+            fail(f"{field}.max_deflection", fin.max_deflection, "must be below 90 deg")
+
+    if spec.aero is not None:
+        for key, rel in spec.aero.tables.items():
+            if not (base_dir / rel).is_file():
+                fail(f"aero.tables.{key}", rel, f"table file not found next to {source}")
+
+
+def _check_host(fail, field: str, given: str | None, stages: dict, default: str | None) -> None:
+    name = given or default
+    if name is None:
+        fail(field, MISSING, "required when the vehicle has several stages")
+    if name not in stages:
+        fail(field, given, f"no such stage (have {sorted(stages)})")
