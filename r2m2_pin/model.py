@@ -114,17 +114,37 @@ class VehicleModel:
         self.thruster_frames = [m.getFrameId(t.name) for t in layout.thrusters]
         self.root_frame = m.getFrameId(ROOT_LINK)
         self.inertia_dry = dry_base_inertia(layout)
+        self._params_dry = tuple(float(x) for x in self.inertia_dry.toDynamicParameters())
+        self._params = np.empty(10)
+        self._tank_origins = [tuple(float(x) for x in t.origin_A) for t in layout.tanks]
         self.tank_masses = np.array([t.initial_mass for t in layout.tanks], float)
         self.set_tank_masses(self.tank_masses)
 
     # ------------------------------------------------------------------ mass properties
     def set_tank_masses(self, masses) -> None:
-        """Set the propellant mass of every tank (kg, layout order) and update the base inertia."""
-        inertia = self.inertia_dry.copy()
-        for k, mass in enumerate(masses):
-            inertia += tank_inertia(self.layout, k, float(mass))
-        self.model.inertias[BASE_JOINT] = inertia
-        self.tank_masses = np.array(masses, float)
+        """Set the propellant mass of every tank (kg, layout order) and update the base inertia.
+
+        Dynamic parameters (m, m c, I about the frame origin) are linear in the parts, so the
+        tanks are summed as plain floats and Pinocchio builds one inertia (a few microseconds).
+        """
+        m0, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz = self._params_dry
+        for tank, (ox, oy, oz), mass in zip(self.layout.tanks, self._tank_origins, masses):
+            m, com_x, i_ax, i_tr = tank_state(tank.geometry, float(mass))[:4]
+            cx = ox + com_x
+            m0 += m
+            mx += m * cx
+            my += m * oy
+            mz += m * oz
+            ixx += i_ax + m * (oy * oy + oz * oz)  # second moments about the frame origin
+            ixy -= m * cx * oy
+            iyy += i_tr + m * (cx * cx + oz * oz)
+            ixz -= m * cx * oz
+            iyz -= m * oy * oz
+            izz += i_tr + m * (cx * cx + oy * oy)
+        params = self._params
+        params[:] = (m0, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz)
+        self.model.inertias[BASE_JOINT] = pin.Inertia.FromDynamicParameters(params)
+        self.tank_masses[:] = masses
 
     def neutral(self) -> np.ndarray:
         """Configuration with the base at the origin, attitude identity and all joints at zero."""
@@ -160,3 +180,12 @@ class VehicleModel:
 def load_vehicle_model(layout: VehicleLayout) -> VehicleModel:
     """A fresh, unshared :class:`VehicleModel` for one run."""
     return VehicleModel(layout)
+
+
+def com_and_velocity(vm: VehicleModel, q: np.ndarray, v: np.ndarray):
+    """Hot-path CoM query: (com_W, vcom_W), world axes, relative to the base origin / inertial.
+
+    One ``centerOfMass`` call (about 1 us); ``vcom`` is exact for moving joints.
+    """
+    com = pin.centerOfMass(vm.model, vm.data, q, v)
+    return com, vm.data.vcom[0]

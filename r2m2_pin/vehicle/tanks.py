@@ -22,7 +22,7 @@ respect to m. The inertia's time derivative is dI/dt = dI/dm * mdot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 BURN_TYPES = ("uniform", "end", "inverse_end", "centripetal", "centrifugal")
@@ -52,11 +52,11 @@ class TankGeometry:
     radius: float
     length: float
     density: float
+    capacity: float = field(init=False)  # mass of a completely full tank, kg
 
-    @property
-    def capacity(self) -> float:
-        """Mass of a completely full tank, kg."""
-        return self.density * math.pi * self.radius**2 * self.length
+    def __post_init__(self):
+        object.__setattr__(self, "capacity",
+                           self.density * math.pi * self.radius**2 * self.length)
 
 
 def tank_state(geometry: TankGeometry, mass: float) -> TankState:
