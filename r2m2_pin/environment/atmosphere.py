@@ -1,0 +1,108 @@
+"""U.S. Standard Atmosphere 1976 (COESA; NOAA/NASA/USAF, NASA-TM-X-74335), paper section 2.2.
+
+Below 86 km geometric altitude the seven layers of the standard are evaluated in closed form from
+geopotential height H = r0 Z / (r0 + Z) (r0 = 6 356 766 m): linear molecular-scale temperature
+T_M in each layer and the hydrostatic pressure law of the standard's eqs. 33a/33b. Density is
+rho = p M0 / (R* T_M) (eq. 42), the speed of sound sqrt(gamma R* T_M / M0) (eq. 50) and the kinetic
+temperature T = T_M M/M0, with the standard's molecular-weight ratio M/M0 (Table 8) between 80
+and 86 km. Dynamic viscosity follows Sutherland's law (eq. 51).
+
+Above 86 km (beyond the standard's well-mixed region) this model continues isothermally at the
+86 km molecular temperature: pressure and density decay exponentially with the 86 km scale height
+(about 5.5 km), so they stay positive and tend to zero, never going negative. This
+underestimates the real thermosphere's density (by 20 % at 100 km and orders of magnitude above
+150 km) where aerodynamic loads on a launcher are far below 1 Pa of dynamic pressure anyway.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from typing import NamedTuple
+
+G0 = 9.80665  # m/s^2
+R_STAR = 8.31432  # J/(mol K), the standard's gas constant
+M0 = 0.0289644  # kg/mol, sea-level mean molecular weight
+R0 = 6356766.0  # m, effective Earth radius for geopotential height
+GAMMA = 1.4
+SUTHERLAND_BETA = 1.458e-6  # kg/(s m K^0.5)
+SUTHERLAND_S = 110.4  # K
+GMR = G0 * M0 / R_STAR  # K/m, hydrostatic constant (34.1632 K/km)
+
+# Layer bases: geopotential height (m), molecular temperature (K), lapse rate (K/m).
+_H = (0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, 84852.0)
+_LAPSE = (-0.0065, 0.0, 0.001, 0.0028, 0.0, -0.0028, -0.002)
+_T = [288.15]
+_P = [101325.0]
+for _i in range(7):
+    _dh = _H[_i + 1] - _H[_i]
+    _t1 = _T[_i] + _LAPSE[_i] * _dh
+    if _LAPSE[_i] == 0.0:
+        _P.append(_P[_i] * math.exp(-GMR * _dh / _T[_i]))
+    else:
+        _P.append(_P[_i] * (_T[_i] / _t1) ** (GMR / _LAPSE[_i]))
+    _T.append(_t1)
+H_TOP = _H[-1]  # 84 852 m geopotential = 86 km geometric
+Z_TOP = R0 * H_TOP / (R0 - H_TOP)
+
+# Table 8 of the standard: M/M0 against geometric altitude, 80-86 km.
+_Z_RATIO = tuple(80000.0 + 500.0 * k for k in range(13))
+_M_RATIO = (1.0, 0.999996, 0.999989, 0.999971, 0.999941, 0.999909, 0.999870, 0.999829,
+            0.999786, 0.999741, 0.999694, 0.999641, 0.999579)
+
+
+class AtmosphereState(NamedTuple):
+    """Kinetic temperature K, pressure Pa, density kg/m^3, speed of sound m/s, viscosity Pa s."""
+
+    temperature: float
+    pressure: float
+    density: float
+    speed_of_sound: float
+    viscosity: float
+
+
+def geopotential_height(z: float) -> float:
+    """Geometric altitude z (m) -> geopotential height H (m') with the standard's r0."""
+    return R0 * z / (R0 + z)
+
+
+def _molecular_weight_ratio(z: float) -> float:
+    if z <= 80000.0:
+        return 1.0
+    if z >= Z_TOP:
+        return _M_RATIO[-1]
+    k = min(int((z - 80000.0) / 500.0), 11)
+    w = (z - _Z_RATIO[k]) / 500.0
+    return _M_RATIO[k] + w * (_M_RATIO[k + 1] - _M_RATIO[k])
+
+
+def coesa1976(z: float) -> AtmosphereState:
+    """Atmosphere at geometric altitude z (m). Valid from -5 km; above 86 km see module notes."""
+    h = R0 * z / (R0 + z)
+    if h < H_TOP:
+        i = max(bisect_right(_H, h) - 1, 0)
+        lapse, tb, pb = _LAPSE[i], _T[i], _P[i]
+        dh = h - _H[i]
+        if lapse == 0.0:
+            tm = tb
+            p = pb * math.exp(-GMR * dh / tb)
+        else:
+            tm = tb + lapse * dh
+            p = pb * (tb / tm) ** (GMR / lapse)
+    else:
+        tm = _T[-1]
+        p = _P[-1] * math.exp(-GMR * (h - H_TOP) / tm)
+    t = tm * _molecular_weight_ratio(z)
+    return AtmosphereState(t, p, p * M0 / (R_STAR * tm), math.sqrt(GAMMA * R_STAR * tm / M0),
+                           SUTHERLAND_BETA * t * math.sqrt(t) / (t + SUTHERLAND_S))
+
+
+VACUUM = AtmosphereState(0.0, 0.0, 0.0, math.inf, 0.0)
+
+
+def vacuum(z: float) -> AtmosphereState:
+    """No atmosphere: zero pressure and density, infinite speed of sound (Mach 0)."""
+    return VACUUM
+
+
+ATMOSPHERES = {"coesa1976": coesa1976, "vacuum": vacuum}
