@@ -25,6 +25,37 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_aero(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .aero.database import database_to_toml
+    from .aero.generator import body_geometry, generate_database
+    from .api import load_vehicle
+
+    layout = load_vehicle(args.spec)
+    try:
+        geometry = body_geometry(layout, args.regime, args.stage)
+    except ValueError as exc:
+        raise _usage(f"--stage: {exc}") from None
+    name = f"{layout.name} {args.regime}" + (f" ({args.stage})" if args.stage else "")
+    ref = layout.aero
+    db = generate_database(geometry, args.regime, name,
+                           ref.reference_area if ref else None, ref.reference_length if ref else None)
+    out = Path(args.out) if args.out else Path("vehicles") / "aero" / f"{layout.name}_{args.regime}.toml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(database_to_toml(db))
+    c0 = db.lookup(0.5, 0.0, 0.0, 0.0)
+    print(f"wrote {out}: {len(db.mach)} Mach x {len(db.tables['cz'].angles)} alpha points; "
+          f"c_x(Ma 0.5, 0 deg) = {c0.cx:.3f}, moment reference x = {db.moment_reference[0]:.3f} m")
+    return 0
+
+
+def _usage(message: str):
+    from .errors import R2M2Error
+
+    return R2M2Error(message)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="r2m2", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -32,6 +63,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("spec", help="vehicle spec file, or a shipped name such as 'benchmark'")
     p.add_argument("--out", help="URDF file to write (default urdf/<name>.urdf)")
     p.set_defaults(func=_cmd_build)
+    p = sub.add_parser("aero", help="generate a vehicle's aerodynamic database (semi-empirical)")
+    p.add_argument("spec", help="vehicle spec file or shipped name")
+    p.add_argument("--regime", choices=("ascent", "descent"), default="ascent",
+                   help="nose first (ascent) or tail first (descent) for the beta tables")
+    p.add_argument("--stage", help="use this stage alone (e.g. the first stage in descent)")
+    p.add_argument("--out", help="file to write (default vehicles/aero/<name>_<regime>.toml)")
+    p.set_defaults(func=_cmd_aero)
     return parser
 
 

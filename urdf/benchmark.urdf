@@ -35,45 +35,45 @@
     </visual>
     <visual name="payload_nose_0">
       <geometry>
-        <cylinder radius="1.6927500000000002" length="0.6"/>
+        <cylinder radius="1.6927500000000002" length="1.1"/>
       </geometry>
-      <origin xyz="22.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <origin xyz="22.75 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="payload">
         <color rgba="0.95 0.95 0.95 1.0"/>
       </material>
     </visual>
     <visual name="payload_nose_1">
       <geometry>
-        <cylinder radius="1.37825" length="0.6"/>
+        <cylinder radius="1.37825" length="1.1"/>
       </geometry>
-      <origin xyz="23.1 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <origin xyz="23.85 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="payload">
         <color rgba="0.95 0.95 0.95 1.0"/>
       </material>
     </visual>
     <visual name="payload_nose_2">
       <geometry>
-        <cylinder radius="1.0637500000000002" length="0.6"/>
+        <cylinder radius="1.0637500000000002" length="1.1"/>
       </geometry>
-      <origin xyz="23.7 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <origin xyz="24.95 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="payload">
         <color rgba="0.95 0.95 0.95 1.0"/>
       </material>
     </visual>
     <visual name="payload_nose_3">
       <geometry>
-        <cylinder radius="0.7492500000000002" length="0.6"/>
+        <cylinder radius="0.7492500000000002" length="1.1"/>
       </geometry>
-      <origin xyz="24.3 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <origin xyz="26.05 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="payload">
         <color rgba="0.95 0.95 0.95 1.0"/>
       </material>
     </visual>
     <visual name="payload_nose_4">
       <geometry>
-        <cylinder radius="0.43474999999999997" length="0.6"/>
+        <cylinder radius="0.43474999999999997" length="1.1"/>
       </geometry>
-      <origin xyz="24.9 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <origin xyz="27.15 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="payload">
         <color rgba="0.95 0.95 0.95 1.0"/>
       </material>

@@ -10,15 +10,17 @@ import pytest
 from r2m2_pin.errors import SpecError
 from r2m2_pin.vehicle.spec import vehicle_spec_from_dict
 
+from ..conftest import VEHICLES
+
 
 def _error(raw: dict) -> SpecError:
     with pytest.raises(SpecError) as info:
-        vehicle_spec_from_dict(raw, "bench.toml")
+        vehicle_spec_from_dict(raw, "bench.toml", VEHICLES)
     return info.value
 
 
 def test_shipped_benchmark_is_valid(benchmark_raw):
-    spec = vehicle_spec_from_dict(benchmark_raw, "bench.toml")
+    spec = vehicle_spec_from_dict(benchmark_raw, "bench.toml", VEHICLES)
     assert spec.engines[0].thrust_max == pytest.approx(561150.0)  # _kN converted to N
     assert spec.engines[0].gimbal_max == pytest.approx(0.0872664626)  # _deg converted to rad
 

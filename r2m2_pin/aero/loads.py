@@ -1,0 +1,116 @@
+"""Aerodynamic states and loads: body (paper eq. 1-6) and fins (eq. 13-15).
+
+All inputs are floats or 3-sequences; outputs are tuples, so the per-step cost stays at a few
+microseconds. Body axes B = the assembly frame A (x up the vehicle axis).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from .database import AeroDatabase
+
+
+class AeroState(NamedTuple):
+    """Air-relative flight condition of the CoM.
+
+    ``airspeed`` m/s; ``mach``; ``q_dyn`` Pa; ``alpha`` = atan2(w, u), ``beta`` = asin(v/V),
+    ``alpha_tot`` = acos(cos alpha cos beta), rad (paper eq. 2-3); (u, v, w) body axes, m/s.
+    """
+
+    airspeed: float
+    mach: float
+    q_dyn: float
+    alpha: float
+    beta: float
+    alpha_tot: float
+    u: float
+    v: float
+    w: float
+
+
+def aero_state(u: float, v: float, w: float, density: float, speed_of_sound: float) -> AeroState:
+    """Flight condition from the air-relative CoM velocity (u, v, w) in body axes (m/s)."""
+    speed = math.sqrt(u * u + v * v + w * w)
+    if speed < 1e-9:
+        return AeroState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u, v, w)
+    beta = math.asin(max(-1.0, min(1.0, v / speed)))
+    alpha = math.atan2(w, u)
+    alpha_tot = math.acos(max(-1.0, min(1.0, u / speed)))
+    return AeroState(speed, speed / speed_of_sound, 0.5 * density * speed * speed, alpha, beta,
+                     alpha_tot, u, v, w)
+
+
+class BodyLoads(NamedTuple):
+    """Body aerodynamic load: force F_B (N, body axes), moment about the CoM M_C_B (N m) and
+    about the assembly-frame origin M_O_B (what Pinocchio's base-joint fext takes), and whether
+    the table lookup was clamped."""
+
+    F_B: tuple[float, float, float]
+    M_C_B: tuple[float, float, float]
+    M_O_B: tuple[float, float, float]
+    clamped: bool
+
+
+ZERO_LOADS = BodyLoads((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), False)
+
+
+def body_loads(db: AeroDatabase, state: AeroState, com_B, omega_air_B,
+               cx_scale: float = 1.0, cn_scale: float = 1.0) -> BodyLoads:
+    """Eq. 6 loads plus damping, referred exactly to the CoM and to the body origin.
+
+    ``com_B`` CoM in body axes from the body origin (m); ``omega_air_B`` body rate relative to the
+    air (the rotating atmosphere), rad/s; the damping moment is q S L [clp p, cmq q, cnr r] L/(2V).
+    ``cx_scale`` scales the axial and ``cn_scale`` the normal/side coefficients (dispersions).
+    """
+    if state.q_dyn == 0.0:
+        return ZERO_LOADS
+    c = db.lookup(state.mach, state.alpha, state.beta, state.alpha_tot)
+    qs = state.q_dyn * db.reference_area
+    qsl = qs * db.reference_length
+    fx, fy, fz = -qs * c.cx * cx_scale, -qs * c.cy * cn_scale, -qs * c.cz * cn_scale
+    k = 0.5 * db.reference_length / state.airspeed
+    p, q, r = omega_air_B
+    mx = qsl * (c.cl + c.clp * p * k)
+    my = qsl * (c.cm * cn_scale + c.cmq * q * k)
+    mz = qsl * (c.cn * cn_scale + c.cnr * r * k)
+    cx_, cy_, cz_ = com_B
+    if db.moment_reference is None:
+        rx, ry, rz = cx_, cy_, cz_
+    else:
+        rx, ry, rz = db.moment_reference
+    # About the origin: M_O = M_ref + r_ref x F; about the CoM: M_C = M_O - r_com x F.
+    mox = mx + ry * fz - rz * fy
+    moy = my + rz * fx - rx * fz
+    moz = mz + rx * fy - ry * fx
+    return BodyLoads((fx, fy, fz),
+                     (mox - (cy_ * fz - cz_ * fy), moy - (cz_ * fx - cx_ * fz),
+                      moz - (cx_ * fy - cy_ * fx)),
+                     (mox, moy, moz), c.clamped)
+
+
+class FinLoad(NamedTuple):
+    """Normal force on one fin along its z-axis (N), its hinge moment about y_F (N m), local
+    angle of attack (rad) and dynamic pressure (Pa)."""
+
+    force_z: float
+    hinge_moment: float
+    alpha: float
+    q_dyn: float
+
+
+def fin_load(v_air_F, density: float, area: float, cn_max: float, cp_F) -> FinLoad:
+    """F = -q_F c_N,max A_F sin(alpha_F) along z_F (paper eq. 13-15).
+
+    ``v_air_F`` air-relative velocity of the fin's centre of pressure in fin axes (m/s),
+    ``cp_F`` the centre of pressure in the fin's hinge frame (m).
+    """
+    u, _, w = v_air_F
+    q = 0.5 * density * (v_air_F[0] ** 2 + v_air_F[1] ** 2 + w * w)
+    if q == 0.0:
+        return FinLoad(0.0, 0.0, 0.0, 0.0)
+    alpha = math.atan2(w, u)
+    force = -q * cn_max * area * math.sin(alpha)
+    # Hinge moment about y_F of a force along z_F at cp: (r x F)_y = -r_x F_z.
+    return FinLoad(force, -cp_F[0] * force, alpha, q)
