@@ -127,9 +127,14 @@ class VehicleModel:
         Dynamic parameters (m, m c, I about the frame origin) are linear in the parts, so the
         tanks are summed as plain floats and Pinocchio builds one inertia (a few microseconds).
         """
+        self.set_tank_states([tank_state(t.geometry, float(m))
+                              for t, m in zip(self.layout.tanks, masses)])
+
+    def set_tank_states(self, states) -> None:
+        """Same as :meth:`set_tank_masses` from already evaluated :class:`TankState` records."""
         m0, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz = self._params_dry
-        for tank, (ox, oy, oz), mass in zip(self.layout.tanks, self._tank_origins, masses):
-            m, com_x, i_ax, i_tr = tank_state(tank.geometry, float(mass))[:4]
+        for (ox, oy, oz), st in zip(self._tank_origins, states):
+            m, com_x, i_ax, i_tr = st[:4]
             cx = ox + com_x
             m0 += m
             mx += m * cx
@@ -144,7 +149,7 @@ class VehicleModel:
         params = self._params
         params[:] = (m0, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz)
         self.model.inertias[BASE_JOINT] = pin.Inertia.FromDynamicParameters(params)
-        self.tank_masses[:] = masses
+        self.tank_masses[:] = [st[0] for st in states]
 
     def neutral(self) -> np.ndarray:
         """Configuration with the base at the origin, attitude identity and all joints at zero."""

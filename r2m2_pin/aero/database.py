@@ -88,22 +88,35 @@ class AeroDatabase:
         """All coefficients at (mach, alpha, beta, alpha_tot), angles rad; bilinear, clamped."""
         machs = self.mach
         clamped = False
-        if mach <= machs[0]:
+        if len(machs) == 1:
+            i, wm = 0, 0.0
+        elif mach <= machs[0]:
             i, wm, clamped = 0, 0.0, mach < machs[0]
         elif mach >= machs[-1]:
             i, wm, clamped = len(machs) - 2, 1.0, mach > machs[-1]
         else:
             i = bisect_right(machs, mach) - 1
             wm = (mach - machs[i]) / (machs[i + 1] - machs[i])
-        if len(machs) == 1:
-            i, wm = 0, 0.0
-        angle_of = {"alpha": alpha, "beta": beta, "alpha_tot": alpha_tot}
+        cache = {}
         out = []
-        for key in ("cx", "cy", "cz", "cl", "cm", "cn"):
-            table = self.tables[key]
-            value, hit = _bilinear(table, i, wm, angle_of[table.angle_kind])
-            clamped = clamped or hit
-            out.append(value)
+        for key, table in self._ordered:
+            grid = table.angles
+            hit = cache.get(id(grid))
+            if hit is None:
+                angle = alpha if table.angle_kind == "alpha" else (
+                    beta if table.angle_kind == "beta" else alpha_tot)
+                hit = cache[id(grid)] = _locate(grid, angle)
+            j, wa, clip = hit
+            clamped = clamped or clip
+            rows = table.values
+            r0 = rows[i]
+            r1 = rows[i + 1] if len(rows) > 1 else r0
+            if len(grid) == 1:
+                out.append(r0[0] + wm * (r1[0] - r0[0]))
+                continue
+            lo = r0[j] + wa * (r0[j + 1] - r0[j])
+            hi = r1[j] + wa * (r1[j + 1] - r1[j])
+            out.append(lo + wm * (hi - lo))
         for key in DAMPING:
             row = self.damping.get(key)
             if row is None:
@@ -114,25 +127,21 @@ class AeroDatabase:
                 out.append(row[i] + wm * (row[i + 1] - row[i]))
         return Coefficients(*out, clamped)
 
+    def __post_init__(self):
+        object.__setattr__(self, "_ordered",
+                           tuple((k, self.tables[k]) for k in ("cx", "cy", "cz", "cl", "cm", "cn")))
 
-def _bilinear(table: Table2D, i: int, wm: float, angle: float) -> tuple[float, bool]:
-    grid = table.angles
-    hit = False
-    if angle <= grid[0]:
-        j, wa, hit = 0, 0.0, angle < grid[0]
-    elif angle >= grid[-1]:
-        j, wa, hit = len(grid) - 2, 1.0, angle > grid[-1]
-    else:
-        j = bisect_right(grid, angle) - 1
-        wa = (angle - grid[j]) / (grid[j + 1] - grid[j])
-    rows = table.values
-    r0 = rows[i]
-    r1 = rows[i + 1] if len(rows) > 1 else r0
+
+def _locate(grid: tuple[float, ...], angle: float) -> tuple[int, float, bool]:
+    """(index, weight, clamped) of ``angle`` in a strictly increasing grid."""
     if len(grid) == 1:
-        return r0[0] + wm * (r1[0] - r0[0]), hit
-    a = r0[j] + wa * (r0[j + 1] - r0[j])
-    b = r1[j] + wa * (r1[j + 1] - r1[j])
-    return a + wm * (b - a), hit
+        return 0, 0.0, angle != grid[0]
+    if angle <= grid[0]:
+        return 0, 0.0, angle < grid[0]
+    if angle >= grid[-1]:
+        return len(grid) - 2, 1.0, angle > grid[-1]
+    j = bisect_right(grid, angle) - 1
+    return j, (angle - grid[j]) / (grid[j + 1] - grid[j]), False
 
 
 # ------------------------------------------------------------------ file format

@@ -9,7 +9,7 @@ Azimuths are measured about +x from +y towards +z: a point at azimuth phi and ra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +66,7 @@ class Tank:
     initial_mass: float
     residual_mass: float
     origin_A: np.ndarray
+    stage: str = ""
 
     @property
     def burn(self) -> str:
@@ -92,6 +93,7 @@ class Engine:
     gimbal_rate_max: float
     visual_length: float
     visual_radius: float
+    stage: str = ""
 
     @property
     def gimballed(self) -> bool:
@@ -108,6 +110,7 @@ class Thruster:
     thrust_max: float
     visual_radius: float
     visual_length: float
+    stage: str = ""
 
 
 @dataclass(frozen=True)
@@ -129,6 +132,7 @@ class Fin:
     chord: float
     span: float
     thickness: float
+    stage: str = ""
 
 
 @dataclass(frozen=True)
@@ -215,17 +219,17 @@ def _structure(s: StructureSpec, kind: str, name: str, place: _Placement) -> Rig
         origin_A=place.origin.copy())
 
 
-def _tank(t: TankSpec, name: str, place: _Placement) -> Tank:
+def _tank(t: TankSpec, name: str, place: _Placement, stage: str) -> Tank:
     area = math.pi * t.radius**2
     density = t.density if t.density is not None else t.initial_mass / (area * t.length)
     geometry = TankGeometry(t.burn, t.radius, t.length, density)
     load = t.initial_mass if t.initial_mass is not None else geometry.capacity
     return Tank(name, t.contents, geometry, float(load), float(t.residual_mass),
-                place.point([t.x_bottom, *t.axis_offset]))
+                place.point([t.x_bottom, *t.axis_offset]), stage)
 
 
 def _engines(e: EngineSpec, tank_index: dict[str, int], prefix: str,
-             place: _Placement) -> list[Engine]:
+             place: _Placement, stage: str) -> list[Engine]:
     offsets = pattern_offsets(e.pattern, e.count, e.pattern_radius, e.pattern_azimuth,
                               e.axis_offset)
     out = []
@@ -238,11 +242,11 @@ def _engines(e: EngineSpec, tank_index: dict[str, int], prefix: str,
             feeds=tuple(tank_index[f] for f in e.feeds), exit_radius=e.exit_radius,
             exit_offset=e.exit_offset, gimbal_max=e.gimbal_max,
             gimbal_rate_max=e.gimbal_rate_max, visual_length=e.visual_length,
-            visual_radius=e.visual_radius))
+            visual_radius=e.visual_radius, stage=stage))
     return out
 
 
-def _thrusters(r: RcsSpec) -> list[Thruster]:
+def _thrusters(r: RcsSpec, stage: str) -> list[Thruster]:
     if r.pattern == "single":
         frames = [(np.asarray(r.position, float), _frame_from_z(np.asarray(r.direction)))]
     else:
@@ -254,11 +258,11 @@ def _thrusters(r: RcsSpec) -> list[Thruster]:
             pos = np.array([r.x, 0.0, 0.0]) + r.radius * radial
             dirs = [radial] if r.kind == "radial" else [tangent, -tangent]
             frames += [(pos, _frame_from_z(d)) for d in dirs]
-    return [Thruster(f"{r.name}_{k}", p, R, r.thrust_max, r.visual_radius, r.visual_length)
-            for k, (p, R) in enumerate(frames)]
+    return [Thruster(f"{r.name}_{k}", p, R, r.thrust_max, r.visual_radius, r.visual_length,
+                     stage) for k, (p, R) in enumerate(frames)]
 
 
-def _fins(f: FinSpec) -> list[Fin]:
+def _fins(f: FinSpec, stage: str) -> list[Fin]:
     out = []
     inertia = (inertia_matrix(f.inertia) if f.inertia is not None
                else _brick_inertia(f.mass, f.chord, f.span, f.thickness))
@@ -270,7 +274,7 @@ def _fins(f: FinSpec) -> list[Fin]:
             area=f.area, cn_max=f.cn_max, max_deflection=f.max_deflection, rate_max=f.rate_max,
             mass=f.mass, inertia_C_F=inertia, com_F=np.array([f.com_offset, 0.5 * f.span, 0.0]),
             cp_F=np.array([f.cp_offset, 0.5 * f.span, 0.0]), chord=f.chord, span=f.span,
-            thickness=f.thickness))
+            thickness=f.thickness, stage=stage))
     return out
 
 
@@ -285,9 +289,14 @@ def build_layout(spec: VehicleSpec, source: str = "<dict>",
             name=p.name, kind="payload", mass=p.mass, com_A=np.asarray(p.com, float),
             inertia_C_A=inertia_matrix(p.inertia),
             visual=Cylinder(p.radius, p.length, p.x_bottom, p.nose_length)))
-    tanks = [_tank(t, t.name, _IDENTITY) for t in spec.tanks]
+    default = spec.stages[0].name
+
+    def host(part) -> str:
+        return part.stage or default
+
+    tanks = [_tank(t, t.name, _IDENTITY, host(t)) for t in spec.tanks]
     index = {t.name: i for i, t in enumerate(tanks)}
-    engines = [eng for e in spec.engines for eng in _engines(e, index, "", _IDENTITY)]
+    engines = [eng for e in spec.engines for eng in _engines(e, index, "", _IDENTITY, host(e))]
 
     for booster in spec.boosters:
         for k in range(booster.count):
@@ -296,14 +305,14 @@ def build_layout(spec: VehicleSpec, source: str = "<dict>",
                 booster.x_bottom, booster.radial_offset * math.cos(phi),
                 booster.radial_offset * math.sin(phi)]))
             prefix = f"{booster.name}{k}_"
-            structures.append(_structure(booster.structure, "booster",
-                                         prefix + booster.structure.name, place))
+            host_name = prefix + booster.structure.name
+            structures.append(_structure(booster.structure, "booster", host_name, place))
             local = {}
             for t in booster.tanks:
                 local[t.name] = len(tanks)
-                tanks.append(_tank(t, prefix + t.name, place))
+                tanks.append(_tank(t, prefix + t.name, place, host_name))
             for e in booster.engines:
-                engines += _engines(e, local, prefix, place)
+                engines += _engines(e, local, prefix, place, host_name)
 
     aero = None
     if spec.aero is not None:
@@ -312,5 +321,27 @@ def build_layout(spec: VehicleSpec, source: str = "<dict>",
     return VehicleLayout(
         name=spec.name, description=spec.description, source=source,
         structures=tuple(structures), tanks=tuple(tanks), engines=tuple(engines),
-        thrusters=tuple(t for r in spec.rcs for t in _thrusters(r)),
-        fins=tuple(f for fs in spec.fins for f in _fins(fs)), aero=aero)
+        thrusters=tuple(t for r in spec.rcs for t in _thrusters(r, host(r))),
+        fins=tuple(f for fs in spec.fins for f in _fins(fs, host(fs))), aero=aero)
+
+
+def without(layout: VehicleLayout, dropped: set[str]) -> VehicleLayout:
+    """The layout left after separating the named structures (stages, boosters) together with
+    every tank, engine, thruster and fin they carry. Engine feeds are re-indexed."""
+    unknown = dropped - {s.name for s in layout.structures}
+    if unknown:
+        raise ValueError(f"cannot separate unknown parts {sorted(unknown)}")
+    keep_tanks = [t for t in layout.tanks if t.stage not in dropped]
+    new_index = {layout.tanks.index(t): k for k, t in enumerate(keep_tanks)}
+    engines = []
+    for e in layout.engines:
+        if e.stage in dropped:
+            continue
+        engines.append(replace(e, feeds=tuple(new_index[f] for f in e.feeds if f in new_index)))
+    structures = tuple(s for s in layout.structures if s.name not in dropped)
+    if not structures:
+        raise ValueError("separation would leave no vehicle")
+    return replace(layout, name=f"{layout.name}-{'-'.join(sorted(dropped))}-separated",
+                   structures=structures, tanks=tuple(keep_tanks), engines=tuple(engines),
+                   thrusters=tuple(t for t in layout.thrusters if t.stage not in dropped),
+                   fins=tuple(f for f in layout.fins if f.stage not in dropped))

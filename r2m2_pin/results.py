@@ -1,0 +1,144 @@
+"""Simulation results: named time series in SI units, a summary, and their on-disk forms.
+
+``summary.json`` plus ``timeseries.npz`` (NumPy), with CSV and MATLAB ``.mat`` export. Every
+channel is time-major: shape (n_samples,) or (n_samples, k). :data:`CHANNELS` documents unit and
+frame of each; tests check that every recorded channel is documented.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: name -> (unit, frame / meaning)
+CHANNELS: dict[str, tuple[str, str]] = {
+    "t": ("s", "time since the start of the run"),
+    "latitude": ("rad", "geodetic latitude of the CoM"),
+    "longitude": ("rad", "longitude of the CoM"),
+    "altitude": ("m", "geodetic altitude of the CoM above the planet's shape"),
+    "r_I": ("m", "CoM position, PCI"),
+    "v_I": ("m/s", "CoM inertial velocity, PCI"),
+    "v_rel_N": ("m/s", "CoM velocity relative to the rotating planet, local north-east-down"),
+    "r_base_I": ("m", "assembly-frame origin position, PCI"),
+    "quat_IB": ("-", "attitude quaternion body -> PCI, (x, y, z, w)"),
+    "euler_NB": ("rad", "yaw, pitch, roll (3-2-1) of the body relative to north-east-down"),
+    "omega_B": ("rad/s", "body angular velocity relative to PCI, body axes"),
+    "mass": ("kg", "total mass"),
+    "com_B": ("m", "CoM in the assembly (body) frame"),
+    "inertia_C_B": ("kg m^2", "inertia about the CoM, body axes (n, 3, 3)"),
+    "density": ("kg/m^3", "air density at the CoM"),
+    "pressure": ("Pa", "static pressure at the CoM"),
+    "mach": ("-", "Mach number of the CoM relative to the air"),
+    "q_dyn": ("Pa", "dynamic pressure"),
+    "alpha": ("rad", "angle of attack atan2(w, u), body axes (paper eq. 2a)"),
+    "beta": ("rad", "sideslip asin(v / V) (paper eq. 2b)"),
+    "alpha_tot": ("rad", "total angle of attack (paper eq. 2c)"),
+    "thrust": ("N", "applied thrust per engine"),
+    "throttle": ("-", "commanded throttle per engine"),
+    "tvc": ("rad", "gimbal angles per engine (pitch, yaw); 0 for fixed engines"),
+    "tvc_cmd": ("rad", "commanded gimbal angles per engine (pitch, yaw)"),
+    "fins": ("rad", "fin deflections"),
+    "fins_cmd": ("rad", "commanded fin deflections"),
+    "rcs": ("-", "RCS thruster command (1 on) per thruster"),
+    "hinge_torque": ("N m", "torque each actuated joint needs (gimbals pitch, yaw; then fins)"),
+    "propellant": ("kg", "propellant mass per tank"),
+    "F_aero_B": ("N", "body aerodynamic force, body axes (paper eq. 6a)"),
+    "M_aero_B": ("N m", "body aerodynamic moment about the CoM, body axes (eq. 6b, damping)"),
+    "fin_force": ("N", "fin normal force along each fin's z-axis (paper eq. 15)"),
+    "F_thrust_B": ("N", "total thrust force, body axes"),
+    "M_jet_B": ("N m", "jet-damping couple, body axes (paper eq. 10c)"),
+    "M_Idot_B": ("N m", "inertia-rate couple -dI/dt w, body axes (paper eq. 10b)"),
+    "h_G_I": ("kg m^2/s", "angular momentum about the CoM, PCI axes"),
+    "euler_cmd": ("rad", "commanded yaw, pitch, roll (guidance)"),
+    "M_cmd_B": ("N m", "commanded control moment, body axes (controller)"),
+}
+
+
+@dataclass
+class Result:
+    """A finished (or stopped) run: ``status`` "ok", "diverged", "impact" or "error"."""
+
+    status: str
+    message: str
+    channels: dict[str, np.ndarray]
+    summary: dict
+    events: list[dict] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "ok"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name]
+
+    # ------------------------------------------------------------------ files
+    def save(self, folder: str | Path, csv_export: bool = True, mat_export: bool = True) -> Path:
+        """Write summary.json, timeseries.npz and (optionally) timeseries.csv / .mat."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        summary = dict(self.summary, status=self.status, message=self.message, events=self.events)
+        (folder / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+        np.savez_compressed(folder / "timeseries.npz", **self.channels)
+        if csv_export:
+            export_csv(self.channels, folder / "timeseries.csv")
+        if mat_export:
+            from scipy.io import savemat
+
+            savemat(folder / "timeseries.mat", self.channels, do_compression=True)
+        return folder
+
+    @classmethod
+    def load(cls, folder: str | Path) -> Result:
+        folder = Path(folder)
+        summary = json.loads((folder / "summary.json").read_text())
+        with np.load(folder / "timeseries.npz") as data:
+            channels = {k: data[k] for k in data.files}
+        return cls(summary.pop("status"), summary.pop("message"), channels, summary,
+                   summary.pop("events", []))
+
+
+def export_csv(channels: dict[str, np.ndarray], path: Path) -> None:
+    """One column per scalar: vector channels become name[0], name[1], ..."""
+    columns, names = [], []
+    n = len(channels["t"])
+    for name, values in channels.items():
+        arr = np.asarray(values).reshape(n, -1)
+        if arr.shape[1] == 1:
+            names.append(name)
+        else:
+            names += [f"{name}[{k}]" for k in range(arr.shape[1])]
+        columns.append(arr)
+    table = np.hstack(columns) if columns else np.zeros((n, 0))
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(names)
+        writer.writerows(table.tolist())
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def channel_table() -> str:
+    """Markdown table of every channel (for the README)."""
+    rows = ["| channel | unit | meaning (frame) |", "|---|---|---|"]
+    rows += [f"| `{k}` | {u} | {m} |" for k, (u, m) in CHANNELS.items()]
+    return "\n".join(rows)

@@ -1,0 +1,591 @@
+"""Running a flight: fixed-step RKMK4 with a zero-order-hold controller, state events located to
+the state's accuracy, time events (failures, cut-off, separation), outputs and status.
+
+Events. After every step the event functions are checked for a sign change; a root is located
+by the Illinois method, each trial re-integrating one RKMK4 step from the step start, to 1e-9 s.
+Lift-off: the vehicle is held on the pad, turning with the planet, until the vertical thrust
+exceeds the weight (effective gravity, centrifugal term included). Tank depletion: a tank reaching
+its residual stops every engine it feeds. Ground: the assembly-frame origin reaching
+``ground_altitude`` on the way down. Time events are hit exactly by shortening the step.
+
+Divergence. NaN/inf or an impossible state (quaternion norm off by 1e-6, speed above 1e5 m/s,
+tank below zero) stops the run with status "diverged", a message naming what and when, and the
+time series up to the last good step.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from .dynamics import Commands, Detail, Failures, Plant
+from .environment.frames import R_EN, InertialState, R_to_euler321, pcpf_to_geodetic
+from .integrator import rkmk4_step
+from .results import Result
+from .vehicle.layout import without
+
+
+# ---------------------------------------------------------------------------- interfaces
+@dataclass
+class NavState:
+    """What a controller sees (perfect navigation unless a sensor model replaces it).
+
+    ``r_I``/``v_I`` CoM position and inertial velocity (PCI); ``R_IB`` attitude; ``omega_B``
+    body rate (inertial, body axes); ``lat``/``lon``/``alt`` geodetic CoM; ``v_rel_N`` planet-
+    relative velocity in N; ``euler_NB`` (yaw, pitch, roll) relative to N; ``mass``; ``com_B``;
+    ``inertia_C_B``; ``q_dyn`` Pa, ``mach``; ``thrust`` per engine N; ``t_liftoff`` (None on pad).
+    """
+
+    t: float
+    r_I: np.ndarray
+    v_I: np.ndarray
+    R_IB: np.ndarray
+    omega_B: np.ndarray
+    lat: float
+    lon: float
+    alt: float
+    v_rel_N: np.ndarray
+    euler_NB: tuple
+    mass: float
+    com_B: np.ndarray
+    inertia_C_B: np.ndarray
+    q_dyn: float
+    mach: float
+    thrust: np.ndarray
+    t_liftoff: float | None
+    engine_on: np.ndarray
+
+
+class Controller(Protocol):
+    """``controller(t, nav, plant) -> Commands``; may expose ``telemetry`` (dict of arrays)."""
+
+    def __call__(self, t: float, nav: NavState, plant: Plant) -> Commands: ...
+
+
+@dataclass
+class OpenLoop:
+    """Constant commands (throttle per engine, zero deflections unless given)."""
+
+    throttle: float | list = 1.0
+    gimbal: list | None = None
+    fins: list | None = None
+    telemetry: dict = field(default_factory=dict)
+
+    def __call__(self, t: float, nav: NavState, plant: Plant) -> Commands:
+        ng = len(plant.gimbal_q)
+        return Commands(np.broadcast_to(np.asarray(self.throttle, float), (plant.ne,)).copy(),
+                        np.zeros(ng) if self.gimbal is None else np.asarray(self.gimbal, float),
+                        np.zeros(plant.nf) if self.fins is None else np.asarray(self.fins, float),
+                        np.zeros(plant.nr, bool))
+
+
+@dataclass(frozen=True)
+class TimeEvent:
+    """At ``time`` s: ``action`` one of "engine_failure" (``target`` engine, ``value`` = derating
+    xi, 0 = loss), "cutoff" (``target`` engine or "all"), "tvc_jam" (engine), "fin_jam" (fin),
+    "rcs_stuck" (thruster), "separate" (``target`` comma-separated structures; the run goes on
+    with the rest if ``continue_run``), "end"."""
+
+    time: float
+    action: str
+    target: str = "all"
+    value: float = 0.0
+    continue_run: bool = False
+
+    def __post_init__(self):
+        allowed = ("engine_failure", "cutoff", "tvc_jam", "fin_jam", "rcs_stuck", "separate", "end")
+        if self.action not in allowed:
+            raise ValueError(f"unknown event action {self.action!r} (one of {', '.join(allowed)})")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Integration and termination settings (s)."""
+
+    t_end: float
+    dt: float = 0.02
+    controller_dt: float = 0.02
+    output_dt: float = 0.1
+    ground_altitude: float | None = 0.0
+    events: tuple[TimeEvent, ...] = ()
+    on_pad: bool = False
+
+    def __post_init__(self):
+        for name in ("t_end", "dt", "controller_dt", "output_dt"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
+        for name in ("controller_dt", "output_dt"):
+            ratio = getattr(self, name) / self.dt
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise ValueError(f"{name} ({getattr(self, name)} s) must be a whole multiple of "
+                                 f"the step dt ({self.dt} s)")
+
+
+# ---------------------------------------------------------------------------- the run
+@dataclass
+class _Run:
+    plant: Plant
+    q: np.ndarray
+    v: np.ndarray
+    x: np.ndarray
+    failures: Failures
+    held: bool
+    t_liftoff: float | None = None
+    rhs_calls: int = 0
+
+
+def initial_configuration(plant: Plant, state: InertialState):
+    """(q, v, x) of a plant for a base state in PCI (joints at zero, tanks at initial loads)."""
+    q = pin.neutral(plant.model)
+    q[:3] = state.r_I
+    q[3:7] = pin.Quaternion(np.asarray(state.R_IB)).normalized().coeffs()
+    v = np.zeros(plant.nv)
+    v[:3] = np.asarray(state.R_IB).T @ np.asarray(state.v_I)
+    v[3:6] = state.omega_BI_B
+    return q, v, plant.initial_x()
+
+
+def navigation(plant: Plant, t: float, q, v, x, run: _Run | None = None) -> NavState:
+    """Perfect navigation state from the plant state."""
+    model, data = plant.model, plant.data
+    plant.vm.set_tank_masses(x[plant.state_layout.tanks].tolist())
+    ql = plant.q_local
+    ql[3:] = q[3:]
+    pin.ccrba(model, data, ql, v)
+    R_IB = data.oMi[1].rotation.copy()
+    com_w = data.com[0].copy()
+    mass = float(data.Ig.mass)
+    r_I = q[:3] + com_w
+    v_I = data.hg.linear / mass
+    planet = plant.options.planet
+    w = planet.rate
+    theta = planet.rotation_angle0 + w * t
+    c, s = math.cos(theta), math.sin(theta)
+    R_EI = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    r_E = R_EI @ r_I
+    lat, lon, alt = pcpf_to_geodetic(planet, r_E)
+    R_NE = R_EN(lat, lon).T
+    v_E = R_EI @ v_I
+    v_rel_E = np.array([v_E[0] + w * r_E[1], v_E[1] - w * r_E[0], v_E[2]])
+    atm = plant.atmosphere(alt)
+    air = (v_I[0] + w * r_I[1], v_I[1] - w * r_I[0], v_I[2])
+    speed2 = air[0] * air[0] + air[1] * air[1] + air[2] * air[2]
+    failures = run.failures if run is not None else None
+    return NavState(
+        t=t, r_I=r_I, v_I=np.array(v_I), R_IB=R_IB, omega_B=v[3:6].copy(), lat=lat, lon=lon,
+        alt=alt, v_rel_N=R_NE @ v_rel_E, euler_NB=R_to_euler321(R_NE @ R_EI @ R_IB),
+        mass=mass, com_B=R_IB.T @ com_w, inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
+        q_dyn=0.5 * atm.density * speed2,
+        mach=math.sqrt(speed2) / atm.speed_of_sound if atm.density > 0 else 0.0,
+        thrust=np.zeros(plant.ne), t_liftoff=run.t_liftoff if run is not None else None,
+        engine_on=failures.engine_on.copy() if failures is not None else np.ones(plant.ne, bool))
+
+
+def simulate(plant: Plant, initial: InertialState, controller: Controller, config: RunConfig,
+             progress: Callable[[float], None] | None = None,
+             plant_factory: Callable | None = None) -> Result:
+    """Fly ``plant`` from ``initial`` under ``controller`` until ``config.t_end`` or an end event.
+
+    Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "diverged"); a normal
+    termination is not an exception. ``plant_factory(layout)`` rebuilds a plant after a
+    separation that continues the run (default: same options).
+    """
+    wall0 = _time.perf_counter()
+    q, v, x = initial_configuration(plant, initial)
+    ne, nr = plant.ne, plant.nr
+    run = _Run(plant, q, v, x, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
+               held=config.on_pad)
+    recorder = _Recorder()
+    pending = sorted(config.events, key=lambda e: e.time)
+    events_log: list[dict] = []
+    status, message = "ok", f"reached t_end = {config.t_end:g} s"
+    t = 0.0
+    dt = config.dt
+    n_ctrl = int(round(config.controller_dt / dt))
+    n_out = int(round(config.output_dt / dt))
+    step = 0
+    cmd = controller(t, navigation(plant, t, q, v, x, run), plant)
+    held_in = plant.hold(cmd, run.failures)
+    site_up = _site_up(plant, run.q, t) if config.on_pad else None
+
+    def f(tt, qq, vv, xx):
+        run.rhs_calls += 1
+        return run.plant.rhs(tt, qq, vv, xx, held_in, run.held)
+
+    recorder.record(run, t, cmd, held_in, controller)
+    finished = False
+    before = None
+    while not finished:
+        if t >= config.t_end - 1e-12:
+            break
+        h = min(dt, config.t_end - t)
+        next_event = pending[0].time if pending else math.inf
+        if next_event - t < h - 1e-12:
+            h = next_event - t
+        if run.held and _liftoff_margin(run, t, run.q, run.v, run.x, held_in, site_up) > 0.0:
+            run.held, run.t_liftoff = False, t  # thrust already exceeds weight
+            events_log.append(dict(time=t, event="liftoff"))
+            before = None
+        if h > 1e-12:
+            q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
+            # ------------------------------------------------------ state events
+            if before is None:
+                before = _event_values(run, config, t, run.q, run.v, run.x, held_in, site_up)
+            after = _event_values(run, config, t + h, q1, v1, x1, held_in, site_up)
+            hit = _state_events(run, config, t, h, q1, v1, x1, f, held_in, site_up, before, after)
+            before = after
+            if hit is not None:
+                h, (q1, v1, x1), kind, info = hit
+                before = None
+            bad = _check(run.plant, q1, v1, x1)
+            if bad:
+                status = "diverged"
+                message = f"{bad} at t = {t + h:.6g} s; the run stopped after the last good step"
+                break
+            run.q, run.v, run.x = q1, v1, x1
+            t += h
+            if hit is not None:
+                events_log.append(dict(time=t, event=kind, **info))
+                if kind == "liftoff":
+                    run.held, run.t_liftoff = False, t
+                elif kind == "depletion":
+                    for e in info["engines"]:
+                        run.failures.engine_on[e] = False
+                elif kind == "ground":
+                    status, message = "impact", f"ground reached at t = {t:.6g} s"
+                    finished = True
+                held_in = run.plant.hold(cmd, run.failures)
+        # ---------------------------------------------------------- time events
+        while pending and pending[0].time <= t + 1e-12:
+            event = pending.pop(0)
+            outcome = _apply_time_event(run, event, plant_factory)
+            events_log.append(dict(time=t, event=event.action, target=event.target,
+                                   value=event.value, **outcome))
+            if event.action == "end" or (event.action == "separate" and not event.continue_run):
+                status, message = "ok", f"{event.action} at t = {t:.6g} s"
+                finished = True
+            cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
+            held_in = run.plant.hold(cmd, run.failures)
+            before = None
+        step_count = int(round(t / dt))
+        if step_count != step:
+            step = step_count
+            if step % n_ctrl == 0 and not finished:
+                cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
+                held_in = run.plant.hold(cmd, run.failures)
+                before = None
+            if step % n_out == 0 or finished:
+                recorder.record(run, t, cmd, held_in, controller)
+            if progress is not None:
+                progress(t)
+        elif finished:
+            recorder.record(run, t, cmd, held_in, controller)
+    if recorder.times and recorder.times[-1] < t - 1e-12 and status != "diverged":
+        recorder.record(run, t, cmd, held_in, controller)
+    wall = _time.perf_counter() - wall0
+    channels = recorder.channels()
+    summary = _summary(channels, t, wall, run.rhs_calls, run)
+    return Result(status, message, channels, summary, events_log)
+
+
+# ---------------------------------------------------------------------------- helpers
+def _site_up(plant: Plant, q, t) -> Callable[[float], np.ndarray]:
+    """Geodetic up at the pad in PCI as a function of time (the pad turns with the planet)."""
+    planet = plant.options.planet
+    theta = planet.rotation_angle0 + planet.rate * t
+    c, s = math.cos(theta), math.sin(theta)
+    r_E = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ q[:3]
+    lat, lon, _ = pcpf_to_geodetic(planet, r_E)
+    up_E = -R_EN(lat, lon)[:, 2]
+
+    def up(tt: float) -> np.ndarray:
+        th = planet.rotation_angle0 + planet.rate * tt
+        cc, ss = math.cos(th), math.sin(th)
+        return np.array([cc * up_E[0] - ss * up_E[1], ss * up_E[0] + cc * up_E[1], up_E[2]])
+
+    return up
+
+
+def _liftoff_margin(run: _Run, t, q, v, x, held_in, up) -> float:
+    """Vertical thrust minus weight (N): > 0 means the vehicle would rise off the pad."""
+    plant = run.plant
+    detail = Detail()
+    plant.rhs(t, q, v, x, held_in, True, detail)
+    d = detail.values
+    R = d["R_IB"]
+    thrust_I = R @ _thrust_vector_B(plant, q, d["thrust"])
+    planet = plant.options.planet
+    r = d["com_I"]
+    w = np.array([0.0, 0.0, planet.rate])
+    g_eff = d["gravity_I"] - np.cross(w, np.cross(w, r))
+    u = up(t)
+    return float(thrust_I @ u + d["mass"] * (g_eff @ u))
+
+
+def _thrust_vector_B(plant: Plant, q, thrust) -> np.ndarray:
+    total = np.zeros(3)
+    for k, e in enumerate(plant.layout.engines):
+        if e.gimballed:
+            p, y = q[plant.gimbal_pitch_q[k]], q[plant.gimbal_yaw_q[k]]
+            n = np.array([math.cos(p) * math.cos(y), math.sin(y), -math.sin(p) * math.cos(y)])
+        else:
+            n = np.array([1.0, 0.0, 0.0])
+        total += thrust[k] * n
+    return total
+
+
+def _base_altitude(plant: Plant, t, q) -> float:
+    planet = plant.options.planet
+    theta = planet.rotation_angle0 + planet.rate * t
+    c, s = math.cos(theta), math.sin(theta)
+    r_E = (c * q[0] + s * q[1], -s * q[0] + c * q[1], q[2])
+    return pcpf_to_geodetic(planet, r_E)[2]
+
+
+def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up) -> dict:
+    plant = run.plant
+    values = {}
+    masses = x[plant.state_layout.tanks]
+    feeding = set()
+    for k, e in enumerate(plant.layout.engines):
+        if run.failures.engine_on[k] and held_in.thrust_list[k] > 0.0:
+            feeding.update(e.feeds)
+    for tnk in feeding:
+        values[("depletion", tnk)] = float(masses[tnk] - plant.residual[tnk])
+    if run.held and up is not None:
+        values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x, held_in, up)
+    elif config.ground_altitude is not None:
+        values[("ground", 0)] = _base_altitude(plant, t, q) - config.ground_altitude
+    return values
+
+
+def _state_events(run, config, t, h, q1, v1, x1, f, held_in, up, before, after):
+    """First state event inside (t, t + h]: (h_event, state, kind, info) or None, given the
+    event function values ``before`` (at t) and ``after`` (at t + h)."""
+    candidates = []
+    for key, g1 in after.items():
+        g0 = before.get(key)
+        if g0 is None or not (g0 > 0.0 >= g1):
+            continue
+        if key[0] == "ground" and _climbing(run, q1, v1):
+            continue
+        candidates.append(key)
+    if not candidates:
+        return None
+    best = None
+    for key in candidates:
+        root, state = _locate(run, config, t, h, key, f, held_in, up, before[key], after[key],
+                              (q1, v1, x1))
+        if best is None or root < best[0]:
+            best = (root, state, key)
+    root, state, key = best
+    kind = key[0]
+    info: dict = {}
+    if kind == "depletion":
+        tnk = key[1]
+        info = {"tank": run.plant.layout.tanks[tnk].name,
+                "engines": [k for k, e in enumerate(run.plant.layout.engines) if tnk in e.feeds]}
+        # exactly at the residual
+        state[2][run.plant.state_layout.tanks][tnk] = run.plant.residual[tnk]
+    return root, state, kind, info
+
+
+def _climbing(run, q, v) -> bool:
+    R = pin.Quaternion(q[3:7]).toRotationMatrix()
+    v_I = R @ v[:3]
+    return float(v_I @ q[:3]) > 0.0
+
+
+def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
+    """Illinois root finding of event ``key`` on the step fraction, to 1e-9 s."""
+    lo, hi, glo, ghi = 0.0, h, g0, g1
+    state = end_state
+    side = 0
+    for _ in range(60):
+        trial = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
+        trial = min(max(trial, lo + 1e-12), hi)
+        s = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, trial)
+        g = _event_values(run, config, t + trial, *s, held_in, up).get(key, 0.0)
+        if g > 0.0:
+            lo, glo = trial, g
+            if side == -1:
+                ghi *= 0.5
+            side = -1
+        else:
+            hi, ghi, state = trial, g, s
+            if side == 1:
+                glo *= 0.5
+            side = 1
+        if hi - lo < 1e-9:
+            break
+    return hi, state
+
+
+def _check(plant: Plant, q, v, x) -> str | None:
+    if not np.all(np.isfinite(q[:3])):
+        return "base position is not finite"
+    if not np.all(np.isfinite(q[3:7])) or abs(np.linalg.norm(q[3:7]) - 1.0) > 1e-6:
+        return "attitude quaternion is not finite or not unit"
+    if not np.all(np.isfinite(q[7:])):
+        return "joint angles are not finite"
+    if not np.all(np.isfinite(v)):
+        return "velocity is not finite"
+    if not np.all(np.isfinite(x)):
+        return "tank masses or engine/valve states are not finite"
+    if np.linalg.norm(v[:3]) > 1.0e5:
+        return f"speed {np.linalg.norm(v[:3]):.3g} m/s is impossible"
+    if np.any(x[plant.state_layout.tanks] < -1e-6):
+        return "a tank mass went negative"
+    return None
+
+
+def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
+    plant = run.plant
+    lay = plant.layout
+
+    def find(items, what):
+        names = [i.name for i in items]
+        if event.target == "all":
+            return list(range(len(items)))
+        if event.target not in names:
+            raise ValueError(f"event at t = {event.time}: no {what} named {event.target!r} "
+                             f"(have {', '.join(names)})")
+        return [names.index(event.target)]
+
+    if event.action == "engine_failure":
+        for k in find(lay.engines, "engine"):
+            run.failures.derating[k] = min(max(event.value, 0.0), 1.0)
+    elif event.action == "cutoff":
+        for k in find(lay.engines, "engine"):
+            run.failures.engine_on[k] = False
+    elif event.action == "tvc_jam":
+        for k in find(lay.engines, "engine"):
+            if not lay.engines[k].gimballed:
+                continue
+            slot = list(plant.gimballed_index).index(k)
+            for j in (2 * slot, 2 * slot + 1):
+                plant.actuators.jammed[j] = True
+                run.v[plant.joint_v[j]] = 0.0
+    elif event.action == "fin_jam":
+        ng = len(plant.gimbal_q)
+        for k in find(lay.fins, "fin"):
+            plant.actuators.jammed[ng + k] = True
+            run.v[plant.joint_v[ng + k]] = 0.0
+    elif event.action == "rcs_stuck":
+        for k in find(lay.thrusters, "RCS thruster"):
+            run.failures.rcs_stuck[k] = True
+    elif event.action == "separate" and event.continue_run:
+        dropped = {s.strip() for s in event.target.split(",")}
+        new_plant = (plant_factory or (lambda layout: Plant(layout, plant.options)))(
+            without(lay, dropped))
+        _transfer(run, new_plant)
+        return {"remaining_mass": float(new_plant.vm.centroidal(new_plant.q_local).mass)}
+    return {}
+
+
+def _transfer(run: _Run, new: Plant) -> None:
+    """Carry the base motion, the remaining joints, tanks and engine states to a new plant."""
+    old = run.plant
+    q = pin.neutral(new.model)
+    v = np.zeros(new.nv)
+    q[:7], v[:6] = run.q[:7], run.v[:6]
+    for name in new.model.names[2:]:
+        if old.model.existJointName(name):
+            jo, jn = old.model.getJointId(name), new.model.getJointId(name)
+            q[new.model.idx_qs[jn]] = run.q[old.model.idx_qs[jo]]
+            v[new.model.idx_vs[jn]] = run.v[old.model.idx_vs[jo]]
+    x = new.initial_x()
+    old_tanks = [t.name for t in old.layout.tanks]
+    for k, tank in enumerate(new.layout.tanks):
+        x[new.state_layout.tanks][k] = run.x[old.state_layout.tanks][old_tanks.index(tank.name)]
+    old_eng = [e.name for e in old.layout.engines]
+    keep = [old_eng.index(e.name) for e in new.layout.engines]
+    run.failures = Failures(run.failures.derating[keep].copy(), run.failures.engine_on[keep].copy(),
+                            np.zeros(new.nr, bool))
+    run.plant, run.q, run.v, run.x = new, q, v, x
+
+
+class _Recorder:
+    def __init__(self):
+        self.rows: dict[str, list] = {}
+        self.times: list[float] = []
+
+    def record(self, run: _Run, t: float, cmd: Commands, held_in, controller) -> None:
+        plant = run.plant
+        d = Detail()
+        plant.rhs(t, run.q, run.v, run.x, held_in, run.held, d)
+        val = d.values
+        nav = navigation(plant, t, run.q, run.v, run.x, run)
+        aero, loads = val["aero"], val["loads"]
+        tvc = np.zeros((plant.ne, 2))
+        tvc_cmd = np.zeros((plant.ne, 2))
+        for slot, k in enumerate(plant.gimballed_index):
+            tvc[k] = run.q[plant.gimbal_q[2 * slot: 2 * slot + 2]]
+            tvc_cmd[k] = cmd.gimbal[2 * slot: 2 * slot + 2]
+        row = {
+            "t": t, "latitude": nav.lat, "longitude": nav.lon, "altitude": nav.alt,
+            "r_I": nav.r_I, "v_I": nav.v_I, "v_rel_N": nav.v_rel_N, "r_base_I": run.q[:3].copy(),
+            "quat_IB": run.q[3:7].copy(), "euler_NB": np.array(nav.euler_NB),
+            "omega_B": run.v[3:6].copy(), "mass": val["mass"], "com_B": val["com_B"],
+            "inertia_C_B": val["inertia_C_B"], "density": val["atmosphere"].density,
+            "pressure": val["atmosphere"].pressure,
+            "mach": aero.mach if aero else 0.0, "q_dyn": aero.q_dyn if aero else 0.0,
+            "alpha": aero.alpha if aero else 0.0, "beta": aero.beta if aero else 0.0,
+            "alpha_tot": aero.alpha_tot if aero else 0.0, "thrust": val["thrust"],
+            "throttle": np.asarray(cmd.throttle, float) * run.failures.engine_on,
+            "tvc": tvc.ravel(), "tvc_cmd": tvc_cmd.ravel(), "fins": run.q[plant.fin_q].copy(),
+            "fins_cmd": np.asarray(cmd.fins, float),
+            "rcs": np.asarray(cmd.rcs, float) * ~run.failures.rcs_stuck,
+            "hinge_torque": val["hinge"][plant.joint_v - 6],
+            "propellant": run.x[plant.state_layout.tanks].copy(),
+            "F_aero_B": np.array(loads.F_B), "M_aero_B": np.array(loads.M_C_B),
+            "fin_force": val["fin_force"],
+            "F_thrust_B": _thrust_vector_B(plant, run.q, val["thrust"]),
+            "M_jet_B": np.zeros(3) if val["m_jet"] is None else np.array(val["m_jet"]),
+            "M_Idot_B": np.zeros(3) if val["m_idot"] is None else np.array(val["m_idot"]),
+            "h_G_I": val["h_G"][3:],
+        }
+        for key, value in getattr(controller, "telemetry", {}).items():
+            row[key] = np.asarray(value, float)
+        if self.times and abs(self.times[-1] - t) < 1e-12:
+            return
+        self.times.append(t)
+        for key, value in row.items():
+            self.rows.setdefault(key, []).append(value)
+
+    def channels(self) -> dict[str, np.ndarray]:
+        out = {}
+        for key, values in self.rows.items():
+            if len(values) != len(self.times):
+                continue
+            try:
+                out[key] = np.array(values, dtype=float)
+            except ValueError:  # shapes changed at a separation: pad with NaN
+                width = max(np.size(v) for v in values)
+                arr = np.full((len(values), width), np.nan)
+                for i, v in enumerate(values):
+                    flat = np.ravel(v)
+                    arr[i, : flat.size] = flat
+                out[key] = arr
+        return out
+
+
+def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run) -> dict:
+    plant = run.plant
+    speed_rel = float(np.linalg.norm(ch["v_rel_N"][-1])) if len(ch["t"]) else math.nan
+    return {
+        "t_final": t, "altitude": float(ch["altitude"][-1]),
+        "speed_inertial": float(np.linalg.norm(ch["v_I"][-1])),
+        "speed_relative": speed_rel, "mass": float(ch["mass"][-1]),
+        "propellant": {tk.name: float(m) for tk, m in zip(plant.layout.tanks, run.x[
+            plant.state_layout.tanks])},
+        "max_q_dyn": float(np.max(ch["q_dyn"])), "max_mach": float(np.max(ch["mach"])),
+        "t_liftoff": run.t_liftoff, "wall_time": wall,
+        "real_time_factor": t / wall if wall > 0 else math.inf, "rhs_evaluations": rhs_calls,
+    }
+
