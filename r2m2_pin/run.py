@@ -1,0 +1,175 @@
+"""From a scenario file to a finished run: build the plant, the initial state, the GNC and the
+integration settings, fly, and write results."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from .actuators import ServoParams
+from .aero.database import AeroDatabase, drag_only_database, load_database
+from .api import load_vehicle
+from .dynamics import Plant, PlantOptions
+from .environment.frames import InertialState, initial_state
+from .environment.planet import PLANETS
+from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
+from .errors import SpecError
+from .paths import resolve_spec
+from .propulsion import EngineDynamics
+from .results import Result
+from .scenario import ScenarioSpec, load_scenario
+from .simulation import OpenLoop, RunConfig, TimeEvent, simulate
+from .vehicle.layout import VehicleLayout
+
+
+@dataclass
+class Prepared:
+    """Everything a run needs, built from a scenario (each run gets its own, never shared)."""
+
+    scenario: ScenarioSpec
+    source: Path
+    layout: VehicleLayout
+    plant: Plant
+    initial: InertialState
+    controller: Any
+    config: RunConfig
+
+    def run(self, progress: Callable[[float], None] | None = None) -> Result:
+        result = simulate(self.plant, self.initial, self.controller, self.config, progress)
+        result.summary["scenario"] = self.scenario.name
+        result.summary["vehicle"] = self.layout.name
+        return result
+
+
+def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> AeroDatabase | None:
+    opt = s.aero
+    if opt.drag_coefficient is not None:
+        if layout.aero is None:
+            raise SpecError(source, "aero.drag_coefficient", opt.drag_coefficient,
+                            "the vehicle spec needs an [aero] reference_area")
+        return drag_only_database(opt.drag_coefficient, layout.aero.reference_area,
+                                  layout.aero.reference_length)
+    if opt.table == "none":
+        return None
+    if layout.aero is not None and opt.table in layout.aero.tables:
+        return load_database(layout.aero.tables[opt.table])
+    path = base / opt.table
+    if path.is_file():
+        return load_database(path)
+    have = sorted(layout.aero.tables) if layout.aero else []
+    raise SpecError(source, "aero.table", opt.table,
+                    f"neither a table of the vehicle ({', '.join(have) or 'none'}) nor a file")
+
+
+def _wind(s: ScenarioSpec, base: Path, source: str) -> Wind | None:
+    w = s.wind
+    profile = None
+    if w.profile != "none":
+        profile = WindProfile.from_csv(base / w.profile, w.scale, w.direction)
+    gusts = tuple(Gust(g.amplitude, g.length, g.start, g.direction_N, g.trigger) for g in w.gusts)
+    turb = None
+    if w.turbulence is not None:
+        t = w.turbulence
+        turb = DrydenTurbulence(t.sigma_horizontal, t.sigma_vertical, t.length_horizontal,
+                                t.length_vertical, t.altitude_max, seed=t.seed)
+    if profile is None and not gusts and turb is None:
+        return None
+    from .environment.wind import CALM
+
+    return Wind(profile or CALM, gusts, turb)
+
+
+def plant_options(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> PlantOptions:
+    p = s.planet
+    planet = PLANETS[p.body].with_options(
+        shape=p.shape, rotating=p.rotating,
+        gravity_terms="point" if p.gravity == "none" else p.gravity)
+    if p.gravity == "none":
+        planet = planet.with_options(gm=0.0)
+    prop = s.propulsion
+    try:
+        dynamics = EngineDynamics(prop.dynamics, prop.time_constant, tuple(prop.numerator),
+                                  tuple(prop.denominator))
+        dynamics.state_space()
+    except ValueError as exc:
+        raise SpecError(source, "propulsion", prop.dynamics, str(exc)) from None
+    a = s.actuators
+    return PlantOptions(
+        planet=planet, atmosphere=s.atmosphere.model, wind=_wind(s, base, source),
+        aero=_aero(s, layout, base, source), fins_aero=s.aero.fins, cx_scale=s.aero.cx_scale,
+        cn_scale=s.aero.cn_scale, gravity_gradient=p.gravity_gradient,
+        engine_dynamics=dynamics, min_throttle=prop.min_throttle,
+        pressure_correction=prop.pressure_correction,
+        rcs_valve_time_constant=s.rcs.valve_time_constant,
+        gimbal_servo=ServoParams(a.gimbal_wn, a.gimbal_zeta),
+        fin_servo=ServoParams(a.fin_wn, a.fin_zeta),
+        inertia_rate=s.variable_mass.inertia_rate, jet_damping=s.variable_mass.jet_damping,
+        coriolis=s.variable_mass.coriolis)
+
+
+def build_controller(s: ScenarioSpec, plant: Plant, source: str):
+    if s.controller.type == "open_loop":
+        return OpenLoop(s.controller.throttle)
+    from .gnc import build_gnc
+
+    return build_gnc(s, plant, source)
+
+
+def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
+            spec: ScenarioSpec | None = None) -> Prepared:
+    """Load a scenario (name in vehicles/ or path) and build its run."""
+    path = resolve_spec(scenario, "scenario")
+    s = spec or load_scenario(path, overrides)
+    base = path.parent
+    vehicle = s.vehicle
+    vehicle_path = base / vehicle if (base / vehicle).is_file() else (
+        base / f"{vehicle}.toml" if (base / f"{vehicle}.toml").is_file() else vehicle)
+    layout = load_vehicle(vehicle_path)
+    options = plant_options(s, layout, base, str(path))
+    plant = Plant(layout, options)
+    i = s.initial
+    initial = initial_state(options.planet, 0.0, i.latitude, i.longitude, i.altitude,
+                            i.velocity_N, i.euler, i.omega,
+                            "E" if i.omega_relative_to == "planet" else "I")
+    end = s.end
+    try:
+        config = RunConfig(
+            t_end=end.time, dt=s.integrator.dt, controller_dt=s.integrator.controller_dt,
+            output_dt=s.integrator.output_dt,
+            ground_altitude=end.ground_altitude if end.ground_detection else None,
+            events=tuple(TimeEvent(e.time, e.action, e.target, e.value, e.continue_run)
+                         for e in s.events), on_pad=i.on_pad)
+    except ValueError as exc:
+        raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None
+    _check_event_targets(s, layout, str(path))
+    controller = build_controller(s, plant, str(path))
+    return Prepared(s, path, layout, plant, initial, controller, config)
+
+
+def _check_event_targets(s: ScenarioSpec, layout: VehicleLayout, source: str) -> None:
+    pools = {"engine_failure": layout.engines, "cutoff": layout.engines, "tvc_jam": layout.engines,
+             "fin_jam": layout.fins, "rcs_stuck": layout.thrusters, "separate": layout.structures}
+    for k, e in enumerate(s.events):
+        if e.action == "end" or e.target == "all":
+            continue
+        names = [p.name for p in pools[e.action]]
+        targets = [t.strip() for t in e.target.split(",")] if e.action == "separate" else [e.target]
+        for target in targets:
+            if target not in names:
+                raise SpecError(source, f"events[{k}].target", e.target,
+                                f"no such part for {e.action} (have {', '.join(names)})")
+
+
+def run_scenario(scenario: str | Path, out: str | Path | None = None,
+                 overrides: dict[str, Any] | None = None,
+                 progress: Callable[[float], None] | None = None) -> Result:
+    """Prepare, fly and (if ``out``) save a scenario."""
+    prepared = prepare(scenario, overrides)
+    result = prepared.run(progress)
+    if out is not None:
+        opts = prepared.scenario.output
+        result.save(out, csv_export=opts.csv, mat_export=opts.mat)
+    return result
+
+

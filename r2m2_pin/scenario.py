@@ -1,0 +1,252 @@
+"""Scenario specification: everything about a run except the vehicle (R2M2's config, GNC, PLANT
+and simulation structures, paper section 4.1), as TOML in ``vehicles/``.
+
+A scenario names its vehicle spec; paths inside are relative to the scenario file. Any field can
+be overridden from the CLI (``--set controller.kp_pitch=2.0``) or from Python
+(``load_scenario(path, overrides={...})``), with the same validation: unknown keys are errors
+that list the close matches.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import Field
+
+from .errors import MISSING, SpecError
+from .vehicle.spec import NonNeg, Pos, _Spec, load_toml, parse_spec
+
+Vec3 = tuple[float, float, float]
+
+
+class PlanetSpec(_Spec):
+    body: Literal["earth", "moon", "mars"] = "earth"
+    shape: Literal["ellipsoid", "sphere"] = "ellipsoid"
+    rotating: bool = True
+    gravity: Literal["none", "point", "j2", "j2j3"] = "j2j3"
+    gravity_gradient: bool = False
+
+
+class AtmosphereSpec(_Spec):
+    model: Literal["coesa1976", "vacuum"] = "coesa1976"
+
+
+class GustSpec(_Spec):
+    amplitude: float
+    length: Pos
+    start: float
+    direction_N: Vec3 = (0.0, 1.0, 0.0)
+    trigger: Literal["altitude", "time"] = "altitude"
+
+
+class TurbulenceSpec(_Spec):
+    sigma_horizontal: NonNeg
+    sigma_vertical: NonNeg
+    length_horizontal: Pos = 266.7
+    length_vertical: Pos = 533.4
+    altitude_max: Pos = 30000.0
+    seed: int = 0
+
+
+class WindSpec(_Spec):
+    profile: str = "none"
+    scale: float = 1.0
+    direction: float = 0.0  # rad (``direction_deg`` in files)
+    gusts: list[GustSpec] = []
+    turbulence: TurbulenceSpec | None = None
+
+
+class AeroOptions(_Spec):
+    table: str = "none"
+    drag_coefficient: Pos | None = None
+    fins: bool = True
+    cx_scale: float = 1.0
+    cn_scale: float = 1.0
+
+
+class InitialSpec(_Spec):
+    latitude: float  # rad (``latitude_deg``)
+    longitude: float
+    altitude: float = 0.0
+    velocity_N: Vec3 = (0.0, 0.0, 0.0)
+    euler: Vec3 = (0.0, 0.0, 0.0)  # yaw, pitch, roll rad (``euler_deg``)
+    omega: Vec3 = (0.0, 0.0, 0.0)  # rad/s (``omega_deg_s``)
+    omega_relative_to: Literal["planet", "inertial"] = "planet"
+    on_pad: bool = False
+
+
+class PropulsionSpec(_Spec):
+    dynamics: Literal["none", "first_order", "transfer_function"] = "none"
+    time_constant: Pos = 0.1
+    numerator: list[float] = [1.0]
+    denominator: list[float] = [1.0]
+    min_throttle: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
+    pressure_correction: bool = False
+
+
+class RcsOptions(_Spec):
+    valve_time_constant: NonNeg = 0.0
+
+
+class ActuatorSpec(_Spec):
+    gimbal_wn: Pos = 40.0
+    gimbal_zeta: Pos = 0.8
+    fin_wn: Pos = 30.0
+    fin_zeta: Pos = 0.8
+
+
+class VariableMassSpec(_Spec):
+    inertia_rate: bool = True
+    jet_damping: bool = True
+    coriolis: bool = True
+
+
+class IntegratorSpec(_Spec):
+    dt: Pos = 0.02
+    controller_dt: Pos = 0.02
+    output_dt: Pos = 0.1
+
+
+class EndSpec(_Spec):
+    time: Pos
+    ground_altitude: float | None = 0.0
+    ground_detection: bool = True
+
+
+class EventSpec(_Spec):
+    time: NonNeg
+    action: Literal["engine_failure", "cutoff", "tvc_jam", "fin_jam", "rcs_stuck", "separate",
+                    "end"]
+    target: str = "all"
+    value: float = 0.0
+    continue_run: bool = False
+
+
+class ProfileSpec(_Spec):
+    """A reference profile: values at times, linearly interpolated, held beyond the ends."""
+
+    time: Annotated[list[float], Field(min_length=1)]
+    value: Annotated[list[float], Field(min_length=1)]
+
+
+class GuidanceSpec(_Spec):
+    """Open-loop reference profiles (paper Fig. 20): throttle (all engines, or per engine by
+    name), yaw/pitch/roll in rad (``*_deg`` in files), relative to the launch-site frame."""
+
+    throttle: ProfileSpec | None = None
+    throttle_engines: dict[str, ProfileSpec] = {}
+    pitch: ProfileSpec | None = None
+    yaw: ProfileSpec | None = None
+    roll: ProfileSpec | None = None
+
+
+class ControllerSpec(_Spec):
+    """``open_loop``: constant throttle, no control. ``pd``: PD with dynamic inversion."""
+
+    type: Literal["open_loop", "pd"] = "open_loop"
+    throttle: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
+    kp: Vec3 = (1.0, 1.0, 1.0)  # roll, pitch, yaw: rad/s^2 per rad
+    kd: Vec3 = (1.4, 1.4, 1.4)  # rad/s^2 per rad/s
+    inertia_full: Vec3 | None = None  # kg m^2 at lift-off mass (None: from the model)
+    inertia_empty: Vec3 | None = None
+    max_rate: Pos = 0.2  # rad/s, saturation of the rate command
+
+
+class AllocationSpec(_Spec):
+    tvc: Literal["equal", "weighted"] = "equal"
+    fins: Literal["null_alpha", "share"] = "null_alpha"
+    rcs_deadband: NonNeg = 500.0  # N m of unmet moment before the RCS fires
+    rcs_hysteresis: NonNeg = 200.0
+    tvc_min_effectiveness: NonNeg = 0.05  # fraction of full-thrust control moment
+
+
+class NavigationSpec(_Spec):
+    type: Literal["perfect", "imu"] = "perfect"
+    gyro_noise: NonNeg = 0.0  # rad/s/sqrt(Hz)
+    gyro_bias: NonNeg = 0.0  # rad/s (1-sigma, drawn once)
+    accel_noise: NonNeg = 0.0
+    accel_bias: NonNeg = 0.0
+    seed: int = 0
+
+
+class OutputSpec(_Spec):
+    csv: bool = True
+    mat: bool = True
+    plots: bool = True
+
+
+class ScenarioSpec(_Spec):
+    name: str
+    description: str = ""
+    vehicle: str
+    planet: PlanetSpec = PlanetSpec()
+    atmosphere: AtmosphereSpec = AtmosphereSpec()
+    wind: WindSpec = WindSpec()
+    aero: AeroOptions = AeroOptions()
+    initial: InitialSpec
+    propulsion: PropulsionSpec = PropulsionSpec()
+    rcs: RcsOptions = RcsOptions()
+    actuators: ActuatorSpec = ActuatorSpec()
+    variable_mass: VariableMassSpec = VariableMassSpec()
+    integrator: IntegratorSpec = IntegratorSpec()
+    end: EndSpec
+    events: list[EventSpec] = []
+    guidance: GuidanceSpec = GuidanceSpec()
+    controller: ControllerSpec = ControllerSpec()
+    allocation: AllocationSpec = AllocationSpec()
+    navigation: NavigationSpec = NavigationSpec()
+    output: OutputSpec = OutputSpec()
+
+
+# ---------------------------------------------------------------------------- overrides
+def parse_override(text: str) -> tuple[str, Any]:
+    """``a.b.c=value`` -> ("a.b.c", value), value parsed as TOML (bare words are strings)."""
+    if "=" not in text:
+        raise SpecError("--set", text, MISSING, "expected PATH=VALUE, e.g. controller.kp=[1,2,1]")
+    path, raw = text.split("=", 1)
+    path = path.strip()
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return path, value
+
+
+def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set") -> dict:
+    """Set dotted paths (with [k] list indices) in a raw mapping; returns the same mapping."""
+    import re
+
+    for path, value in overrides.items():
+        parts = [p for p in re.split(r"\.|\[(\d+)\]", path) if p]
+        node: Any = raw
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            key: Any = int(part) if part.isdigit() else part
+            if isinstance(node, list):
+                if not isinstance(key, int) or key >= len(node):
+                    raise SpecError(source, path, value, f"no list element {part}")
+                if last:
+                    node[key] = value
+                else:
+                    node = node[key]
+                continue
+            if last:
+                node[key] = value
+            else:
+                node = node.setdefault(key, {})
+                if not isinstance(node, (dict, list)):
+                    raise SpecError(source, path, value, f"'{part}' is not a table")
+    return raw
+
+
+def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> ScenarioSpec:
+    """Read, override and validate a scenario."""
+    path = Path(path)
+    raw = load_toml(path)
+    if overrides:
+        apply_overrides(raw, overrides)
+    return parse_spec(raw, str(path), ScenarioSpec)
+
+
