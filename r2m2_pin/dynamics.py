@@ -408,9 +408,10 @@ class Plant:
         m_jet = m_idot = f_cor = None
         tank_dot = [0.0] * self.nt
         if any_thrust:
+            # No clipping at the residual here: the depletion event stops the engines at the
+            # exact time (clipping inside a step would bias the event location).
             for tnk, row in enumerate(self.feed_rows):
-                if masses[tnk] > self.residual[tnk]:
-                    tank_dot[tnk] = -sum(r * m for r, m in zip(row, mdot))
+                tank_dot[tnk] = -sum(r * m for r, m in zip(row, mdot))
             if opts.jet_damping or opts.coriolis:
                 jxx = jyy = jzz = jxy = jxz = jyz = 0.0
                 sx = sy = sz = 0.0
