@@ -50,6 +50,94 @@ def _cmd_aero(args: argparse.Namespace) -> int:
     return 0
 
 
+def _overrides(items: list[str] | None) -> dict:
+    from .scenario import parse_override
+
+    return dict(parse_override(item) for item in (items or []))
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .run import prepare
+
+    prepared = prepare(args.scenario, _overrides(args.set))
+    out = Path(args.out) if args.out else Path("results") / prepared.scenario.name
+    t_end = prepared.config.t_end
+    bar = None
+    if not args.quiet and sys.stderr.isatty() or args.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(t_end, 3), unit="s sim", desc=prepared.scenario.name,
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+
+    def progress(t: float) -> None:
+        if bar is not None:
+            bar.n = round(min(t, t_end), 3)
+            bar.refresh() if int(t * 10) % 10 == 0 else None
+
+    result = prepared.run(progress)
+    if bar is not None:
+        bar.n = round(result.summary["t_final"], 3)
+        bar.close()
+    opts = prepared.scenario.output
+    result.save(out, csv_export=opts.csv, mat_export=opts.mat)
+    figures = []
+    if opts.plots and not args.no_plots:
+        from .plots import plot_result
+
+        figures = plot_result(result, out, prepared)
+    _print_summary(result, out, figures)
+    return 0 if result.status in ("ok", "impact") else 1
+
+
+def _print_summary(result, out, figures) -> None:
+    s = result.summary
+    rows = [("status", f"{result.status}: {result.message}"),
+            ("final time", f"{s['t_final']:.3f} s"),
+            ("altitude", f"{s['altitude'] / 1000:.3f} km"),
+            ("speed inertial / relative", f"{s['speed_inertial']:.1f} / {s['speed_relative']:.1f} m/s"),
+            ("mass", f"{s['mass']:.1f} kg"),
+            ("propellant left", ", ".join(f"{k} {v:.1f} kg" for k, v in s["propellant"].items())
+             or "-"),
+            ("max dynamic pressure", f"{s['max_q_dyn'] / 1000:.2f} kPa"),
+            ("max Mach", f"{s['max_mach']:.2f}"),
+            ("wall time", f"{s['wall_time']:.2f} s (real-time factor {s['real_time_factor']:.1f})"),
+            ("RHS evaluations", f"{s['rhs_evaluations']}")]
+    for e in result.events:
+        rows.append(("event", f"t = {e['time']:.3f} s: {e['event']}"
+                     + (f" {e.get('tank') or e.get('target', '')}" if e['event'] != 'liftoff' else "")))
+    width = max(len(k) for k, _ in rows)
+    for key, value in rows:
+        print(f"{key:<{width}}  {value}")
+    print(f"{'results':<{width}}  {out}" + (f" ({len(figures)} figures)" if figures else ""))
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    from .bench import real_time_factor, rhs_breakdown
+    from .run import prepare
+
+    overrides = _overrides(args.set)
+    prepared = prepare(args.scenario, overrides)
+    parts = rhs_breakdown(prepared)
+    print(f"right-hand side of '{prepared.scenario.name}' ({prepared.layout.name}, "
+          f"nv = {prepared.plant.nv}), microseconds per call:")
+    for key, value in parts.items():
+        unit = "x" if key.startswith("ratio") else "us"
+        print(f"  {key:<26}{value:9.2f} {unit}")
+    flight = real_time_factor(lambda: prepare(args.scenario, overrides))
+    print(f"flight: {flight['flight_time_s']:.1f} s simulated in {flight['wall_time_s']:.2f} s "
+          f"wall (dt = {flight['dt']} s): real-time factor {flight['real_time_factor']:.1f}, "
+          f"{flight['rhs_evaluations']} RHS evaluations, "
+          f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
+          f"events, controller and outputs")
+    if args.json:
+        print(json.dumps({"rhs_us": parts, "flight": flight}, indent=2))
+    return 0
+
+
 def _usage(message: str):
     from .errors import R2M2Error
 
@@ -70,6 +158,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stage", help="use this stage alone (e.g. the first stage in descent)")
     p.add_argument("--out", help="file to write (default vehicles/aero/<name>_<regime>.toml)")
     p.set_defaults(func=_cmd_aero)
+    p = sub.add_parser("simulate", help="fly a scenario and write results and figures")
+    p.add_argument("scenario", help="scenario file, or a shipped name such as 'benchmark-ascent'")
+    p.add_argument("--out", help="results folder (default results/<scenario>)")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE",
+                   help="override a scenario field, e.g. --set controller.kp=[2,2,2]")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_simulate)
+    p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
+    p.add_argument("scenario", nargs="?", default="benchmark-ascent")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE")
+    p.add_argument("--json", action="store_true", help="also print the figures as JSON")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 

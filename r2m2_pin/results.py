@@ -54,7 +54,9 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "M_jet_B": ("N m", "jet-damping couple, body axes (paper eq. 10c)"),
     "M_Idot_B": ("N m", "inertia-rate couple -dI/dt w, body axes (paper eq. 10b)"),
     "h_G_I": ("kg m^2/s", "angular momentum about the CoM, PCI axes"),
-    "euler_cmd": ("rad", "commanded yaw, pitch, roll (guidance)"),
+    "euler_cmd": ("rad", "commanded roll, pitch (elevation), yaw in the launch frame G (guidance)"),
+    "euler_G": ("rad", "roll, pitch (elevation above the launch horizontal), yaw in G"),
+    "attitude_error": ("rad", "attitude error rotation vector commanded vs actual, body axes"),
     "M_cmd_B": ("N m", "commanded control moment, body axes (controller)"),
 }
 

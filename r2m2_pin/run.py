@@ -7,11 +7,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from .actuators import ServoParams
 from .aero.database import AeroDatabase, drag_only_database, load_database
 from .api import load_vehicle
 from .dynamics import Plant, PlantOptions
-from .environment.frames import InertialState, initial_state
+from .environment.frames import R_IE, InertialState, initial_state
 from .environment.planet import PLANETS
 from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
 from .errors import SpecError
@@ -132,6 +134,14 @@ def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
     initial = initial_state(options.planet, 0.0, i.latitude, i.longitude, i.altitude,
                             i.velocity_N, i.euler, i.omega,
                             "E" if i.omega_relative_to == "planet" else "I")
+    if i.attitude == "launch_frame":  # body axes = guidance frame G (x up, z = -downrange)
+        from .gnc import launch_frame
+
+        R_IB = R_IE(options.planet, 0.0) @ launch_frame(i.latitude, i.longitude, s.guidance.azimuth)
+        omega = np.asarray(i.omega, float)
+        if i.omega_relative_to == "planet":
+            omega = omega + R_IB.T @ np.array([0.0, 0.0, options.planet.rate])
+        initial = InertialState(initial.r_I, initial.v_I, R_IB, omega)
     end = s.end
     try:
         config = RunConfig(

@@ -75,6 +75,7 @@ class InitialSpec(_Spec):
     omega: Vec3 = (0.0, 0.0, 0.0)  # rad/s (``omega_deg_s``)
     omega_relative_to: Literal["planet", "inertial"] = "planet"
     on_pad: bool = False
+    attitude: Literal["euler", "launch_frame"] = "euler"  # launch_frame: body = guidance frame
 
 
 class PropulsionSpec(_Spec):
@@ -135,6 +136,7 @@ class GuidanceSpec(_Spec):
     """Open-loop reference profiles (paper Fig. 20): throttle (all engines, or per engine by
     name), yaw/pitch/roll in rad (``*_deg`` in files), relative to the launch-site frame."""
 
+    azimuth: float = 1.5707963267948966  # launch azimuth from north, rad (``azimuth_deg``)
     throttle: ProfileSpec | None = None
     throttle_engines: dict[str, ProfileSpec] = {}
     pitch: ProfileSpec | None = None

@@ -59,6 +59,8 @@ class NavState:
     thrust: np.ndarray
     t_liftoff: float | None
     engine_on: np.ndarray
+    omega_planet_B: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    v_air_B: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 class Controller(Protocol):
@@ -183,7 +185,9 @@ def navigation(plant: Plant, t: float, q, v, x, run: _Run | None = None) -> NavS
         q_dyn=0.5 * atm.density * speed2,
         mach=math.sqrt(speed2) / atm.speed_of_sound if atm.density > 0 else 0.0,
         thrust=np.zeros(plant.ne), t_liftoff=run.t_liftoff if run is not None else None,
-        engine_on=failures.engine_on.copy() if failures is not None else np.ones(plant.ne, bool))
+        engine_on=failures.engine_on.copy() if failures is not None else np.ones(plant.ne, bool),
+        omega_planet_B=R_IB.T @ np.array([0.0, 0.0, w]),
+        v_air_B=R_IB.T @ np.array(air))
 
 
 def simulate(plant: Plant, initial: InertialState, controller: Controller, config: RunConfig,

@@ -84,52 +84,71 @@ class AeroDatabase:
     path: str = "<memory>"
 
     # -------------------------------------------------------------- lookup
+    def __post_init__(self):
+        # Per angle kind: the grid and rows of (coefficient pairs) for one bilinear pass.
+        pairs = {"alpha_tot": ("cx", "cl"), "beta": ("cy", "cn"), "alpha": ("cz", "cm")}
+        fast = []
+        for kind, (k1, k2) in pairs.items():
+            t1, t2 = self.tables[k1], self.tables[k2]
+            if t1.angles != t2.angles:
+                fast = None
+                break
+            rows = tuple(tuple(zip(r1, r2)) for r1, r2 in zip(t1.values, t2.values))
+            fast.append((kind, t1.angles, rows))
+        object.__setattr__(self, "_fast", tuple(fast) if fast is not None else None)
+        object.__setattr__(self, "_damping_rows", tuple(self.damping.get(k) for k in DAMPING))
+
     def lookup(self, mach: float, alpha: float, beta: float, alpha_tot: float) -> Coefficients:
         """All coefficients at (mach, alpha, beta, alpha_tot), angles rad; bilinear, clamped."""
         machs = self.mach
         clamped = False
-        if len(machs) == 1:
+        n = len(machs)
+        if n == 1:
             i, wm = 0, 0.0
         elif mach <= machs[0]:
             i, wm, clamped = 0, 0.0, mach < machs[0]
         elif mach >= machs[-1]:
-            i, wm, clamped = len(machs) - 2, 1.0, mach > machs[-1]
+            i, wm, clamped = n - 2, 1.0, mach > machs[-1]
         else:
             i = bisect_right(machs, mach) - 1
             wm = (mach - machs[i]) / (machs[i + 1] - machs[i])
-        cache = {}
-        out = []
-        for key, table in self._ordered:
-            grid = table.angles
-            hit = cache.get(id(grid))
-            if hit is None:
-                angle = alpha if table.angle_kind == "alpha" else (
-                    beta if table.angle_kind == "beta" else alpha_tot)
-                hit = cache[id(grid)] = _locate(grid, angle)
-            j, wa, clip = hit
+        i1 = i + 1 if n > 1 else i
+        if self._fast is None:
+            return self._lookup_general(i, i1, wm, clamped, alpha, beta, alpha_tot)
+        values = {}
+        for kind, grid, rows in self._fast:
+            angle = alpha if kind == "alpha" else (beta if kind == "beta" else alpha_tot)
+            j, wa, clip = _locate(grid, angle)
             clamped = clamped or clip
-            rows = table.values
-            r0 = rows[i]
-            r1 = rows[i + 1] if len(rows) > 1 else r0
-            if len(grid) == 1:
-                out.append(r0[0] + wm * (r1[0] - r0[0]))
-                continue
-            lo = r0[j] + wa * (r0[j + 1] - r0[j])
-            hi = r1[j] + wa * (r1[j + 1] - r1[j])
-            out.append(lo + wm * (hi - lo))
-        for key in DAMPING:
-            row = self.damping.get(key)
-            if row is None:
-                out.append(0.0)
-            elif len(row) == 1:
-                out.append(row[0])
-            else:
-                out.append(row[i] + wm * (row[i + 1] - row[i]))
-        return Coefficients(*out, clamped)
+            j1 = j + 1 if len(grid) > 1 else j
+            (a00, b00), (a01, b01) = rows[i][j], rows[i][j1]
+            (a10, b10), (a11, b11) = rows[i1][j], rows[i1][j1]
+            lo_a, hi_a = a00 + wa * (a01 - a00), a10 + wa * (a11 - a10)
+            lo_b, hi_b = b00 + wa * (b01 - b00), b10 + wa * (b11 - b10)
+            values[kind] = (lo_a + wm * (hi_a - lo_a), lo_b + wm * (hi_b - lo_b))
+        cx, cl = values["alpha_tot"]
+        cy, cn = values["beta"]
+        cz, cm = values["alpha"]
+        damp = [0.0 if row is None else row[0] if len(row) == 1 else
+                row[i] + wm * (row[i1] - row[i]) for row in self._damping_rows]
+        return Coefficients(cx, cy, cz, cl, cm, cn, damp[0], damp[1], damp[2], clamped)
 
-    def __post_init__(self):
-        object.__setattr__(self, "_ordered",
-                           tuple((k, self.tables[k]) for k in ("cx", "cy", "cz", "cl", "cm", "cn")))
+    def _lookup_general(self, i, i1, wm, clamped, alpha, beta, alpha_tot) -> Coefficients:
+        out = []
+        for key in ("cx", "cy", "cz", "cl", "cm", "cn"):
+            table = self.tables[key]
+            grid = table.angles
+            angle = {"alpha": alpha, "beta": beta, "alpha_tot": alpha_tot}[table.angle_kind]
+            j, wa, clip = _locate(grid, angle)
+            clamped = clamped or clip
+            j1 = j + 1 if len(grid) > 1 else j
+            r0, r1 = table.values[i], table.values[i1]
+            lo = r0[j] + wa * (r0[j1] - r0[j])
+            hi = r1[j] + wa * (r1[j1] - r1[j])
+            out.append(lo + wm * (hi - lo))
+        damp = [0.0 if row is None else row[0] if len(row) == 1 else
+                row[i] + wm * (row[i1] - row[i]) for row in self._damping_rows]
+        return Coefficients(*out, *damp, clamped)
 
 
 def _locate(grid: tuple[float, ...], angle: float) -> tuple[int, float, bool]:

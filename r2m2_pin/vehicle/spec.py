@@ -44,6 +44,8 @@ def _scale(value: Any, factor: float) -> Any:
         return value * factor
     if isinstance(value, list):
         return [_scale(v, factor) for v in value]
+    if isinstance(value, dict) and "value" in value:  # a profile {time = [...], value = [...]}
+        return dict(value, value=_scale(value["value"], factor))
     return value  # left for the schema to reject with its own message
 
 

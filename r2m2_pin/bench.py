@@ -1,0 +1,106 @@
+"""``r2m2 bench``: cost of one right-hand-side evaluation, broken down, and a scenario's
+real-time factor. Timings are medians of repeated runs on this machine (one core)."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from .aero.loads import aero_state, body_loads
+from .environment.atmosphere import coesa1976
+from .environment.frames import pcpf_to_geodetic
+from .environment.gravity import gravity_xyz
+from .model import BASE_JOINT
+from .run import Prepared
+from .simulation import initial_configuration, navigation
+from .vehicle.tanks import tank_state
+
+
+def _time(fn: Callable[[], object], repeat: int = 7, number: int = 2000) -> float:
+    """Median microseconds per call."""
+    samples = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        samples.append((time.perf_counter() - t0) / number * 1e6)
+    return statistics.median(samples)
+
+
+def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
+    """Microseconds per call of the full RHS and of its parts, at a mid-flight-like state."""
+    plant = prepared.plant
+    q, v, x = initial_configuration(plant, prepared.initial)
+    # A representative state: moving, rotating, deflected, tanks half full.
+    v = v.copy()
+    v[:3] += np.array([300.0, 2.0, -3.0])
+    v[3:6] += np.array([0.01, -0.02, 0.005])
+    q[plant.gimbal_q] = 0.01
+    x = x.copy()
+    tanks = plant.state_layout.tanks
+    x[tanks] = [0.5 * (tk.initial_mass + tk.residual_mass) for tk in plant.layout.tanks]
+    nav = navigation(plant, 0.0, q, v, x)
+    cmd = prepared.controller(0.0, nav, plant)
+    from .dynamics import Failures
+
+    failures = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))
+    held = plant.hold(cmd, failures)
+    model, data, vm = plant.model, plant.data, plant.vm
+    ql = plant.q_local
+    ql[3:] = q[3:]
+    fext = plant.fext
+    a = np.zeros(plant.nv)
+    masses = x[tanks].tolist()
+    states = [tank_state(tk.geometry, m) for tk, m in zip(plant.layout.tanks, masses)]
+    out = {"rhs_total": _time(lambda: plant.rhs(t, q, v, x, held))}
+
+    def pinocchio_calls():
+        vm.set_tank_states(states)
+        pin.forwardKinematics(model, data, ql, v)
+        pin.centerOfMass(model, data, pin.KinematicLevel.VELOCITY, False)
+        tau = pin.rnea(model, data, ql, v, a, fext)
+        pin.crba(model, data, ql)
+        return data.Ycrb[BASE_JOINT].inverse() @ tau[:6]
+
+    out["pinocchio"] = _time(pinocchio_calls)
+    planet = plant.options.planet
+    r = q[:3].tolist()
+    wind = plant.options.wind
+
+    def environment():
+        lat, lon, alt = pcpf_to_geodetic(planet, r)
+        coesa1976(alt)
+        gravity_xyz(*plant._gravity_args, *r)
+        if wind is not None:
+            wind(alt, t)
+
+    out["environment"] = _time(environment)
+    if plant.options.aero is not None:
+        db = plant.options.aero
+
+        def aero():
+            s = aero_state(300.0, 2.0, -3.0, 0.4, 300.0)
+            body_loads(db, s, (8.0, 0.0, 0.0), (0.01, -0.02, 0.005))
+
+        out["aero_body"] = _time(aero)
+    out["tank_models"] = _time(lambda: [tank_state(tk.geometry, m)
+                                        for tk, m in zip(plant.layout.tanks, masses)])
+    out["ratio_total_to_pinocchio"] = out["rhs_total"] / out["pinocchio"]
+    return out
+
+
+def real_time_factor(prepared_factory: Callable[[], Prepared]) -> dict[str, float]:
+    """Fly the scenario once (fresh build) and report wall time and real-time factor."""
+    prepared = prepared_factory()
+    t0 = time.perf_counter()
+    result = prepared.run()
+    wall = time.perf_counter() - t0
+    return {"flight_time_s": result.summary["t_final"], "wall_time_s": wall,
+            "real_time_factor": result.summary["t_final"] / wall,
+            "rhs_evaluations": result.summary["rhs_evaluations"],
+            "us_per_rhs_in_flight": wall / max(result.summary["rhs_evaluations"], 1) * 1e6,
+            "status": result.status, "dt": prepared.config.dt}

@@ -1,0 +1,358 @@
+"""Guidance, navigation and control (paper sections 2.1 and 5.1, Figs. 20-21).
+
+Attitude reference frame G (fixed to the planet at the pad): x_G up, z_G = -downrange (launch
+azimuth from north), y_G = x_G x ... completing the frame, so the vehicle standing on the pad has
+B = G and pitching over towards downrange is a positive rotation about y_G. Attitude is reported
+as Euler angles (3-2-1) of B relative to G, with the *pitch angle* given as the elevation of the
+vehicle axis above the launch horizontal, 90 deg - tilt (90 deg on the pad), as launch-vehicle
+pitch programmes are written; yaw and roll are zero on the nominal trajectory.
+
+* Guidance: open-loop tables against time (throttle, pitch, yaw, roll), linearly interpolated.
+* Navigation: perfect, or a strapdown gyro (white noise + constant bias, seeded) integrated from the
+  true initial attitude.
+* Control: PD with dynamic inversion, M = I_hat (kp e - kd w_err) + w x I_hat w, with I_hat scaled
+  linearly with mass between the full and empty inertia (paper Fig. 21), at the controller rate.
+* Allocation: TVC first (equal deflection on all gimballed engines for pitch and yaw, or a
+  weighted pseudo-inverse over all gimbals including roll), clipped to the gimbal limits; fins
+  null their local angle of attack (or share the moment); RCS on/off (non-negative least squares
+  over the thrusters, deadband and hysteresis) for what TVC cannot deliver - roll with equal TVC,
+  and everything once TVC effectiveness vanishes (low throttle, after cut-off).
+
+A user can replace any of the three with a callable: ``Gnc(guidance=..., controller=...,
+allocator=...)`` - see the signatures of :class:`ProfileGuidance`, :class:`PdInversion` and
+:class:`Allocator`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import nnls
+
+from .dynamics import Commands, Plant
+from .environment.frames import R_EN, R_to_euler321, euler321_to_R
+from .errors import SpecError
+
+# ---------------------------------------------------------------------------- frames
+
+
+def launch_frame(lat: float, lon: float, azimuth: float) -> np.ndarray:
+    """R_EG: guidance frame G (x up, y = up x downrange, z = -downrange) -> PCPF."""
+    R = R_EN(lat, lon)
+    north, east, down = R[:, 0], R[:, 1], R[:, 2]
+    up = -down
+    downrange = math.cos(azimuth) * north + math.sin(azimuth) * east
+    y = np.cross(up, downrange)
+    return np.column_stack([up, y, -downrange])
+
+
+def attitude_G(R_GB: np.ndarray) -> tuple[float, float, float]:
+    """(roll, pitch elevation, yaw) rad of B in G: R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll)."""
+    yaw, tilt, roll = R_to_euler321(R_GB)
+    return roll, math.pi / 2 - tilt, yaw
+
+
+def R_GB_from(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    return euler321_to_R(yaw, math.pi / 2 - pitch, roll)
+
+
+# ---------------------------------------------------------------------------- guidance
+@dataclass(frozen=True)
+class Profile:
+    """Piecewise-linear table, held constant beyond its ends."""
+
+    time: tuple[float, ...]
+    value: tuple[float, ...]
+
+    def __call__(self, t: float) -> float:
+        return float(np.interp(t, self.time, self.value))
+
+
+@dataclass
+class Reference:
+    """Guidance output: throttle per engine, attitude (roll, pitch, yaw) rad in G, rates rad/s."""
+
+    throttle: np.ndarray
+    attitude: tuple[float, float, float]
+    rate: np.ndarray
+
+
+@dataclass
+class ProfileGuidance:
+    """Open-loop profiles (paper Fig. 20): ``guidance(t, nav, plant) -> Reference``."""
+
+    throttle: Profile | None
+    throttle_engines: dict[int, Profile]
+    pitch: Profile
+    yaw: Profile
+    roll: Profile
+
+    def __call__(self, t: float, nav, plant: Plant) -> Reference:
+        base = self.throttle(t) if self.throttle is not None else 1.0
+        throttle = np.full(plant.ne, base)
+        for k, prof in self.throttle_engines.items():
+            throttle[k] = prof(t)
+        h = 0.05
+        att = (self.roll(t), self.pitch(t), self.yaw(t))
+        # rate feed-forward of the pitch programme, G axes: the tilt turns about +y_G, so the
+        # rate is -d(pitch)/dt (central difference of the piecewise-linear table)
+        pitch_rate = (self.pitch(t + h) - self.pitch(max(t - h, 0.0))) / (t + h - max(t - h, 0.0))
+        return Reference(throttle, att, np.array([0.0, -pitch_rate, 0.0]))
+
+
+# ---------------------------------------------------------------------------- navigation
+@dataclass
+class GyroNavigation:
+    """Strapdown attitude from a gyro with white noise (rad/s/sqrt(Hz)) and a constant bias
+    (rad/s, drawn once per axis from N(0, bias^2)); seeded, so a run is reproducible."""
+
+    noise: float
+    bias_sigma: float
+    seed: int = 0
+    _R: np.ndarray | None = None
+    _t: float | None = None
+    _bias: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self):
+        self._rng = np.random.default_rng(self.seed)
+        self._bias = self._rng.normal(0.0, self.bias_sigma, 3) if self.bias_sigma > 0 else np.zeros(3)
+
+    def __call__(self, nav):
+        """Replace the true attitude and rate of ``nav`` by the estimate."""
+        if self._R is None:
+            self._R, self._t = nav.R_IB.copy(), nav.t
+            return nav
+        dt = nav.t - self._t
+        omega = nav.omega_B + self._bias
+        if dt > 0:
+            omega = omega + self._rng.normal(0.0, self.noise / math.sqrt(dt), 3)
+            angle = np.linalg.norm(omega) * dt
+            if angle > 0:
+                axis = omega / np.linalg.norm(omega)
+                K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
+                              [-axis[1], axis[0], 0]])
+                self._R = self._R @ (np.eye(3) + math.sin(angle) * K
+                                     + (1 - math.cos(angle)) * K @ K)
+        self._t = nav.t
+        nav.R_IB = self._R.copy()
+        nav.omega_B = omega
+        return nav
+
+
+# ---------------------------------------------------------------------------- control
+@dataclass
+class PdInversion:
+    """PD + dynamic inversion (paper Fig. 21): ``controller(t, nav, ref, R_GB) -> (M_cmd_B,
+    attitude error rotation vector, body axes)``.
+
+    alpha_des = kd (clip(kp/kd e, +-max_rate) + w_ref - w_rel): a PD law kp e - kd w_err whose
+    error-driven rate is saturated; w_ref is the guidance rate and w_rel the body rate relative
+    to G (which turns with the planet). M = I_hat alpha_des + w x I_hat w.
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    inertia_full: np.ndarray  # diag, kg m^2
+    inertia_empty: np.ndarray
+    mass_full: float
+    mass_empty: float
+    max_rate: float = 0.2
+
+    def inertia(self, mass: float) -> np.ndarray:
+        """Diagonal inertia estimate, linear in mass between the empty and full vehicle."""
+        span = max(self.mass_full - self.mass_empty, 1e-9)
+        w = min(max((mass - self.mass_empty) / span, 0.0), 1.0)
+        return self.inertia_empty + w * (self.inertia_full - self.inertia_empty)
+
+    def __call__(self, t: float, nav, ref: Reference, R_GB: np.ndarray):
+        E = R_GB.T @ R_GB_from(*ref.attitude)  # commanded attitude relative to the body
+        err = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+        s = np.linalg.norm(err)
+        if s > 1e-12:  # rotation vector: angle along the axis
+            err *= math.atan2(s, 0.5 * (np.trace(E) - 1.0)) / s
+        rate_ref = R_GB.T @ ref.rate
+        omega_rel = nav.omega_B - nav.omega_planet_B
+        rate_cmd = np.clip(self.kp / np.maximum(self.kd, 1e-12) * err, -self.max_rate,
+                           self.max_rate)
+        inertia = self.inertia(nav.mass)
+        alpha = self.kd * (rate_cmd + rate_ref - omega_rel)
+        return inertia * alpha + np.cross(nav.omega_B, inertia * nav.omega_B), err
+
+
+# ---------------------------------------------------------------------------- allocation
+@dataclass
+class Allocator:
+    """``allocator(t, nav, M_cmd_B, plant, throttle) -> (gimbal, fins, rcs)``."""
+
+    tvc: str = "equal"
+    fins: str = "null_alpha"
+    rcs_deadband: float = 500.0
+    rcs_hysteresis: float = 200.0
+    tvc_min_effectiveness: float = 0.05
+    _axis_active: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
+
+    def _tables(self, plant: Plant) -> dict:
+        """Geometry arrays of a plant, computed once per plant (a separation makes a new one)."""
+        if getattr(self, "_plant_id", None) != id(plant):
+            lay = plant.layout
+            g = plant.gimballed_index
+            self._geo = {
+                "pivot": np.array([lay.engines[k].pivot_A for k in g]).reshape(-1, 3),
+                "tmax": np.array([lay.engines[k].thrust_max for k in g]),
+                "hinge_cp": np.array([f.hinge_A + f.R_A_F @ f.cp_F for f in lay.fins]).reshape(-1, 3),
+                "R_AF": np.array([f.R_A_F for f in lay.fins]).reshape(-1, 3, 3),
+                "rcs_pos": np.array([t.position_A for t in lay.thrusters]).reshape(-1, 3),
+                "rcs_force": np.array([-t.R_A_T[:, 2] * t.thrust_max
+                                       for t in lay.thrusters]).reshape(-1, 3),
+            }
+            geo = self._geo
+            geo["rcs_moment0"] = np.cross(geo["rcs_pos"], geo["rcs_force"]) if plant.nr else None
+            self._plant_id = id(plant)
+        return self._geo
+
+    def __call__(self, t, nav, M_cmd, plant: Plant, throttle: np.ndarray):
+        geo = self._tables(plant)
+        ng = len(plant.gimbal_q)
+        gimbal = np.zeros(ng)
+        com = nav.com_B
+        achieved = np.zeros(3)
+        if ng:
+            T = (throttle * plant.prop.thrust_max * nav.engine_on)[plant.gimballed_index]
+            r = geo["pivot"] - com
+            # linearised TVC moments, n ~ (1, d_yaw, -d_pitch):
+            # dM/d_pitch = r x (0, 0, -T) = (-r_y T, r_x T, 0); dM/d_yaw = (-r_z T, 0, r_x T)
+            b_pitch = np.column_stack([-r[:, 1] * T, r[:, 0] * T, np.zeros(len(T))])
+            b_yaw = np.column_stack([-r[:, 2] * T, np.zeros(len(T)), r[:, 0] * T])
+            full = float(geo["tmax"] @ np.abs(r[:, 0]))
+            if full > 0 and abs(b_pitch[:, 1].sum()) > self.tvc_min_effectiveness * full:
+                limit = plant.actuators.angle_max[:ng]
+                B = np.empty((3, ng))
+                B[:, 0::2] = b_pitch.T
+                B[:, 1::2] = b_yaw.T
+                if self.tvc == "equal":  # same deflection on every engine: pitch and yaw
+                    gimbal[0::2] = M_cmd[1] / b_pitch[:, 1].sum()
+                    gimbal[1::2] = M_cmd[2] / b_yaw[:, 2].sum()
+                else:  # weighted minimum-norm solution, weights = 1 / limit^2
+                    w = limit**2
+                    gimbal = w * (B.T @ np.linalg.solve((B * w) @ B.T + 1e-12 * np.eye(3), M_cmd))
+                gimbal = np.clip(gimbal, -limit, limit)
+                achieved = B @ gimbal
+        fins = np.zeros(plant.nf)
+        if plant.nf and nav.q_dyn > 0.0:
+            # null each fin's local angle of attack (air velocity at its centre of pressure)
+            p = geo["hinge_cp"] - com
+            w = nav.omega_B - nav.omega_planet_B
+            v = nav.v_air_B + np.column_stack([w[1] * p[:, 2] - w[2] * p[:, 1],
+                                               w[2] * p[:, 0] - w[0] * p[:, 2],
+                                               w[0] * p[:, 1] - w[1] * p[:, 0]])
+            v_F = np.einsum("kji,kj->ki", geo["R_AF"], v)
+            fins = np.where(v_F[:, 0] > 1.0, -np.arctan2(v_F[:, 2], v_F[:, 0]), 0.0)
+            if self.fins == "share":
+                pass  # fins keep nulling alpha; sharing is left to the TVC residual below
+            limit = plant.actuators.angle_max[ng:]
+            fins = np.clip(fins, -limit, limit)
+        rcs = np.zeros(plant.nr, bool)
+        if plant.nr:
+            residual = M_cmd - achieved
+            mag = np.abs(residual)
+            self._axis_active = (mag > self.rcs_deadband) | (
+                self._axis_active & (mag > self.rcs_deadband - self.rcs_hysteresis))
+            if self._axis_active.any():
+                demand = np.where(self._axis_active, residual, 0.0)
+                f = geo["rcs_force"]
+                A = (geo["rcs_moment0"] - np.column_stack([com[1] * f[:, 2] - com[2] * f[:, 1],
+                                                           com[2] * f[:, 0] - com[0] * f[:, 2],
+                                                           com[0] * f[:, 1] - com[1] * f[:, 0]])).T
+                s, _ = nnls(A, demand)
+                rcs = s > 0.5
+                if not rcs.any() and s.max() > 0.0:
+                    rcs[np.argmax(s)] = True
+        return gimbal, fins, rcs
+
+
+# ---------------------------------------------------------------------------- assembly
+@dataclass
+class Gnc:
+    """The controller the simulation calls: guidance -> navigation -> control -> allocation.
+
+    ``telemetry`` holds the last commanded attitude and moment for the outputs."""
+
+    plant: Plant
+    guidance: object
+    controller: object
+    allocator: object
+    R_EG: np.ndarray
+    navigation: object | None = None
+    telemetry: dict = field(default_factory=dict)
+
+    def __call__(self, t: float, nav, plant: Plant) -> Commands:
+        if self.navigation is not None:
+            nav = self.navigation(nav)
+        planet = plant.options.planet
+        theta = planet.rotation_angle0 + planet.rate * t
+        c, s = math.cos(theta), math.sin(theta)
+        R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        R_GB = self.R_EG.T @ R_IE.T @ nav.R_IB
+        ref = self.guidance(t, nav, plant)
+        M_cmd, err = self.controller(t, nav, ref, R_GB)
+        throttle = np.clip(ref.throttle, 0.0, 1.0)
+        gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
+        actual = attitude_G(R_GB)
+        self.telemetry = {"euler_cmd": np.array(ref.attitude), "euler_G": np.array(actual),
+                          "attitude_error": err, "M_cmd_B": M_cmd}
+        return Commands(throttle, gimbal, fins, rcs)
+
+
+def _profile(spec, scale: float = 1.0) -> Profile | None:
+    if spec is None:
+        return None
+    return Profile(tuple(spec.time), tuple(v * scale for v in spec.value))
+
+
+def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
+    """GNC of a scenario (controller type "pd")."""
+    g = scenario.guidance
+    for name in ("throttle", "pitch", "yaw", "roll"):
+        prof = getattr(g, name)
+        if prof is not None and len(prof.time) != len(prof.value):
+            raise SpecError(source, f"guidance.{name}.value", list(prof.value),
+                            f"needs {len(prof.time)} values, one per time")
+        if prof is not None and any(b < a for a, b in zip(prof.time, prof.time[1:])):
+            raise SpecError(source, f"guidance.{name}.time", list(prof.time),
+                            "times must not decrease")
+    names = [e.name for e in plant.layout.engines]
+    per_engine = {}
+    for name, prof in g.throttle_engines.items():
+        if name not in names:
+            raise SpecError(source, f"guidance.throttle_engines.{name}", name,
+                            f"no such engine (have {', '.join(names)})")
+        per_engine[names.index(name)] = _profile(prof)
+    zero = Profile((0.0,), (0.0,))
+    guidance = ProfileGuidance(_profile(g.throttle), per_engine,
+                               _profile(g.pitch) or Profile((0.0,), (math.pi / 2,)),
+                               _profile(g.yaw) or zero, _profile(g.roll) or zero)
+    c = scenario.controller
+    vm = plant.vm
+    full = vm.centroidal(vm.neutral())
+    inertia_full = np.diag(full.inertia_G_A)
+    vm.set_tank_masses([t.residual_mass for t in plant.layout.tanks])
+    empty = vm.centroidal(vm.neutral())
+    inertia_empty = np.diag(empty.inertia_G_A)
+    vm.set_tank_masses([t.initial_mass for t in plant.layout.tanks])
+    controller = PdInversion(
+        np.array(c.kp), np.array(c.kd),
+        np.array(c.inertia_full) if c.inertia_full else inertia_full,
+        np.array(c.inertia_empty) if c.inertia_empty else inertia_empty,
+        full.mass, empty.mass, c.max_rate)
+    a = scenario.allocation
+    allocator = Allocator(a.tvc, a.fins, a.rcs_deadband, a.rcs_hysteresis, a.tvc_min_effectiveness)
+    i = scenario.initial
+    R_EG = launch_frame(i.latitude, i.longitude, g.azimuth)
+    n = scenario.navigation
+    navigation = None
+    if n.type == "imu":
+        navigation = GyroNavigation(n.gyro_noise, n.gyro_bias, n.seed)
+    return Gnc(plant, guidance, controller, allocator, R_EG, navigation)
+
