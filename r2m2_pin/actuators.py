@@ -1,14 +1,15 @@
 """Gimbal and fin actuators: second-order (PT-2) servo with rate and angle limits, and jams
 (paper sections 2.6.1, 2.6.3).
 
-Joints are driven kinematically: the actuator model gives each joint's acceleration
-    a = wn^2 (clip(theta_cmd, -theta_max, theta_max) - theta) - 2 zeta wn theta_dot,
-and the multibody dynamics then solve for the base (see r2m2_pin.dynamics), so the vehicle feels
-the moving masses ("tail wags dog") and the hinge torque each actuator needs is an output.
-Rate limit: once |theta_dot| reaches the limit, the acceleration that would exceed it is replaced
-by a stiff return -k_rate (theta_dot - rate_max sign). Angle limit: past the stop a stiff
-spring-damper pushes back (the command is clipped, so this only acts on overshoot). A jammed joint
-has its rate set to zero at the jam time and zero acceleration afterwards.
+Joints are driven kinematically: the actuator model gives each joint's acceleration, written as
+a rate loop so that the rate limit is exact and not stiff,
+    rate_cmd = clip(wn / (2 zeta) (clip(theta_cmd, +-theta_max) - theta), +-rate_max),
+    a = 2 zeta wn (rate_cmd - theta_dot),
+which is exactly a = wn^2 (theta_cmd - theta) - 2 zeta wn theta_dot while the rate is not
+limited. The angle limit acts on the command; with zeta >= 0.7 the step overshoot stays below
+5 % of the step. The multibody dynamics then solve for the base (r2m2_pin.dynamics): the vehicle
+feels the moving masses ("tail wags dog") and the hinge torque each actuator needs is an output.
+A jammed joint has its rate set to zero at the jam time and zero acceleration afterwards.
 """
 
 from __future__ import annotations
@@ -51,18 +52,7 @@ class ActuatorBank:
 
     def acceleration(self, command: np.ndarray, angle: np.ndarray, rate: np.ndarray) -> np.ndarray:
         """Joint accelerations (rad/s^2) for commands, angles (rad) and rates (rad/s)."""
-        limit = self.angle_max
-        target = np.clip(command, -limit, limit)
-        acc = self.wn2 * (target - angle) - self.two_zeta_wn * rate
-        stiff = 10.0 * self.two_zeta_wn
-        over = np.abs(rate) - self.rate_max
-        push = (over > 0.0) & (acc * rate > 0.0)
-        if push.any():
-            acc = np.where(push, -stiff * np.sign(rate) * over, acc)
-        beyond = np.abs(angle) - limit
-        stop = beyond > 0.0
-        if stop.any():
-            acc = np.where(stop, -np.sign(angle) * (100.0 * self.wn2 * beyond) - stiff * rate, acc)
-        if self.jammed.any():
-            acc = np.where(self.jammed, 0.0, acc)
-        return acc
+        target = np.clip(command, -self.angle_max, self.angle_max)
+        rate_cmd = np.clip(self.wn2 / self.two_zeta_wn * (target - angle), -self.rate_max,
+                           self.rate_max)
+        return np.where(self.jammed, 0.0, self.two_zeta_wn * (rate_cmd - rate))

@@ -227,9 +227,12 @@ class Plant:
         self.rate_max = bank.rate_max.tolist()
         self.angle_max = bank.angle_max.tolist()
         self._targets_buf = np.zeros(len(self.joint_index))
-        self.joint_table = [(iq, iv, w2, c, 10.0 * c, rm, am) for (iq, iv), w2, c, rm, am in zip(
-            self.joint_index, self.wn2, self.c_damp, self.rate_max, self.angle_max)]
+        self.joint_table = [(iq, iv, w2 / c, c, rm) for (iq, iv), w2, c, rm in zip(
+            self.joint_index, self.wn2, self.c_damp, self.rate_max)]
         self.tank_rates = TankRates(layout)
+        self._sl_tanks = self.state_layout.tanks
+        self._x_size = self.state_layout.size
+        self._thrust_set = [None] * ne
         self.residual = [t.residual_mass for t in layout.tanks]
         self.fext = pin.StdVec_Force()
         self.fext.extend([pin.Force.Zero() for _ in range(model.njoints)])
@@ -271,7 +274,7 @@ class Plant:
         """(a, xdot): joint-space acceleration (nv,) and extra-state derivative."""
         model, data, opts, sl = self.model, self.data, self.options, self.state_layout
         planet = opts.planet
-        masses = x[sl.tanks].tolist()
+        masses = x[self._sl_tanks].tolist()
         tank_states = [tank_state(g, m) for g, m in zip(self.tank_rates.geometries, masses)]
         self.vm.set_tank_states(tank_states)
         ql = self.q_local
@@ -381,12 +384,15 @@ class Plant:
         else:
             thrust = thrust_vac
         any_thrust = False
+        last = self._thrust_set
         for k, (j, geom) in enumerate(zip(self.engine_yaw_joint, self.engine_geom)):
             f = thrust[k]
             if f != 0.0:
                 any_thrust = True
             if j is not None:
-                fext[j] = self.unit_thrust * f
+                if last[k] != f:  # fext persists between calls: set it only when it changes
+                    fext[j] = self.unit_thrust * f
+                    last[k] = f
             elif f != 0.0:  # fixed engine merged into the base: force f x_A at the pivot
                 fx += f
                 my += geom[2] * f
@@ -453,9 +459,11 @@ class Plant:
                     my += cbz * c0 - cbx * c2
                     mz += cbx * c1 - cby * c0
             if opts.inertia_rate:
-                idot = inertia_rate(self.tank_rates, masses, tank_dot, mass,
-                                    (mass * cbx, mass * cby, mass * cbz), tank_states)
-                m_idot = -(idot @ np.array((wbx, wby, wbz)))
+                (i00, i01, i02), (_, i11, i12), (_, _, i22) = inertia_rate(
+                    self.tank_rates, masses, tank_dot, mass,
+                    (mass * cbx, mass * cby, mass * cbz), tank_states).tolist()
+                m_idot = (-(i00 * wbx + i01 * wby + i02 * wbz), -(i01 * wbx + i11 * wby + i12 * wbz),
+                          -(i02 * wbx + i12 * wby + i22 * wbz))
                 mx += m_idot[0]; my += m_idot[1]; mz += m_idot[2]  # noqa: E702
         m_gg = None
         if opts.gravity_gradient:
@@ -469,18 +477,18 @@ class Plant:
 
         # ---------------------------------------------------------- accelerations
         acc = []
-        for (iq, iv, wn2, damp, stiff, rate_max, angle_max), target, jam in zip(
+        for (iq, iv, rate_gain, damp, rate_max), target, jam in zip(
                 self.joint_table, held_in.targets, held_in.jammed):
             if jam:
                 acc.append(0.0)
                 continue
-            th, rate = qs[iq], vs[iv]
-            a_k = wn2 * (target - th) - damp * rate
-            if abs(rate) > rate_max and a_k * rate > 0.0:  # rate limit
-                a_k = -stiff * (rate - (rate_max if rate > 0.0 else -rate_max))
-            if abs(th) > angle_max:  # mechanical stop
-                a_k = -100.0 * wn2 * (th - (angle_max if th > 0.0 else -angle_max)) - stiff * rate
-            acc.append(a_k)
+            # PT-2 as a rate loop: the rate command saturates at the rate limit (not stiff)
+            rate_cmd = rate_gain * (target - qs[iq])
+            if rate_cmd > rate_max:
+                rate_cmd = rate_max
+            elif rate_cmd < -rate_max:
+                rate_cmd = -rate_max
+            acc.append(damp * (rate_cmd - vs[iv]))
         a = self.a_full
         a[:6] = 0.0
         a[self.joint_v] = acc
@@ -490,8 +498,8 @@ class Plant:
             a[:6] = -(data.Ycrb[BASE_JOINT].inverse() @ tau[:6])
         a_out = a.copy()
 
-        xdot = np.empty(sl.size)
-        xdot[sl.tanks] = tank_dot
+        xdot = np.empty(self._x_size)
+        xdot[self._sl_tanks] = tank_dot
         if xe_dot is not None:
             xdot[es] = xe_dot
         if sl.n_valves:
