@@ -179,8 +179,9 @@ class Plant:
         self.unit_thrust = pin.Force(np.array([1.0, 0.0, 0.0]), np.zeros(3))
         fixed = [k for k, e in enumerate(engines) if not e.gimballed]
         self.fixed_engines = fixed
-        self.fixed_wrench = np.array([[1.0, 0.0, 0.0, 0.0, engines[k].pivot_A[2],
-                                       -engines[k].pivot_A[1]] for k in fixed]).reshape(-1, 6)
+        self.fixed_wrench = np.array([np.r_[engines[k].R_mount[:, 0],
+                                            np.cross(engines[k].pivot_A, engines[k].R_mount[:, 0])]
+                                      for k in fixed]).reshape(-1, 6)
         self.pivot = np.array([e.pivot_A for e in engines]).reshape(-1, 3)
         self.exit_offset = np.array([e.exit_offset for e in engines], float)
         self.exit_radius = np.array([e.exit_radius for e in engines], float)
@@ -211,8 +212,10 @@ class Plant:
         for k, e in enumerate(engines):
             pitch_q = int(self.gimbal_pitch_q[k]) if e.gimballed else -1
             yaw_q = int(self.gimbal_yaw_q[k]) if e.gimballed else -1
+            mount = None if np.allclose(e.R_mount, np.eye(3)) else tuple(e.R_mount.ravel().tolist())
             self.engine_geom.append((float(e.pivot_A[0]), float(e.pivot_A[1]), float(e.pivot_A[2]),
-                                     float(e.exit_offset), 0.25 * e.exit_radius**2, pitch_q, yaw_q))
+                                     float(e.exit_offset), 0.25 * e.exit_radius**2, pitch_q, yaw_q,
+                                     mount))
         self.g0_isp = [G0 * e.isp for e in engines]
         self.feed_rows = [row.tolist() for row in self.prop.feed]
         self.zeros_e = [0.0] * ne
@@ -393,10 +396,10 @@ class Plant:
                 if last[k] != f:  # fext persists between calls: set it only when it changes
                     fext[j] = self.unit_thrust * f
                     last[k] = f
-            elif f != 0.0:  # fixed engine merged into the base: force f x_A at the pivot
-                fx += f
-                my += geom[2] * f
-                mz -= geom[1] * f
+            elif f != 0.0:  # fixed engine merged into the base: thrust at the pivot
+                w = self.fixed_wrench[self.fixed_engines.index(k)]
+                fx += f * w[0]; fy += f * w[1]; fz += f * w[2]  # noqa: E702
+                mx += f * w[3]; my += f * w[4]; mz += f * w[5]  # noqa: E702
 
         w = None
         if sl.n_valves:  # first-order valves: thrust follows the valve state
@@ -425,13 +428,17 @@ class Plant:
                     md = mdot[k]
                     if md == 0.0:
                         continue
-                    px_, py_, pz_, off, r2q, iq_p, iq_y = geom
+                    px_, py_, pz_, off, r2q, iq_p, iq_y, mount = geom
                     if iq_p >= 0:
                         p, yv = qs[iq_p], qs[iq_y]
                         cp_, sp_, cy_, sy_ = math.cos(p), math.sin(p), math.cos(yv), math.sin(yv)
                         nx, ny, nz = cp_ * cy_, sy_, -sp_ * cy_
                     else:
                         nx, ny, nz = 1.0, 0.0, 0.0
+                    if mount is not None:  # mounting error: nozzle axis in A = R_mount n
+                        m0, m1, m2, m3, m4, m5, m6, m7, m8 = mount
+                        nx, ny, nz = (m0 * nx + m1 * ny + m2 * nz, m3 * nx + m4 * ny + m5 * nz,
+                                      m6 * nx + m7 * ny + m8 * nz)
                     ex_ = px_ + off * nx - cbx
                     ey_ = py_ + off * ny - cby
                     ez_ = pz_ + off * nz - cbz

@@ -67,8 +67,9 @@ def dry_base_inertia(layout: VehicleLayout) -> pin.Inertia:
         total += pin.Inertia(part.mass, part.com_A, part.inertia_C_A)
     for eng in layout.engines:
         if not eng.gimballed:
-            total += pin.Inertia(eng.mass, eng.pivot_A + np.array([eng.com_offset, 0.0, 0.0]),
-                                 eng.inertia_C_E)
+            R = eng.R_mount
+            total += pin.Inertia(eng.mass, eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0]),
+                                 R @ eng.inertia_C_E @ R.T)
     return total
 
 

@@ -22,7 +22,7 @@ from .propulsion import EngineDynamics
 from .results import Result
 from .scenario import ScenarioSpec, load_scenario
 from .simulation import OpenLoop, RunConfig, TimeEvent, simulate
-from .vehicle.layout import VehicleLayout
+from .vehicle.layout import VehicleLayout, with_mounting_errors
 
 
 @dataclass
@@ -128,6 +128,15 @@ def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
     vehicle_path = base / vehicle if (base / vehicle).is_file() else (
         base / f"{vehicle}.toml" if (base / f"{vehicle}.toml").is_file() else vehicle)
     layout = load_vehicle(vehicle_path)
+    if s.mounting:
+        try:
+            layout = with_mounting_errors(layout, [(m.target, m.rotation, m.translation)
+                                                   for m in s.mounting])
+        except ValueError as exc:
+            k = next(i for i, m in enumerate(s.mounting)
+                     if m.target not in {p.name for p in layout.engines + layout.fins})
+            raise SpecError(str(path), f"mounting[{k}].target", s.mounting[k].target,
+                            str(exc)) from None
     options = plant_options(s, layout, base, str(path))
     plant = Plant(layout, options)
     i = s.initial

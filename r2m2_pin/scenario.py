@@ -125,6 +125,15 @@ class EventSpec(_Spec):
     continue_run: bool = False
 
 
+class MountingSpec(_Spec):
+    """Mounting error of one engine (gimbal) or fin: rotation (rpy rad, ``rotation_deg`` in
+    files) and translation (m) of its mounting frame."""
+
+    target: str
+    rotation: Vec3 = (0.0, 0.0, 0.0)
+    translation: Vec3 = (0.0, 0.0, 0.0)
+
+
 class ProfileSpec(_Spec):
     """A reference profile: values at times, linearly interpolated, held beyond the ends."""
 
@@ -195,6 +204,7 @@ class ScenarioSpec(_Spec):
     integrator: IntegratorSpec = IntegratorSpec()
     end: EndSpec
     events: list[EventSpec] = []
+    mounting: list[MountingSpec] = []
     guidance: GuidanceSpec = GuidanceSpec()
     controller: ControllerSpec = ControllerSpec()
     allocation: AllocationSpec = AllocationSpec()

@@ -339,7 +339,7 @@ def _thrust_vector_B(plant: Plant, q, thrust) -> np.ndarray:
             n = np.array([math.cos(p) * math.cos(y), math.sin(y), -math.sin(p) * math.cos(y)])
         else:
             n = np.array([1.0, 0.0, 0.0])
-        total += thrust[k] * n
+        total += thrust[k] * (e.R_mount @ n)
     return total
 
 

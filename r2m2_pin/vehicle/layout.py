@@ -94,6 +94,7 @@ class Engine:
     visual_length: float
     visual_radius: float
     stage: str = ""
+    R_mount: np.ndarray = field(default_factory=lambda: np.eye(3))  # mounting error (E0 -> A)
 
     @property
     def gimballed(self) -> bool:
@@ -323,6 +324,39 @@ def build_layout(spec: VehicleSpec, source: str = "<dict>",
         structures=tuple(structures), tanks=tuple(tanks), engines=tuple(engines),
         thrusters=tuple(t for r in spec.rcs for t in _thrusters(r, host(r))),
         fins=tuple(f for fs in spec.fins for f in _fins(fs, host(fs))), aero=aero)
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Rz(yaw) Ry(pitch) Rx(roll), the URDF rpy convention."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def with_mounting_errors(layout: VehicleLayout, errors) -> VehicleLayout:
+    """Layout with engines/fins displaced: each error is (name, rotation rpy rad, translation m)
+    applied to the part's mounting frame (paper 2.6.1: rotational and translational mounting
+    errors of gimbals, and of fins)."""
+    engines, fins = list(layout.engines), list(layout.fins)
+    names_e = [e.name for e in engines]
+    names_f = [f.name for f in fins]
+    for name, rotation, translation in errors:
+        R = rpy_matrix(*rotation)
+        dp = np.asarray(translation, float)
+        if name in names_e:
+            k = names_e.index(name)
+            e = engines[k]
+            engines[k] = replace(e, pivot_A=e.pivot_A + dp, R_mount=e.R_mount @ R)
+        elif name in names_f:
+            k = names_f.index(name)
+            f = fins[k]
+            fins[k] = replace(f, hinge_A=f.hinge_A + dp, R_A_F=f.R_A_F @ R)
+        else:
+            raise ValueError(f"no engine or fin named {name!r} (engines: {', '.join(names_e)}; "
+                             f"fins: {', '.join(names_f) or 'none'})")
+    return replace(layout, engines=tuple(engines), fins=tuple(fins))
 
 
 def without(layout: VehicleLayout, dropped: set[str]) -> VehicleLayout:

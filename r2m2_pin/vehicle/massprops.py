@@ -47,8 +47,10 @@ def part_properties(layout: VehicleLayout, tank_masses=None) -> list[PartProps]:
                                tank.origin_A + np.array([st.com_x, 0.0, 0.0]),
                                np.diag([st.i_axial, st.i_transverse, st.i_transverse])))
     for eng in layout.engines:
+        R = eng.R_mount
         parts.append(PartProps(eng.name, "engine", eng.mass,
-                               eng.pivot_A + np.array([eng.com_offset, 0.0, 0.0]), eng.inertia_C_E))
+                               eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0]),
+                               R @ eng.inertia_C_E @ R.T))
     for fin in layout.fins:
         parts.append(PartProps(fin.name, "fin", fin.mass, fin.hinge_A + fin.R_A_F @ fin.com_F,
                                fin.R_A_F @ fin.inertia_C_F @ fin.R_A_F.T))

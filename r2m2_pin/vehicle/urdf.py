@@ -150,14 +150,15 @@ def layout_to_robot(layout: VehicleLayout) -> Robot:
                           lower=-float(eng.gimbal_max), upper=float(eng.gimbal_max))
             links.append(Link(name=f"{eng.name}_gimbal"))
             joints.append(Joint(name=f"{eng.name}_pitch", type="revolute", parent=ROOT_LINK,
-                                child=f"{eng.name}_gimbal", origin=_clean(_tf(None, eng.pivot_A)),
+                                child=f"{eng.name}_gimbal",
+                                origin=_clean(_tf(eng.R_mount, eng.pivot_A)),
                                 axis=np.array([0.0, 1.0, 0.0]), limit=limit))
             joints.append(Joint(name=f"{eng.name}_yaw", type="revolute",
                                 parent=f"{eng.name}_gimbal", child=eng.name,
                                 origin=_clean(_tf()), axis=np.array([0.0, 0.0, 1.0]),
                                 limit=limit))
         else:
-            joints.append(_fixed(f"{eng.name}_mount", eng.name, _tf(None, eng.pivot_A)))
+            joints.append(_fixed(f"{eng.name}_mount", eng.name, _tf(eng.R_mount, eng.pivot_A)))
         links.append(Link(name=eng.name, inertial=inertial, visuals=bell))
 
     for fin in layout.fins:
