@@ -158,10 +158,15 @@ def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
             output_dt=s.integrator.output_dt,
             ground_altitude=end.ground_altitude if end.ground_detection else None,
             events=tuple(TimeEvent(e.time, e.action, e.target, e.value, e.continue_run)
-                         for e in s.events), on_pad=i.on_pad)
+                         for e in s.events), on_pad=i.on_pad, method=s.integrator.method,
+            rtol=s.integrator.rtol, atol=s.integrator.atol)
     except ValueError as exc:
         raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None
     _check_event_targets(s, layout, str(path))
+    if config.method == "adaptive" and (s.controller.type != "open_loop" or i.on_pad):
+        raise SpecError(str(path), "integrator.method", "adaptive",
+                        "the adaptive integrator is for runs without a discrete controller "
+                        "(controller.type = open_loop) that start in flight")
     controller = build_controller(s, plant, str(path))
     return Prepared(s, path, layout, plant, initial, controller, config)
 

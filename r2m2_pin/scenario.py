@@ -105,6 +105,9 @@ class VariableMassSpec(_Spec):
 
 
 class IntegratorSpec(_Spec):
+    method: Literal["rk4", "adaptive"] = "rk4"
+    rtol: Pos = 1e-9
+    atol: Pos = 1e-9
     dt: Pos = 0.02
     controller_dt: Pos = 0.02
     output_dt: Pos = 0.1

@@ -116,8 +116,13 @@ class RunConfig:
     ground_altitude: float | None = 0.0
     events: tuple[TimeEvent, ...] = ()
     on_pad: bool = False
+    method: str = "rk4"  # or "adaptive" (scipy DOP853, for runs without a discrete controller)
+    rtol: float = 1e-9
+    atol: float = 1e-9
 
     def __post_init__(self):
+        if self.method not in ("rk4", "adaptive"):
+            raise ValueError(f"method must be 'rk4' or 'adaptive', not {self.method!r}")
         for name in ("t_end", "dt", "controller_dt", "output_dt"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0 (got {getattr(self, name)})")
@@ -199,6 +204,8 @@ def simulate(plant: Plant, initial: InertialState, controller: Controller, confi
     termination is not an exception. ``plant_factory(layout)`` rebuilds a plant after a
     separation that continues the run (default: same options).
     """
+    if config.method == "adaptive":
+        return simulate_adaptive(plant, initial, controller, config)
     wall0 = _time.perf_counter()
     q, v, x = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
@@ -593,3 +600,107 @@ def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run) -> dict
         "real_time_factor": t / wall if wall > 0 else math.inf, "rhs_evaluations": rhs_calls,
     }
 
+
+
+# ---------------------------------------------------------------------------- adaptive
+def simulate_adaptive(plant: Plant, initial: InertialState, controller: Controller,
+                      config: RunConfig) -> Result:
+    """Variable-step run with scipy's DOP853 for runs without a discrete controller: the
+    commands are evaluated once per segment between time events. The configuration is carried
+    as (base position, unit quaternion, joint angles) with q_dot = 1/2 q (x) (w, 0); depletion
+    and ground are terminal solver events located by scipy's root finder."""
+    from scipy.integrate import solve_ivp
+
+    wall0 = _time.perf_counter()
+    q0, v0, x0 = initial_configuration(plant, initial)
+    ne, nr = plant.ne, plant.nr
+    run = _Run(plant, q0, v0, x0, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
+               held=False)
+    nq, nv = plant.nq, plant.nv
+    recorder = _Recorder()
+    events_log: list[dict] = []
+    status, message = "ok", f"reached t_end = {config.t_end:g} s"
+    pending = sorted(config.events, key=lambda e: e.time)
+    t = 0.0
+
+    def split(y):
+        q = y[:nq].copy()
+        q[3:7] /= np.linalg.norm(q[3:7])
+        return q, y[nq:nq + nv], y[nq + nv:]
+
+    while t < config.t_end - 1e-12:
+        cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
+        held_in = run.plant.hold(cmd, run.failures)
+        t_stop = min([e.time for e in pending if e.time > t] + [config.t_end])
+
+        def f(tt, y):
+            q, v, x = split(y)
+            run.rhs_calls += 1
+            a, xdot = run.plant.rhs(tt, q, v, x, held_in, False)
+            qx, qy, qz, qw = q[3:7]
+            wx, wy, wz = v[3:6]
+            R = pin.Quaternion(q[3:7]).toRotationMatrix()
+            dq = np.empty(nq)
+            dq[:3] = R @ v[:3]
+            dq[3] = 0.5 * (qw * wx + qy * wz - qz * wy)
+            dq[4] = 0.5 * (qw * wy + qz * wx - qx * wz)
+            dq[5] = 0.5 * (qw * wz + qx * wy - qy * wx)
+            dq[6] = -0.5 * (qx * wx + qy * wy + qz * wz)
+            dq[7:] = v[6:]
+            return np.concatenate([dq, a, xdot])
+
+        terminal = []
+        feeding = sorted({tk for k, e in enumerate(run.plant.layout.engines)
+                          if run.failures.engine_on[k] and held_in.thrust_list[k] > 0
+                          for tk in e.feeds})
+        for tk in feeding:
+            ev = (lambda tt, y, tk=tk: y[nq + nv + tk] - run.plant.residual[tk])
+            ev.terminal, ev.direction = True, -1
+            terminal.append(("depletion", tk, ev))
+        if config.ground_altitude is not None:
+            ev = (lambda tt, y: _base_altitude(run.plant, tt, y[:3]) - config.ground_altitude)
+            ev.terminal, ev.direction = True, -1
+            terminal.append(("ground", 0, ev))
+        y0 = np.concatenate([run.q, run.v, run.x])
+        grid = np.arange(t, t_stop, config.output_dt)
+        sol = solve_ivp(f, (t, t_stop), y0, method="DOP853", rtol=config.rtol, atol=config.atol,
+                        dense_output=True, events=[e[2] for e in terminal] or None)
+        if sol.status == -1:
+            status, message = "diverged", f"integrator failed at t = {sol.t[-1]:.6g} s: {sol.message}"
+            break
+        t_end_seg = sol.t[-1]
+        for tt in grid[grid <= t_end_seg]:
+            run.q, run.v, run.x = split(sol.sol(tt))
+            recorder.record(run, float(tt), cmd, held_in, controller)
+        run.q, run.v, run.x = split(sol.y[:, -1])
+        t = float(t_end_seg)
+        bad = _check(run.plant, run.q, run.v, run.x)
+        if bad:
+            status, message = "diverged", f"{bad} at t = {t:.6g} s"
+            break
+        if sol.status == 1:  # a terminal event
+            hit = next(k for k, ev in enumerate(sol.t_events) if len(ev))
+            kind, tk, _ = terminal[hit]
+            if kind == "ground":
+                events_log.append(dict(time=t, event="ground"))
+                status, message = "impact", f"ground reached at t = {t:.6g} s"
+                break
+            engines = [k for k, e in enumerate(run.plant.layout.engines) if tk in e.feeds]
+            for k in engines:
+                run.failures.engine_on[k] = False
+            events_log.append(dict(time=t, event="depletion",
+                                   tank=run.plant.layout.tanks[tk].name, engines=engines))
+            continue
+        while pending and pending[0].time <= t + 1e-12:
+            event = pending.pop(0)
+            outcome = _apply_time_event(run, event, None)
+            events_log.append(dict(time=t, event=event.action, target=event.target,
+                                   value=event.value, **outcome))
+            if event.action == "end" or (event.action == "separate" and not event.continue_run):
+                status, message = "ok", f"{event.action} at t = {t:.6g} s"
+                t = config.t_end
+    recorder.record(run, min(t, config.t_end), cmd, held_in, controller)
+    wall = _time.perf_counter() - wall0
+    channels = recorder.channels()
+    return Result(status, message, channels,
+                  _summary(channels, min(t, config.t_end), wall, run.rhs_calls, run), events_log)

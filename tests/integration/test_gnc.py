@@ -1,0 +1,65 @@
+"""GNC options: sensor model, user-supplied components, wind, the adaptive integrator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from r2m2_pin.gnc import Reference
+from r2m2_pin.run import prepare, run_scenario
+
+SHORT = {"end.time": 30.0, "events": []}
+
+
+def test_gyro_bias_degrades_tracking_reproducibly():
+    ov = {**SHORT, "navigation.type": "imu", "navigation.gyro_bias": 2e-4,
+          "navigation.gyro_noise": 1e-5, "navigation.seed": 3}
+    a, b = prepare("benchmark-ascent", overrides=ov).run(), prepare("benchmark-ascent",
+                                                                     overrides=ov).run()
+    nominal = prepare("benchmark-ascent", overrides=SHORT).run()
+    np.testing.assert_array_equal(a["euler_G"], b["euler_G"])  # seeded: bit-identical
+    drift = np.abs(a["euler_G"][-1] - nominal["euler_G"][-1]).max()
+    assert drift > np.radians(0.01), "a biased gyro makes the true attitude drift"
+    other = prepare("benchmark-ascent", overrides={**ov, "navigation.seed": 4}).run()
+    assert not np.array_equal(other["euler_G"], a["euler_G"])
+
+
+def test_user_guidance_callable_replaces_the_profiles():
+    """The plug-in interface: guidance(t, nav, plant) -> Reference."""
+    prepared = prepare("benchmark-ascent", overrides=SHORT)
+    default = prepared.controller.guidance
+
+    def hold_vertical(t, nav, plant):
+        ref = default(t, nav, plant)
+        return Reference(ref.throttle, (0.0, np.pi / 2, 0.0), np.zeros(3))
+
+    prepared.controller.guidance = hold_vertical
+    result = prepared.run()
+    assert np.degrees(result["euler_G"][-1, 1]) == pytest.approx(90.0, abs=0.05)
+
+
+def test_wind_profile_and_gust_change_the_flight():
+    nominal = prepare("benchmark-ascent", overrides=SHORT).run()
+    windy = prepare("benchmark-ascent", overrides={
+        **SHORT, "wind.profile": "wind/representative.csv",
+        "wind.gusts": [{"amplitude": 15.0, "length": 1500.0, "start": 2000.0,
+                        "direction_N": [1.0, 0.0, 0.0]}]}).run()
+    assert np.abs(windy["beta"]).max() > np.radians(0.5), "a north gust on an eastward ascent"
+    assert np.abs(nominal["beta"]).max() < np.radians(0.01)
+    assert np.abs(windy["alpha"] - nominal["alpha"]).max() > np.radians(0.2)
+
+
+def test_adaptive_integrator_agrees_with_rk4():
+    fixed = run_scenario("dropped-sphere")
+    adaptive = run_scenario("dropped-sphere", overrides={"integrator.method": "adaptive"})
+    assert adaptive.status == "impact"
+    assert adaptive.summary["t_final"] == pytest.approx(fixed.summary["t_final"], rel=1e-9)
+    assert adaptive.summary["speed_inertial"] == pytest.approx(
+        fixed.summary["speed_inertial"], rel=1e-9)
+
+
+def test_adaptive_rejects_a_discrete_controller():
+    from r2m2_pin.errors import SpecError
+
+    with pytest.raises(SpecError, match="adaptive"):
+        prepare("benchmark-ascent", overrides={"integrator.method": "adaptive"})
