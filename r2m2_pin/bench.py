@@ -104,3 +104,38 @@ def real_time_factor(prepared_factory: Callable[[], Prepared]) -> dict[str, floa
             "rhs_evaluations": result.summary["rhs_evaluations"],
             "us_per_rhs_in_flight": wall / max(result.summary["rhs_evaluations"], 1) * 1e6,
             "status": result.status, "dt": prepared.config.dt}
+
+
+def convergence_study(scenario: str, overrides: dict | None = None,
+                      steps: tuple[float, ...] | None = None) -> list[dict]:
+    """Fly the scenario with the step dt, dt/2, dt/4 (controller rate unchanged) and report each
+    run's differences to the finest one: final position (m), velocity (m/s), attitude (deg),
+    propellant (kg) and the largest attitude difference along the flight (deg)."""
+    from .run import prepare
+
+    overrides = dict(overrides or {})
+    base = prepare(scenario, overrides)
+    dt = base.config.dt
+    steps = steps or (dt, dt / 2, dt / 4)
+    runs = []
+    for h in steps:
+        ov = dict(overrides, **{"integrator.dt": h})
+        t0 = time.perf_counter()
+        result = prepare(scenario, ov).run()
+        runs.append((h, result, time.perf_counter() - t0))
+    ref = runs[-1][1]
+    rows = []
+    for h, r, wall in runs:
+        n = min(len(r["t"]), len(ref["t"]))
+        common = np.isclose(r["t"][:n], ref["t"][:n])
+        euler = "euler_G" if "euler_G" in r.channels else "euler_NB"
+        rows.append({
+            "dt": h, "wall_s": wall, "status": r.status,
+            "d_position_m": float(np.linalg.norm(r["r_I"][-1] - ref["r_I"][-1])),
+            "d_velocity_m_s": float(np.linalg.norm(r["v_I"][-1] - ref["v_I"][-1])),
+            "d_attitude_deg": float(np.degrees(np.abs(r[euler][-1] - ref[euler][-1]).max())),
+            "d_attitude_max_deg": float(np.degrees(np.abs(
+                r[euler][:n][common] - ref[euler][:n][common]).max())),
+            "d_propellant_kg": float(np.abs(r["propellant"][-1] - ref["propellant"][-1]).max()),
+        })
+    return rows

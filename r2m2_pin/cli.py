@@ -133,8 +133,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
           f"{flight['rhs_evaluations']} RHS evaluations, "
           f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
           f"events, controller and outputs")
+    report = {"rhs_us": parts, "flight": flight}
+    if args.convergence:
+        from .bench import convergence_study
+
+        rows = convergence_study(args.scenario, overrides)
+        report["convergence"] = rows
+        print("convergence (differences to the finest step):")
+        for row in rows:
+            print(f"  dt {row['dt']:.4f} s: position {row['d_position_m']:.3g} m, velocity "
+                  f"{row['d_velocity_m_s']:.3g} m/s, attitude {row['d_attitude_deg']:.3g} deg "
+                  f"(max along the flight {row['d_attitude_max_deg']:.3g}), propellant "
+                  f"{row['d_propellant_kg']:.3g} kg, wall {row['wall_s']:.2f} s")
     if args.json:
-        print(json.dumps({"rhs_us": parts, "flight": flight}, indent=2))
+        print(json.dumps(report, indent=2))
     return 0
 
 
@@ -171,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default="benchmark-ascent")
     p.add_argument("--set", action="append", metavar="PATH=VALUE")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
+    p.add_argument("--convergence", action="store_true",
+                   help="also fly with dt/2 and dt/4 and report the differences")
     p.set_defaults(func=_cmd_bench)
     return parser
 

@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from .dynamics import Commands, Plant
-from .environment.frames import R_EN, R_to_euler321, euler321_to_R
+from .environment.frames import R_EN, R_to_euler321
 from .errors import SpecError
 
 # ---------------------------------------------------------------------------- frames
@@ -55,7 +55,13 @@ def attitude_G(R_GB: np.ndarray) -> tuple[float, float, float]:
 
 
 def R_GB_from(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    return euler321_to_R(yaw, math.pi / 2 - pitch, roll)
+    """R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll) (closed form of :func:`euler321_to_R`)."""
+    tilt = math.pi / 2 - pitch
+    cr, sr, ct, st, cy, sy = (math.cos(roll), math.sin(roll), math.cos(tilt), math.sin(tilt),
+                              math.cos(yaw), math.sin(yaw))
+    return np.array([[cy * ct, cy * st * sr - sy * cr, cy * st * cr + sy * sr],
+                     [sy * ct, sy * st * sr + cy * cr, sy * st * cr - cy * sr],
+                     [-st, ct * sr, ct * cr]])
 
 
 # ---------------------------------------------------------------------------- guidance
@@ -178,7 +184,10 @@ class PdInversion:
                            self.max_rate)
         inertia = self.inertia(nav.mass)
         alpha = self.kd * (rate_cmd + rate_ref - omega_rel)
-        return inertia * alpha + np.cross(nav.omega_B, inertia * nav.omega_B), err
+        wx, wy, wz = nav.omega_B.tolist()
+        hx, hy, hz = (inertia * nav.omega_B).tolist()
+        gyro = np.array((wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx))
+        return inertia * alpha + gyro, err
 
 
 # ---------------------------------------------------------------------------- allocation
@@ -208,6 +217,8 @@ class Allocator:
                                        for t in lay.thrusters]).reshape(-1, 3),
             }
             geo = self._geo
+            geo["fin_rows"] = [(tuple(p.tolist()), tuple(R.ravel().tolist()))
+                               for p, R in zip(geo["hinge_cp"], geo["R_AF"])]
             geo["rcs_moment0"] = np.cross(geo["rcs_pos"], geo["rcs_force"]) if plant.nr else None
             self._plant_id = id(plant)
         return self._geo
@@ -215,44 +226,59 @@ class Allocator:
     def __call__(self, t, nav, M_cmd, plant: Plant, throttle: np.ndarray):
         geo = self._tables(plant)
         ng = len(plant.gimbal_q)
-        gimbal = np.zeros(ng)
         com = nav.com_B
-        achieved = np.zeros(3)
+        fins = np.zeros(plant.nf)
+        fin_moment = np.zeros(3)
+        if plant.nf and nav.q_dyn > 0.0:
+            # null each fin's local angle of attack (air velocity at its centre of pressure)
+            cx, cy, cz = com.tolist()
+            wx, wy, wz = (nav.omega_B - nav.omega_planet_B).tolist()
+            ux, uy, uz = nav.v_air_B.tolist()
+            for k, ((hx, hy, hz), R) in enumerate(geo["fin_rows"]):
+                px, py, pz = hx - cx, hy - cy, hz - cz
+                vx, vy, vz = ux + wy * pz - wz * py, uy + wz * px - wx * pz, uz + wx * py - wy * px
+                u_f = R[0] * vx + R[3] * vy + R[6] * vz
+                w_f = R[2] * vx + R[5] * vy + R[8] * vz
+                if u_f > 1.0:
+                    fins[k] = -math.atan2(w_f, u_f)
+            limit = plant.actuators.angle_max[ng:]
+            null = fins.copy()
+            if self.fins == "share":
+                # half of the commanded moment from extra deflections: dF/d delta = -q cN A
+                # along z_F at the centre of pressure (minimum-norm, then clipped)
+                p = geo["hinge_cp"] - com
+                z = geo["R_AF"][:, :, 2]
+                gain = -nav.q_dyn * np.array([f.cn_max * f.area for f in plant.layout.fins])
+                B = (np.cross(p, z) * gain[:, None]).T
+                extra = B.T @ np.linalg.solve(B @ B.T + 1e-9 * np.eye(3), 0.5 * M_cmd)
+                fins = fins + extra
+            fins = np.clip(fins, -limit, limit)
+            if self.fins == "share":
+                fin_moment = B @ (fins - null)
+        gimbal = np.zeros(ng)
+        achieved = fin_moment.copy()
+        M_tvc = M_cmd - fin_moment
         if ng:
             T = (throttle * plant.prop.thrust_max * nav.engine_on)[plant.gimballed_index]
             r = geo["pivot"] - com
             # linearised TVC moments, n ~ (1, d_yaw, -d_pitch):
             # dM/d_pitch = r x (0, 0, -T) = (-r_y T, r_x T, 0); dM/d_yaw = (-r_z T, 0, r_x T)
-            b_pitch = np.column_stack([-r[:, 1] * T, r[:, 0] * T, np.zeros(len(T))])
-            b_yaw = np.column_stack([-r[:, 2] * T, np.zeros(len(T)), r[:, 0] * T])
+            rxT = r[:, 0] * T
             full = float(geo["tmax"] @ np.abs(r[:, 0]))
-            if full > 0 and abs(b_pitch[:, 1].sum()) > self.tvc_min_effectiveness * full:
+            by = float(rxT.sum())
+            if full > 0 and abs(by) > self.tvc_min_effectiveness * full:
                 limit = plant.actuators.angle_max[:ng]
-                B = np.empty((3, ng))
-                B[:, 0::2] = b_pitch.T
-                B[:, 1::2] = b_yaw.T
+                B = np.zeros((3, ng))
+                B[0, 0::2], B[1, 0::2] = -r[:, 1] * T, rxT
+                B[0, 1::2], B[2, 1::2] = -r[:, 2] * T, rxT
                 if self.tvc == "equal":  # same deflection on every engine: pitch and yaw
-                    gimbal[0::2] = M_cmd[1] / b_pitch[:, 1].sum()
-                    gimbal[1::2] = M_cmd[2] / b_yaw[:, 2].sum()
-                else:  # weighted minimum-norm solution, weights = 1 / limit^2
+                    gimbal[0::2] = M_tvc[1] / by
+                    gimbal[1::2] = M_tvc[2] / by
+                else:  # weighted minimum-norm solution, weights = limit^2
                     w = limit**2
-                    gimbal = w * (B.T @ np.linalg.solve((B * w) @ B.T + 1e-12 * np.eye(3), M_cmd))
+                    gimbal = w * (B.T @ np.linalg.solve((B * w) @ B.T + 1e-12 * np.eye(3), M_tvc))
                 gimbal = np.clip(gimbal, -limit, limit)
-                achieved = B @ gimbal
-        fins = np.zeros(plant.nf)
-        if plant.nf and nav.q_dyn > 0.0:
-            # null each fin's local angle of attack (air velocity at its centre of pressure)
-            p = geo["hinge_cp"] - com
-            w = nav.omega_B - nav.omega_planet_B
-            v = nav.v_air_B + np.column_stack([w[1] * p[:, 2] - w[2] * p[:, 1],
-                                               w[2] * p[:, 0] - w[0] * p[:, 2],
-                                               w[0] * p[:, 1] - w[1] * p[:, 0]])
-            v_F = np.einsum("kji,kj->ki", geo["R_AF"], v)
-            fins = np.where(v_F[:, 0] > 1.0, -np.arctan2(v_F[:, 2], v_F[:, 0]), 0.0)
-            if self.fins == "share":
-                pass  # fins keep nulling alpha; sharing is left to the TVC residual below
-            limit = plant.actuators.angle_max[ng:]
-            fins = np.clip(fins, -limit, limit)
+                achieved = achieved + B @ gimbal
         rcs = np.zeros(plant.nr, bool)
         if plant.nr:
             residual = M_cmd - achieved

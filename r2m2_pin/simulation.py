@@ -438,6 +438,12 @@ def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
 
 
 def _check(plant: Plant, q, v, x) -> str | None:
+    total = float(q.sum() + v.sum() + x.sum())
+    qx, qy, qz, qw = q[3:7].tolist()
+    vx, vy, vz = v[:3].tolist()
+    if (math.isfinite(total) and abs(qx * qx + qy * qy + qz * qz + qw * qw - 1.0) < 2e-6
+            and vx * vx + vy * vy + vz * vz < 1.0e10 and (x.size == 0 or x.min() >= -1e-6)):
+        return None
     if not np.all(np.isfinite(q[:3])):
         return "base position is not finite"
     if not np.all(np.isfinite(q[3:7])) or abs(np.linalg.norm(q[3:7]) - 1.0) > 1e-6:

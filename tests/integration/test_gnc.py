@@ -63,3 +63,35 @@ def test_adaptive_rejects_a_discrete_controller():
 
     with pytest.raises(SpecError, match="adaptive"):
         prepare("benchmark-ascent", overrides={"integrator.method": "adaptive"})
+
+
+@pytest.mark.parametrize("option", [{"allocation.tvc": "weighted"}, {"allocation.fins": "share"}])
+def test_allocation_options_fly_the_benchmark(option):
+    nominal = prepare("benchmark-ascent", overrides=SHORT).run()
+    result = prepare("benchmark-ascent", overrides={**SHORT, **option}).run()
+    err = np.degrees(result["euler_cmd"] - result["euler_G"])
+    assert result.status == "ok" and np.abs(err[result["t"] > 25, 1]).max() < 1.0
+    assert not np.allclose(result["tvc"], nominal["tvc"])
+
+
+def test_weighted_tvc_delivers_roll_equal_tvc_leaves_it_to_the_rcs():
+    from r2m2_pin.simulation import navigation, initial_configuration
+
+    prepared = prepare("benchmark-ascent")
+    plant, gnc = prepared.plant, prepared.controller
+    nav = navigation(plant, 1.0, *initial_configuration(plant, prepared.initial))
+    demand = np.array([2.0e4, -1.0e5, 5.0e4])  # N m roll, pitch, yaw
+    throttle = np.full(plant.ne, 0.84)
+    alloc = type(gnc.allocator)
+    g_w, _, rcs_w = alloc(tvc="weighted", rcs_deadband=1e9)(1.0, nav, demand, plant, throttle)
+    g_e, _, rcs_e = alloc(tvc="equal", rcs_deadband=1e3)(1.0, nav, demand, plant, throttle)
+    B = []  # linearised TVC moment per deflection, as the allocator uses it
+    T = 0.84 * plant.prop.thrust_max
+    for k, e in enumerate(plant.layout.engines):
+        r = e.pivot_A - nav.com_B
+        B += [[-r[1] * T[k], r[0] * T[k], 0.0], [-r[2] * T[k], 0.0, r[0] * T[k]]]
+    B = np.array(B).T
+    np.testing.assert_allclose(B @ g_w, demand, rtol=1e-9)
+    achieved = B @ g_e
+    np.testing.assert_allclose(achieved[1:], demand[1:], rtol=1e-9)
+    assert abs(achieved[0]) < 1e-6 * abs(demand[0]) and rcs_e.any() and not rcs_w.any()
