@@ -150,6 +150,73 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .campaign.report import campaign_report
+    from .campaign.runner import run_campaign
+    from .campaign.spec import load_campaign
+
+    campaign = load_campaign(args.campaign, args.runs, _overrides(args.set))
+    out = Path(args.out) if args.out else Path("results") / campaign.spec.name
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=campaign.spec.runs, unit="run", desc=campaign.spec.name)
+
+    def progress(done, failed, total, rate):
+        if bar is not None:
+            bar.n = done
+            bar.set_postfix(failed=failed, per_min=f"{rate:.1f}")
+            bar.refresh()
+
+    rows = run_campaign(campaign, out, args.workers, args.scheduler, progress)
+    if bar is not None:
+        bar.close()
+    report = campaign_report(out, figures=not args.no_plots)
+    ok = report["finished_normally"]
+    print(f"{campaign.spec.name}: {len(rows)} runs in {out} ({ok} finished normally, "
+          f"failure rate against the criterion {report['failure_rate']:.1%})")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .campaign.report import DEFAULT_OUTPUTS, campaign_report
+    from .errors import MISSING, SpecError
+
+    folder = Path(args.folder)
+    if not (folder / "runs").is_dir():
+        raise SpecError(str(folder), "<folder>", MISSING, "not a campaign folder (no runs/)")
+    criterion = None
+    if args.criterion:
+        criterion = {}
+        import math
+
+        for item in args.criterion:
+            key, _, value = item.partition("=")
+            try:
+                limit = float(value)
+            except ValueError:
+                raise SpecError("--criterion", key, value, "expected NAME=NUMBER") from None
+            if key.endswith("_deg"):  # degrees at the edge, radians inside
+                key, limit = key[:-4], math.radians(limit)
+            criterion[key] = limit
+    report = campaign_report(folder, tuple(args.output or DEFAULT_OUTPUTS), criterion,
+                             not args.no_plots)
+    print(f"{report['runs']} runs, {report['finished_normally']} finished normally, failure "
+          f"rate {report['failure_rate']:.1%} against {report['criterion'] or 'status only'}")
+    print(f"{'output':<24}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
+          f"{'min':>13}{'max':>13}")
+    for name, s in report["statistics"].items():
+        if s.get("n"):
+            print(f"{name:<24}{s['mean']:>13.5g}{s['std']:>12.4g}{s['p5']:>13.5g}"
+                  f"{s['p50']:>13.5g}{s['p95']:>13.5g}{s['min']:>13.5g}{s['max']:>13.5g}")
+    return 0
+
+
 def _usage(message: str):
     from .errors import R2M2Error
 
@@ -179,6 +246,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
+    p = sub.add_parser("montecarlo", help="run a Monte Carlo campaign on Dask (resumable)")
+    p.add_argument("campaign", help="campaign file or shipped name")
+    p.add_argument("--out", help="campaign folder (default results/<campaign>)")
+    p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
+    p.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    p.add_argument("--runs", type=int, help="override the number of runs")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE",
+                   help="override a campaign field, e.g. --set overrides.end.time=30")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_montecarlo)
+    p = sub.add_parser("montecarlo-report", help="statistics and figures of a campaign folder")
+    p.add_argument("folder")
+    p.add_argument("--output", action="append", help="summary field to analyse (repeatable)")
+    p.add_argument("--criterion", action="append", metavar="NAME=LIMIT",
+                   help="failure criterion, e.g. max_pitch_error_deg=1 (or _error in rad)")
+    p.add_argument("--no-plots", action="store_true")
+    p.set_defaults(func=_cmd_report)
     p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
     p.add_argument("scenario", nargs="?", default="benchmark-ascent")
     p.add_argument("--set", action="append", metavar="PATH=VALUE")

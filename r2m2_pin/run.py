@@ -119,15 +119,26 @@ def build_controller(s: ScenarioSpec, plant: Plant, source: str):
 
 
 def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
-            spec: ScenarioSpec | None = None) -> Prepared:
-    """Load a scenario (name in vehicles/ or path) and build its run."""
+            spec: ScenarioSpec | None = None, vehicle_raw: dict | None = None,
+            vehicle_dir: str | Path | None = None) -> Prepared:
+    """Load a scenario (name in vehicles/ or path) and build its run. ``vehicle_raw`` replaces
+    the vehicle spec file by an in-memory mapping (a Monte Carlo draw), validated the same way
+    with paths relative to ``vehicle_dir``."""
     path = resolve_spec(scenario, "scenario")
     s = spec or load_scenario(path, overrides)
     base = path.parent
     vehicle = s.vehicle
     vehicle_path = base / vehicle if (base / vehicle).is_file() else (
         base / f"{vehicle}.toml" if (base / f"{vehicle}.toml").is_file() else vehicle)
-    layout = load_vehicle(vehicle_path)
+    if vehicle_raw is not None:
+        from .vehicle.layout import build_layout
+        from .vehicle.spec import vehicle_spec_from_dict
+
+        vdir = Path(vehicle_dir) if vehicle_dir is not None else base
+        vspec = vehicle_spec_from_dict(vehicle_raw, f"{vehicle} (drawn)", vdir)
+        layout = build_layout(vspec, f"{vehicle}.toml", vdir)
+    else:
+        layout = load_vehicle(vehicle_path)
     if s.mounting:
         try:
             layout = with_mounting_errors(layout, [(m.target, m.rotation, m.translation)

@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 
 from .errors import MISSING, SpecError
-from .vehicle.spec import NonNeg, Pos, _Spec, load_toml, parse_spec
+from .vehicle.spec import UNIT_SUFFIXES, NonNeg, Pos, _Spec, load_toml, parse_spec
 
 Vec3 = tuple[float, float, float]
 
@@ -248,6 +248,9 @@ def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set")
                     node = node[key]
                 continue
             if last:
+                if isinstance(key, str):  # an SI key replaces a unit-suffixed one
+                    for suffix in UNIT_SUFFIXES:
+                        node.pop(key + suffix, None)
                 node[key] = value
             else:
                 node = node.setdefault(key, {})

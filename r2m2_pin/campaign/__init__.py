@@ -1,0 +1,8 @@
+"""Monte Carlo campaigns: dispersions and failures, Dask execution, storage, statistics."""
+
+from .report import campaign_report, statistics
+from .runner import execute_case, finished_runs, run_campaign
+from .spec import Campaign, Case, draw_case, load_campaign
+
+__all__ = ["Campaign", "Case", "campaign_report", "draw_case", "execute_case", "finished_runs",
+           "load_campaign", "run_campaign", "statistics"]
