@@ -217,6 +217,35 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .errors import MISSING, SpecError
+    from .results import Result
+    from .viz import animate
+
+    folder = Path(args.result)
+    if not (folder / "summary.json").is_file() or not (folder / "vehicle.urdf").is_file():
+        raise SpecError(str(folder), "<folder>", MISSING,
+                        "not a results folder with vehicle.urdf (write one with r2m2 simulate)")
+    if not args.html and not args.serve:
+        args.html = str(folder / "animation.html")
+    vis = animate(Result.load(folder), html=args.html, serve=args.serve, fps=args.fps,
+                  max_frames=args.max_frames)
+    if args.html:
+        print(f"wrote {args.html} (self-contained, plays offline)")
+    if args.serve:
+        print(f"meshcat server: {vis.url()}  (Ctrl-C to stop)")
+        try:
+            import time
+
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
 def _usage(message: str):
     from .errors import R2M2Error
 
@@ -246,6 +275,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
+    p = sub.add_parser("animate", help="animate a flight in Meshcat (HTML export or server)")
+    p.add_argument("result", help="results folder of r2m2 simulate")
+    p.add_argument("--html", help="write a self-contained HTML file (default RESULT/animation.html)")
+    p.add_argument("--serve", action="store_true", help="start a meshcat server on localhost")
+    p.add_argument("--fps", type=int, default=30)
+    p.add_argument("--max-frames", type=int, default=450, help="subsample long flights")
+    p.set_defaults(func=_cmd_animate)
     p = sub.add_parser("montecarlo", help="run a Monte Carlo campaign on Dask (resumable)")
     p.add_argument("campaign", help="campaign file or shipped name")
     p.add_argument("--out", help="campaign folder (default results/<campaign>)")

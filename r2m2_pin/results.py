@@ -48,6 +48,7 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "hinge_torque": ("N m", "torque each actuated joint needs (gimbals pitch, yaw; then fins)"),
     "propellant": ("kg", "propellant mass per tank"),
     "F_aero_B": ("N", "body aerodynamic force, body axes (paper eq. 6a)"),
+    "v_air_B": ("m/s", "air-relative CoM velocity, body axes (u, v, w)"),
     "M_aero_B": ("N m", "body aerodynamic moment about the CoM, body axes (eq. 6b, damping)"),
     "fin_force": ("N", "fin normal force along each fin's z-axis (paper eq. 15)"),
     "F_thrust_B": ("N", "total thrust force, body axes"),
@@ -70,6 +71,7 @@ class Result:
     channels: dict[str, np.ndarray]
     summary: dict
     events: list[dict] = field(default_factory=list)
+    vehicle_urdf: str | None = None  # the flown vehicle (saved as vehicle.urdf for animation)
 
     @property
     def success(self) -> bool:
@@ -86,6 +88,8 @@ class Result:
         summary = dict(self.summary, status=self.status, message=self.message, events=self.events)
         (folder / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
         np.savez_compressed(folder / "timeseries.npz", **self.channels)
+        if self.vehicle_urdf is not None:
+            (folder / "vehicle.urdf").write_text(self.vehicle_urdf)
         if csv_export:
             export_csv(self.channels, folder / "timeseries.csv")
         if mat_export:
@@ -100,8 +104,9 @@ class Result:
         summary = json.loads((folder / "summary.json").read_text())
         with np.load(folder / "timeseries.npz") as data:
             channels = {k: data[k] for k in data.files}
+        urdf = folder / "vehicle.urdf"
         return cls(summary.pop("status"), summary.pop("message"), channels, summary,
-                   summary.pop("events", []))
+                   summary.pop("events", []), urdf.read_text() if urdf.is_file() else None)
 
 
 def export_csv(channels: dict[str, np.ndarray], path: Path) -> None:

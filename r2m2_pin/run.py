@@ -41,6 +41,19 @@ class Prepared:
         result = simulate(self.plant, self.initial, self.controller, self.config, progress)
         result.summary["scenario"] = self.scenario.name
         result.summary["vehicle"] = self.layout.name
+        result.summary["site"] = {"latitude": self.scenario.initial.latitude,
+                                  "longitude": self.scenario.initial.longitude,
+                                  "altitude": self.scenario.initial.altitude}
+        planet = self.plant.options.planet
+        result.summary["planet"] = {"body": self.scenario.planet.body, "shape": planet.shape,
+                                    "rotating": planet.rotating}
+        lay = self.layout
+        result.summary["parts"] = {
+            "engines": [e.name for e in lay.engines],
+            "gimballed": [e.gimballed for e in lay.engines],
+            "exit_offset": [e.exit_offset for e in lay.engines],
+            "fins": [f.name for f in lay.fins], "thrusters": [t.name for t in lay.thrusters]}
+        result.vehicle_urdf = self.plant.vm.urdf
         return result
 
 

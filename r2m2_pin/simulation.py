@@ -561,6 +561,7 @@ class _Recorder:
             "hinge_torque": val["hinge"][plant.joint_v - 6],
             "propellant": run.x[plant.state_layout.tanks].copy(),
             "F_aero_B": np.array(loads.F_B), "M_aero_B": np.array(loads.M_C_B),
+            "v_air_B": np.array((aero.u, aero.v, aero.w)) if aero else np.zeros(3),
             "fin_force": val["fin_force"],
             "F_thrust_B": _thrust_vector_B(plant, run.q, val["thrust"]),
             "M_jet_B": np.zeros(3) if val["m_jet"] is None else np.array(val["m_jet"]),

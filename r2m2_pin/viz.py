@@ -1,0 +1,294 @@
+"""Meshcat animation of a flight and its standalone HTML export (paper Fig. 22's Mechanics
+Explorer, done in a browser).
+
+The scene is drawn in the launch-site frame (x east, y north, z up, origin at the pad), with the
+vehicle's own URDF visuals (Pinocchio's MeshcatVisualizer), a thrust plume per engine scaled with
+its thrust, RCS jets while they fire, the CoM marker, the air-relative velocity vector, the
+trajectory trail, a ground plane with the pad, and a time bar (a labelled timeline with a moving
+marker). The whole world is shifted so that the CoM stays at the camera target: the camera
+follows the vehicle. Long flights are subsampled to at most ``max_frames`` frames played at
+``fps``.
+
+Without ``serve`` nothing opens a socket: a small in-memory window keeps the scene tree exactly
+as meshcat's server does and renders the same self-contained HTML (JavaScript inlined).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+DEG = math.pi / 180.0
+
+
+class SceneRecorder:
+    """A meshcat 'window' without sockets: records commands into meshcat's SceneTree."""
+
+    def __init__(self):
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+
+    def send(self, command):
+        import umsgpack
+        from meshcat.servers.tree import SceneTree, find_node
+
+        data = command.lower()
+        kind = data["type"]
+        path = [p for p in data["path"].split("/") if p]
+        packed = umsgpack.packb(data)
+        if kind == "set_transform":
+            find_node(self.tree, path).transform = packed
+        elif kind == "set_object":
+            node = find_node(self.tree, path)
+            node.object, node.properties = packed, []
+        elif kind == "set_property":
+            find_node(self.tree, path).properties.append(packed)
+        elif kind == "set_animation":
+            find_node(self.tree, path).animation = packed
+        elif kind == "delete":
+            if path:
+                parent = find_node(self.tree, path[:-1])
+                parent.children.pop(path[-1], None) if hasattr(parent, "children") else None
+            else:
+                self.tree = SceneTree()
+
+    def get_scene(self) -> str:
+        from meshcat.servers.tree import walk
+        from meshcat.servers.zmqserver import VIEWER_ROOT, create_command
+
+        commands = []
+        for node in walk(self.tree):
+            if node.object is not None:
+                commands.append(create_command(node.object))
+            commands += [create_command(p) for p in node.properties]
+            if node.transform is not None:
+                commands.append(create_command(node.transform))
+            if node.animation is not None:
+                commands.append(create_command(node.animation))
+        script = Path(VIEWER_ROOT, "main.min.js").read_text()
+        return (
+            "<!DOCTYPE html>\n<html>\n<head><meta charset=utf-8><title>r2m2-pin flight</title>"
+            "</head>\n<body>\n<div id=\"meshcat-pane\"></div>\n<script>\n" + script
+            + "\n</script>\n<script>\nvar viewer = new MeshCat.Viewer("
+            "document.getElementById(\"meshcat-pane\"));\n" + "".join(commands)
+            + "\n</script>\n<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh;"
+            " overflow: hidden;}</style>\n</body>\n</html>\n")
+
+
+def _display_track(result, planet):
+    """Base position (ENU at the pad, m) and R_LB per sample, and the rotation R_LI(t)."""
+    from .environment.frames import R_EN, R_IE, geodetic_to_pcpf
+
+    site = result.summary.get("site", {})
+    lat, lon = site.get("latitude", 0.0), site.get("longitude", 0.0)
+    r_site_E = geodetic_to_pcpf(planet, lat, lon, site.get("altitude", 0.0))
+    R_NE = R_EN(lat, lon).T
+    ned_to_enu = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    R_LE = ned_to_enu @ R_NE
+    t = result["t"]
+    pos, rot, R_LI = [], [], []
+    for k, tk in enumerate(t):
+        R_EI = R_IE(planet, float(tk)).T
+        R = R_LE @ R_EI
+        R_LI.append(R)
+        pos.append(R_LE @ (R_EI @ result["r_base_I"][k] - r_site_E))
+        q = result["quat_IB"][k]
+        rot.append(R @ pin.Quaternion(np.array(q)).normalized().toRotationMatrix())
+    return np.array(pos), np.array(rot), np.array(R_LI)
+
+
+def _timeline_png(t_end: float) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 0.6), dpi=100)
+    ax.set_xlim(0, t_end)
+    ax.set_yticks([])
+    ax.set_xlabel("time [s]", fontsize=8)
+    ax.tick_params(labelsize=8)
+    fig.subplots_adjust(left=0.03, right=0.97, bottom=0.6, top=0.95)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def animate(result, html: str | Path | None = None, serve: bool = False, fps: int = 30,
+            max_frames: int = 450, open_browser: bool = False):
+    """Build and animate the scene of ``result`` (a :class:`~r2m2_pin.results.Result` with its
+    ``vehicle_urdf``); returns the meshcat Visualizer. ``html`` writes the standalone file."""
+    import meshcat
+    import meshcat.animation
+    import meshcat.geometry as g
+    import meshcat.transformations as tf
+    from pinocchio.visualize import MeshcatVisualizer
+
+    from .environment.planet import PLANETS
+
+    if result.vehicle_urdf is None:
+        raise ValueError("the result has no vehicle.urdf (fly it with r2m2 simulate)")
+    pl = result.summary.get("planet", {"body": "earth"})
+    planet = PLANETS[pl.get("body", "earth")].with_options(
+        shape=pl.get("shape", "ellipsoid"), rotating=pl.get("rotating", True))
+    model = pin.buildModelFromXML(result.vehicle_urdf, pin.JointModelFreeFlyer())
+    visual = pin.buildGeomFromUrdfString(model, result.vehicle_urdf, pin.GeometryType.VISUAL)
+    data = model.createData()
+    window = None if serve else SceneRecorder()
+    vis = meshcat.Visualizer(window=window) if window else meshcat.Visualizer()
+    root = "r2m2"
+    viz = MeshcatVisualizer(model, visual_model=visual)
+    viz.initViewer(viewer=vis, open=open_browser)
+    viz.loadViewerModel(rootNodeName=f"{root}/world/vehicle")
+
+    t = result["t"]
+    pos, rot, R_LI = _display_track(result, planet)
+    extent = max(200.0, float(np.abs(pos[:, :2]).max()) * 1.2)
+    world = vis[f"{root}/world"]
+    world["ground"].set_object(g.Box([2 * extent, 2 * extent, 0.2]),
+                               g.MeshLambertMaterial(color=0x5d7a4a))
+    world["ground"].set_transform(tf.translation_matrix([0, 0, -0.1]))
+    world["pad"].set_object(g.Box([30.0, 30.0, 1.0]), g.MeshLambertMaterial(color=0x999999))
+    world["pad"].set_transform(tf.translation_matrix([0, 0, 0.5]))
+    trail = pos + np.einsum("kij,kj->ki", rot, result["com_B"])
+    world["trail"].set_object(g.Line(g.PointsGeometry(trail.T.astype(np.float32)),
+                                     g.LineBasicMaterial(color=0xffaa00)))
+    world["com"].set_object(g.Sphere(0.6), g.MeshLambertMaterial(color=0xff00ff))
+    world["vair"].set_object(g.Cylinder(1.0, 0.15), g.MeshLambertMaterial(color=0x00aaff))
+
+    parts = result.summary["parts"]
+    engines = [model.getFrameId(name) for name in parts["engines"]]
+    exits = parts["exit_offset"]
+    joints = _joint_setter(model, parts)
+    thrust_max = float(np.nanmax(result["thrust"])) if result["thrust"].size else 0.0
+    for k in range(len(engines)):
+        world[f"plume/{k}"].set_object(g.Cylinder(1.0, radiusTop=0.05, radiusBottom=1.0),
+                                       g.MeshBasicMaterial(color=0xffa040, opacity=0.7,
+                                                           transparent=True))
+    thruster_ids = [model.getFrameId(n) for n in parts["thrusters"]]
+    for k in range(len(thruster_ids)):
+        world[f"rcs/{k}"].set_object(g.Cylinder(1.0, radiusTop=0.02, radiusBottom=0.25),
+                                     g.MeshBasicMaterial(color=0xff2020))
+    hud = vis[f"{root}/hud"]
+    png = _timeline_png(float(t[-1]))
+    hud["timeline"].set_object(g.Box([24.0, 0.01, 2.4]), g.MeshBasicMaterial(
+        map=g.ImageTexture(image=g.PngImage(png))))
+    hud["timeline"].set_transform(tf.translation_matrix([0.0, 0.0, -30.0]))
+    hud["marker"].set_object(g.Box([0.3, 0.3, 1.2]), g.MeshBasicMaterial(color=0xff0000))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [35.0, 10.0, 35.0])
+    vis["/Cameras/default/rotated/<object>"].set_property("far", 2.0e5)
+    vis["/Grid"].set_property("visible", False)  # the world moves; the ground plane is ours
+
+    frames = np.unique(np.linspace(0, len(t) - 1, min(max_frames, len(t))).astype(int))
+    anim = meshcat.animation.Animation(default_framerate=fps)
+    q = pin.neutral(model)
+    tvc, fins = result["tvc"], result["fins"]
+    for frame, k in enumerate(frames):
+        q[:3] = pos[k]
+        q[3:7] = pin.Quaternion(rot[k]).coeffs()
+        q[7:] = joints(tvc[k] if tvc.size else np.zeros(0), fins[k] if fins.size else np.zeros(0))
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        com = trail[k]
+        with anim.at_frame(vis, frame) as fv:
+            viz.viewer = fv
+            viz.display(q)
+            fv[f"{root}/world"].set_transform(tf.translation_matrix(-com))
+            fv[f"{root}/world/com"].set_transform(tf.translation_matrix(com))
+            v_air = rot[k] @ result["v_air_B"][k] if "v_air_B" in result.channels else np.zeros(3)
+            fv[f"{root}/world/vair"].set_transform(_arrow(com, v_air, scale=0.02, max_len=30.0))
+            for e, fid in enumerate(engines):
+                frac = result["thrust"][k, e] / thrust_max if thrust_max > 0 else 0.0
+                M = data.oMf[fid]
+                fv[f"{root}/world/plume/{e}"].set_transform(_plume(M, frac, exit_x=exits[e]))
+            for j, fid in enumerate(thruster_ids):
+                on = result["rcs"][k, j] > 0 if result["rcs"].size else False
+                fv[f"{root}/world/rcs/{j}"].set_transform(_jet(data.oMf[fid], on))
+            x = -12.0 + 24.0 * t[k] / max(t[-1], 1e-9)
+            fv[f"{root}/hud/marker"].set_transform(tf.translation_matrix([x, -0.1, -30.0]))
+    viz.viewer = vis
+    vis.set_animation(anim, play=True, repetitions=1000)
+    if html is not None:
+        Path(html).write_text(vis.static_html())
+    return vis
+
+
+def _joint_setter(model, parts: dict):
+    """Function (tvc_row, fin_row) -> joint angles q[7:], from the recorded channels' order."""
+    slots = []  # (index in q[7:], source, column)
+    gimballed = [n for n, gm in zip(parts["engines"], parts["gimballed"]) if gm]
+    for k, name in enumerate(parts["engines"]):
+        if name in gimballed:
+            for axis, col in (("pitch", 0), ("yaw", 1)):
+                j = model.getJointId(f"{name}_{axis}")
+                slots.append((model.idx_qs[j] - 7, "tvc", 2 * k + col))
+    for k, name in enumerate(parts["fins"]):
+        j = model.getJointId(f"{name}_hinge")
+        slots.append((model.idx_qs[j] - 7, "fins", k))
+
+    def joints(tvc_row, fin_row) -> np.ndarray:
+        out = np.zeros(model.nq - 7)
+        rows = {"tvc": np.nan_to_num(tvc_row), "fins": np.nan_to_num(fin_row)}
+        for iq, source, col in slots:
+            if col < rows[source].size:
+                out[iq] = rows[source][col]
+        return out
+
+    return joints
+
+
+def _arrow(origin, vector, scale: float, max_len: float):
+    """Transform of a unit meshcat cylinder (axis y) into an arrow from origin along vector."""
+    import meshcat.transformations as tf
+
+    length = min(float(np.linalg.norm(vector)) * scale, max_len)
+    if length < 1e-6:
+        return tf.scale_matrix(1e-6)
+    d = np.asarray(vector) / np.linalg.norm(vector)
+    return _along(origin + 0.5 * length * d, d, length, 1.0)
+
+
+def _along(centre, direction, length: float, radius_scale: float):
+    """Cylinder (meshcat: axis y, height 1) centred at ``centre`` along ``direction``."""
+    y = np.array([0.0, 1.0, 0.0])
+    d = direction / np.linalg.norm(direction)
+    axis = np.cross(y, d)
+    s, c = np.linalg.norm(axis), float(y @ d)
+    R = np.eye(3) if s < 1e-12 else pin.AngleAxis(math.atan2(s, c), axis / s).matrix()
+    if s < 1e-12 and c < 0:
+        R = np.diag([1.0, -1.0, -1.0])
+    T = np.eye(4)
+    T[:3, :3] = R @ np.diag([radius_scale, length, radius_scale])
+    T[:3, 3] = centre
+    return T
+
+
+def _plume(M: pin.SE3, fraction: float, exit_x: float):
+    """Plume below the nozzle exit, along -x of the engine frame, length ~ thrust."""
+    if fraction <= 1e-3:
+        return np.diag([1e-6, 1e-6, 1e-6, 1.0])
+    length = 20.0 * fraction
+    direction = -M.rotation[:, 0]
+    exit_point = M.translation + M.rotation @ np.array([exit_x, 0.0, 0.0])
+    return _along(exit_point + 0.5 * length * direction, -direction, length, 0.45)
+
+
+def _jet(M: pin.SE3, on: bool):
+    if not on:
+        return np.diag([1e-6, 1e-6, 1e-6, 1.0])
+    direction = M.rotation[:, 2]
+    return _along(M.translation + 0.6 * direction, -direction, 1.2, 1.0)
+
+
+def load_and_animate(folder: str | Path, html: str | Path | None = None, serve: bool = False,
+                     **kwargs):
+    from .results import Result
+
+    return animate(Result.load(folder), html=html, serve=serve, **kwargs)
+
