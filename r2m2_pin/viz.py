@@ -149,6 +149,8 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
 
     t = result["t"]
     pos, rot, R_LI = _display_track(result, planet)
+    size = max([float(np.linalg.norm(go.placement.translation)) for go in
+                visual.geometryObjects] + [1.0])  # vehicle scale, m
     extent = max(200.0, float(np.abs(pos[:, :2]).max()) * 1.2)
     world = vis[f"{root}/world"]
     world["ground"].set_object(g.Box([2 * extent, 2 * extent, 0.2]),
@@ -159,7 +161,7 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
     trail = pos + np.einsum("kij,kj->ki", rot, result["com_B"])
     world["trail"].set_object(g.Line(g.PointsGeometry(trail.T.astype(np.float32)),
                                      g.LineBasicMaterial(color=0xffaa00)))
-    world["com"].set_object(g.Sphere(0.6), g.MeshLambertMaterial(color=0xff00ff))
+    world["com"].set_object(g.Sphere(0.025 * size), g.MeshLambertMaterial(color=0xff00ff))
     world["vair"].set_object(g.Cylinder(1.0, 0.15), g.MeshLambertMaterial(color=0x00aaff))
 
     parts = result.summary["parts"]
@@ -177,11 +179,15 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
                                      g.MeshBasicMaterial(color=0xff2020))
     hud = vis[f"{root}/hud"]
     png = _timeline_png(float(t[-1]))
-    hud["timeline"].set_object(g.Box([24.0, 0.01, 2.4]), g.MeshBasicMaterial(
+    bar = 1.0 * size  # time bar length, below the vehicle
+    hud["timeline"].set_object(g.Box([bar, 0.001 * bar, 0.1 * bar]), g.MeshBasicMaterial(
         map=g.ImageTexture(image=g.PngImage(png))))
-    hud["timeline"].set_transform(tf.translation_matrix([0.0, 0.0, -30.0]))
-    hud["marker"].set_object(g.Box([0.3, 0.3, 1.2]), g.MeshBasicMaterial(color=0xff0000))
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [35.0, 10.0, 35.0])
+    hud["timeline"].set_transform(tf.translation_matrix([0.0, 0.0, -1.2 * size]))
+    hud["marker"].set_object(g.Box([0.012 * bar, 0.012 * bar, 0.05 * bar]),
+                             g.MeshBasicMaterial(color=0xff0000))
+    # meshcat's camera is y-up: (x, z, -y) of the scene
+    vis["/Cameras/default/rotated/<object>"].set_property(
+        "position", [1.4 * size + 2.0, 0.4 * size + 1.0, 1.4 * size + 2.0])
     vis["/Cameras/default/rotated/<object>"].set_property("far", 2.0e5)
     vis["/Grid"].set_property("visible", False)  # the world moves; the ground plane is ours
 
@@ -202,7 +208,8 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
             fv[f"{root}/world"].set_transform(tf.translation_matrix(-com))
             fv[f"{root}/world/com"].set_transform(tf.translation_matrix(com))
             v_air = rot[k] @ result["v_air_B"][k] if "v_air_B" in result.channels else np.zeros(3)
-            fv[f"{root}/world/vair"].set_transform(_arrow(com, v_air, scale=0.02, max_len=30.0))
+            fv[f"{root}/world/vair"].set_transform(_arrow(com, v_air, scale=0.001 * size,
+                                                          max_len=1.2 * size))
             for e, fid in enumerate(engines):
                 frac = result["thrust"][k, e] / thrust_max if thrust_max > 0 else 0.0
                 M = data.oMf[fid]
@@ -210,8 +217,9 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
             for j, fid in enumerate(thruster_ids):
                 on = result["rcs"][k, j] > 0 if result["rcs"].size else False
                 fv[f"{root}/world/rcs/{j}"].set_transform(_jet(data.oMf[fid], on))
-            x = -12.0 + 24.0 * t[k] / max(t[-1], 1e-9)
-            fv[f"{root}/hud/marker"].set_transform(tf.translation_matrix([x, -0.1, -30.0]))
+            x = bar * (t[k] / max(t[-1], 1e-9) - 0.5)
+            fv[f"{root}/hud/marker"].set_transform(
+                tf.translation_matrix([x, -0.004 * bar, -1.2 * size]))
     viz.viewer = vis
     vis.set_animation(anim, play=True, repetitions=1000)
     if html is not None:

@@ -1,0 +1,19 @@
+"""Fly a short benchmark ascent and export its Meshcat animation as a standalone HTML file.
+
+Run: python examples/animate_flight.py [OUT_HTML]
+"""
+
+import sys
+
+from r2m2_pin.run import prepare
+from r2m2_pin.viz import animate
+
+
+def main(html: str = "flight.html") -> None:
+    result = prepare("benchmark-ascent", overrides={"end.time": 20.0, "events": []}).run()
+    animate(result, html=html, max_frames=120)
+    print(f"wrote {html}: open it in a browser (plays offline)")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
