@@ -24,8 +24,10 @@ def main() -> None:
 
     prepared.controller.guidance = vertical
     result = prepared.run()
-    print(f"pitch at 20 s: {np.degrees(result['euler_G'][-1, 1]):.3f} deg "
-          f"(altitude {result.summary['altitude']:.0f} m)")
+    print(
+        f"pitch at 20 s: {np.degrees(result['euler_G'][-1, 1]):.3f} deg "
+        f"(altitude {result.summary['altitude']:.0f} m)"
+    )
 
 
 if __name__ == "__main__":

@@ -11,8 +11,10 @@ def main() -> None:
     fixed = run_scenario("dropped-sphere")
     adaptive = run_scenario("dropped-sphere", overrides={"integrator.method": "adaptive"})
     for name, r in (("RKMK4 20 ms", fixed), ("DOP853", adaptive)):
-        print(f"{name:>12}: {r.message}, impact speed {r.summary['speed_relative']:.3f} m/s, "
-              f"{r.summary['rhs_evaluations']} RHS evaluations")
+        print(
+            f"{name:>12}: {r.message}, impact speed {r.summary['speed_relative']:.3f} m/s, "
+            f"{r.summary['rhs_evaluations']} RHS evaluations"
+        )
     import math
 
     radius = 6.378e6 * math.cos(fixed["latitude"][0])  # distance to the spin axis, m

@@ -9,13 +9,18 @@ from r2m2_pin.campaign import campaign_report, load_campaign, run_campaign
 
 
 def main(out: str = "campaign-results") -> None:
-    campaign = load_campaign("benchmark-dispersions", runs=4,
-                             overrides={"overrides.end.time": 15.0, "overrides.events": []})
+    campaign = load_campaign(
+        "benchmark-dispersions",
+        runs=4,
+        overrides={"overrides.end.time": 15.0, "overrides.events": []},
+    )
     rows = run_campaign(campaign, out, workers=2)
     report = campaign_report(out, figures=False)
     stats = report["statistics"]["altitude"]
-    print(f"{len(rows)} runs; altitude at 15 s: mean {stats['mean']:.1f} m, "
-          f"sigma {stats['std']:.1f} m (min {stats['min']:.1f}, max {stats['max']:.1f})")
+    print(
+        f"{len(rows)} runs; altitude at 15 s: mean {stats['mean']:.1f} m, "
+        f"sigma {stats['std']:.1f} m (min {stats['min']:.1f}, max {stats['max']:.1f})"
+    )
 
 
 if __name__ == "__main__":

@@ -19,12 +19,16 @@ def main(out: str = "benchmark-results") -> None:
     err = np.degrees(result["euler_cmd"] - result["euler_G"])
     late = result["t"] > 25.0
     print(f"{result.status}: {result.message}")
-    print(f"altitude {result.summary['altitude'] / 1e3:.1f} km, "
-          f"speed {result.summary['speed_relative']:.0f} m/s, "
-          f"max q {result.summary['max_q_dyn'] / 1e3:.1f} kPa, "
-          f"real-time factor {result.summary['real_time_factor']:.0f}")
-    print(f"max pitch error after 25 s {np.abs(err[late, 1]).max():.2f} deg; "
-          f"{len(figures)} figures in {out}")
+    print(
+        f"altitude {result.summary['altitude'] / 1e3:.1f} km, "
+        f"speed {result.summary['speed_relative']:.0f} m/s, "
+        f"max q {result.summary['max_q_dyn'] / 1e3:.1f} kPa, "
+        f"real-time factor {result.summary['real_time_factor']:.0f}"
+    )
+    print(
+        f"max pitch error after 25 s {np.abs(err[late, 1]).max():.2f} deg; "
+        f"{len(figures)} figures in {out}"
+    )
 
 
 if __name__ == "__main__":

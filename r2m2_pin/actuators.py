@@ -42,17 +42,24 @@ class ActuatorBank:
     jammed: np.ndarray  # bool
 
     @classmethod
-    def build(cls, gimbal_max, gimbal_rate, fin_max, fin_rate, gimbal: ServoParams,
-              fin: ServoParams) -> ActuatorBank:
+    def build(
+        cls, gimbal_max, gimbal_rate, fin_max, fin_rate, gimbal: ServoParams, fin: ServoParams
+    ) -> ActuatorBank:
         ng, nf = len(gimbal_max), len(fin_max)
         wn = np.r_[np.full(ng, gimbal.wn), np.full(nf, fin.wn)]
         zeta = np.r_[np.full(ng, gimbal.zeta), np.full(nf, fin.zeta)]
-        return cls(wn * wn, 2.0 * zeta * wn, np.r_[gimbal_max, fin_max].astype(float),
-                   np.r_[gimbal_rate, fin_rate].astype(float), np.zeros(ng + nf, bool))
+        return cls(
+            wn * wn,
+            2.0 * zeta * wn,
+            np.r_[gimbal_max, fin_max].astype(float),
+            np.r_[gimbal_rate, fin_rate].astype(float),
+            np.zeros(ng + nf, bool),
+        )
 
     def acceleration(self, command: np.ndarray, angle: np.ndarray, rate: np.ndarray) -> np.ndarray:
         """Joint accelerations (rad/s^2) for commands, angles (rad) and rates (rad/s)."""
         target = np.clip(command, -self.angle_max, self.angle_max)
-        rate_cmd = np.clip(self.wn2 / self.two_zeta_wn * (target - angle), -self.rate_max,
-                           self.rate_max)
+        rate_cmd = np.clip(
+            self.wn2 / self.two_zeta_wn * (target - angle), -self.rate_max, self.rate_max
+        )
         return np.where(self.jammed, 0.0, self.two_zeta_wn * (rate_cmd - rate))

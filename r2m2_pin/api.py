@@ -18,7 +18,9 @@ def load_vehicle(name_or_path: str | Path) -> VehicleLayout:
     return build_layout(spec, source=str(path), base_dir=path.parent)
 
 
-def build_urdf(name_or_path: str | Path, out: str | Path | None = None) -> tuple[Path, VehicleLayout]:
+def build_urdf(
+    name_or_path: str | Path, out: str | Path | None = None
+) -> tuple[Path, VehicleLayout]:
     """Write the vehicle's URDF (default ``urdf/<name>.urdf``); returns (path, layout)."""
     layout = load_vehicle(name_or_path)
     out = Path(out) if out is not None else URDF_DIR / f"{layout.name}.urdf"

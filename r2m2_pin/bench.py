@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -87,8 +87,9 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
             body_loads(db, s, (8.0, 0.0, 0.0), (0.01, -0.02, 0.005))
 
         out["aero_body"] = _time(aero)
-    out["tank_models"] = _time(lambda: [tank_state(tk.geometry, m)
-                                        for tk, m in zip(plant.layout.tanks, masses)])
+    out["tank_models"] = _time(
+        lambda: [tank_state(tk.geometry, m) for tk, m in zip(plant.layout.tanks, masses)]
+    )
     out["ratio_total_to_pinocchio"] = out["rhs_total"] / out["pinocchio"]
     return out
 
@@ -99,15 +100,20 @@ def real_time_factor(prepared_factory: Callable[[], Prepared]) -> dict[str, floa
     t0 = time.perf_counter()
     result = prepared.run()
     wall = time.perf_counter() - t0
-    return {"flight_time_s": result.summary["t_final"], "wall_time_s": wall,
-            "real_time_factor": result.summary["t_final"] / wall,
-            "rhs_evaluations": result.summary["rhs_evaluations"],
-            "us_per_rhs_in_flight": wall / max(result.summary["rhs_evaluations"], 1) * 1e6,
-            "status": result.status, "dt": prepared.config.dt}
+    return {
+        "flight_time_s": result.summary["t_final"],
+        "wall_time_s": wall,
+        "real_time_factor": result.summary["t_final"] / wall,
+        "rhs_evaluations": result.summary["rhs_evaluations"],
+        "us_per_rhs_in_flight": wall / max(result.summary["rhs_evaluations"], 1) * 1e6,
+        "status": result.status,
+        "dt": prepared.config.dt,
+    }
 
 
-def convergence_study(scenario: str, overrides: dict | None = None,
-                      steps: tuple[float, ...] | None = None) -> list[dict]:
+def convergence_study(
+    scenario: str, overrides: dict | None = None, steps: tuple[float, ...] | None = None
+) -> list[dict]:
     """Fly the scenario with the step dt, dt/2, dt/4 (controller rate unchanged) and report each
     run's differences to the finest one: final position (m), velocity (m/s), attitude (deg),
     propellant (kg) and the largest attitude difference along the flight (deg)."""
@@ -129,13 +135,18 @@ def convergence_study(scenario: str, overrides: dict | None = None,
         n = min(len(r["t"]), len(ref["t"]))
         common = np.isclose(r["t"][:n], ref["t"][:n])
         euler = "euler_G" if "euler_G" in r.channels else "euler_NB"
-        rows.append({
-            "dt": h, "wall_s": wall, "status": r.status,
-            "d_position_m": float(np.linalg.norm(r["r_I"][-1] - ref["r_I"][-1])),
-            "d_velocity_m_s": float(np.linalg.norm(r["v_I"][-1] - ref["v_I"][-1])),
-            "d_attitude_deg": float(np.degrees(np.abs(r[euler][-1] - ref[euler][-1]).max())),
-            "d_attitude_max_deg": float(np.degrees(np.abs(
-                r[euler][:n][common] - ref[euler][:n][common]).max())),
-            "d_propellant_kg": float(np.abs(r["propellant"][-1] - ref["propellant"][-1]).max()),
-        })
+        rows.append(
+            {
+                "dt": h,
+                "wall_s": wall,
+                "status": r.status,
+                "d_position_m": float(np.linalg.norm(r["r_I"][-1] - ref["r_I"][-1])),
+                "d_velocity_m_s": float(np.linalg.norm(r["v_I"][-1] - ref["v_I"][-1])),
+                "d_attitude_deg": float(np.degrees(np.abs(r[euler][-1] - ref[euler][-1]).max())),
+                "d_attitude_max_deg": float(
+                    np.degrees(np.abs(r[euler][:n][common] - ref[euler][:n][common]).max())
+                ),
+                "d_propellant_kg": float(np.abs(r["propellant"][-1] - ref["propellant"][-1]).max()),
+            }
+        )
     return rows

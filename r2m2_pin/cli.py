@@ -19,9 +19,11 @@ def _cmd_build(args: argparse.Namespace) -> int:
     path, layout = build_urdf(args.spec, args.out)
     model = VehicleModel(layout, path.read_text())
     print(mass_table(layout))
-    print(f"\nwrote {path}  (Pinocchio: nq = {model.model.nq}, nv = {model.model.nv}, "
-          f"{len(layout.engines)} engines, {len(layout.fins)} fins, "
-          f"{len(layout.thrusters)} RCS thrusters, {len(layout.tanks)} tanks)")
+    print(
+        f"\nwrote {path}  (Pinocchio: nq = {model.model.nq}, nv = {model.model.nv}, "
+        f"{len(layout.engines)} engines, {len(layout.fins)} fins, "
+        f"{len(layout.thrusters)} RCS thrusters, {len(layout.tanks)} tanks)"
+    )
     return 0
 
 
@@ -39,14 +41,25 @@ def _cmd_aero(args: argparse.Namespace) -> int:
         raise _usage(f"--stage: {exc}") from None
     name = f"{layout.name} {args.regime}" + (f" ({args.stage})" if args.stage else "")
     ref = layout.aero
-    db = generate_database(geometry, args.regime, name,
-                           ref.reference_area if ref else None, ref.reference_length if ref else None)
-    out = Path(args.out) if args.out else Path("vehicles") / "aero" / f"{layout.name}_{args.regime}.toml"
+    db = generate_database(
+        geometry,
+        args.regime,
+        name,
+        ref.reference_area if ref else None,
+        ref.reference_length if ref else None,
+    )
+    out = (
+        Path(args.out)
+        if args.out
+        else Path("vehicles") / "aero" / f"{layout.name}_{args.regime}.toml"
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(database_to_toml(db))
     c0 = db.lookup(0.5, 0.0, 0.0, 0.0)
-    print(f"wrote {out}: {len(db.mach)} Mach x {len(db.tables['cz'].angles)} alpha points; "
-          f"c_x(Ma 0.5, 0 deg) = {c0.cx:.3f}, moment reference x = {db.moment_reference[0]:.3f} m")
+    print(
+        f"wrote {out}: {len(db.mach)} Mach x {len(db.tables['cz'].angles)} alpha points; "
+        f"c_x(Ma 0.5, 0 deg) = {c0.cx:.3f}, moment reference x = {db.moment_reference[0]:.3f} m"
+    )
     return 0
 
 
@@ -68,8 +81,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if not args.quiet and sys.stderr.isatty() or args.progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=round(t_end, 3), unit="s sim", desc=prepared.scenario.name,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+        bar = tqdm(
+            total=round(t_end, 3),
+            unit="s sim",
+            desc=prepared.scenario.name,
+            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]",
+        )
 
     def progress(t: float) -> None:
         if bar is not None:
@@ -93,20 +110,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def _print_summary(result, out, figures) -> None:
     s = result.summary
-    rows = [("status", f"{result.status}: {result.message}"),
-            ("final time", f"{s['t_final']:.3f} s"),
-            ("altitude", f"{s['altitude'] / 1000:.3f} km"),
-            ("speed inertial / relative", f"{s['speed_inertial']:.1f} / {s['speed_relative']:.1f} m/s"),
-            ("mass", f"{s['mass']:.1f} kg"),
-            ("propellant left", ", ".join(f"{k} {v:.1f} kg" for k, v in s["propellant"].items())
-             or "-"),
-            ("max dynamic pressure", f"{s['max_q_dyn'] / 1000:.2f} kPa"),
-            ("max Mach", f"{s['max_mach']:.2f}"),
-            ("wall time", f"{s['wall_time']:.2f} s (real-time factor {s['real_time_factor']:.1f})"),
-            ("RHS evaluations", f"{s['rhs_evaluations']}")]
+    rows = [
+        ("status", f"{result.status}: {result.message}"),
+        ("final time", f"{s['t_final']:.3f} s"),
+        ("altitude", f"{s['altitude'] / 1000:.3f} km"),
+        ("speed inertial / relative", f"{s['speed_inertial']:.1f} / {s['speed_relative']:.1f} m/s"),
+        ("mass", f"{s['mass']:.1f} kg"),
+        (
+            "propellant left",
+            ", ".join(f"{k} {v:.1f} kg" for k, v in s["propellant"].items()) or "-",
+        ),
+        ("max dynamic pressure", f"{s['max_q_dyn'] / 1000:.2f} kPa"),
+        ("max Mach", f"{s['max_mach']:.2f}"),
+        ("wall time", f"{s['wall_time']:.2f} s (real-time factor {s['real_time_factor']:.1f})"),
+        ("RHS evaluations", f"{s['rhs_evaluations']}"),
+    ]
     for e in result.events:
-        rows.append(("event", f"t = {e['time']:.3f} s: {e['event']}"
-                     + (f" {e.get('tank') or e.get('target', '')}" if e['event'] != 'liftoff' else "")))
+        rows.append(
+            (
+                "event",
+                f"t = {e['time']:.3f} s: {e['event']}"
+                + (f" {e.get('tank') or e.get('target', '')}" if e["event"] != "liftoff" else ""),
+            )
+        )
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"{key:<{width}}  {value}")
@@ -122,17 +148,21 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     overrides = _overrides(args.set)
     prepared = prepare(args.scenario, overrides)
     parts = rhs_breakdown(prepared)
-    print(f"right-hand side of '{prepared.scenario.name}' ({prepared.layout.name}, "
-          f"nv = {prepared.plant.nv}), microseconds per call:")
+    print(
+        f"right-hand side of '{prepared.scenario.name}' ({prepared.layout.name}, "
+        f"nv = {prepared.plant.nv}), microseconds per call:"
+    )
     for key, value in parts.items():
         unit = "x" if key.startswith("ratio") else "us"
         print(f"  {key:<26}{value:9.2f} {unit}")
     flight = real_time_factor(lambda: prepare(args.scenario, overrides))
-    print(f"flight: {flight['flight_time_s']:.1f} s simulated in {flight['wall_time_s']:.2f} s "
-          f"wall (dt = {flight['dt']} s): real-time factor {flight['real_time_factor']:.1f}, "
-          f"{flight['rhs_evaluations']} RHS evaluations, "
-          f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
-          f"events, controller and outputs")
+    print(
+        f"flight: {flight['flight_time_s']:.1f} s simulated in {flight['wall_time_s']:.2f} s "
+        f"wall (dt = {flight['dt']} s): real-time factor {flight['real_time_factor']:.1f}, "
+        f"{flight['rhs_evaluations']} RHS evaluations, "
+        f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
+        f"events, controller and outputs"
+    )
     report = {"rhs_us": parts, "flight": flight}
     if args.convergence:
         from .bench import convergence_study
@@ -141,10 +171,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         report["convergence"] = rows
         print("convergence (differences to the finest step):")
         for row in rows:
-            print(f"  dt {row['dt']:.4f} s: position {row['d_position_m']:.3g} m, velocity "
-                  f"{row['d_velocity_m_s']:.3g} m/s, attitude {row['d_attitude_deg']:.3g} deg "
-                  f"(max along the flight {row['d_attitude_max_deg']:.3g}), propellant "
-                  f"{row['d_propellant_kg']:.3g} kg, wall {row['wall_s']:.2f} s")
+            print(
+                f"  dt {row['dt']:.4f} s: position {row['d_position_m']:.3g} m, velocity "
+                f"{row['d_velocity_m_s']:.3g} m/s, attitude {row['d_attitude_deg']:.3g} deg "
+                f"(max along the flight {row['d_attitude_max_deg']:.3g}), propellant "
+                f"{row['d_propellant_kg']:.3g} kg, wall {row['wall_s']:.2f} s"
+            )
     if args.json:
         print(json.dumps(report, indent=2))
     return 0
@@ -176,8 +208,10 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
         bar.close()
     report = campaign_report(out, figures=not args.no_plots)
     ok = report["finished_normally"]
-    print(f"{campaign.spec.name}: {len(rows)} runs in {out} ({ok} finished normally, "
-          f"failure rate against the criterion {report['failure_rate']:.1%})")
+    print(
+        f"{campaign.spec.name}: {len(rows)} runs in {out} ({ok} finished normally, "
+        f"failure rate against the criterion {report['failure_rate']:.1%})"
+    )
     return 0
 
 
@@ -204,16 +238,23 @@ def _cmd_report(args: argparse.Namespace) -> int:
             if key.endswith("_deg"):  # degrees at the edge, radians inside
                 key, limit = key[:-4], math.radians(limit)
             criterion[key] = limit
-    report = campaign_report(folder, tuple(args.output or DEFAULT_OUTPUTS), criterion,
-                             not args.no_plots)
-    print(f"{report['runs']} runs, {report['finished_normally']} finished normally, failure "
-          f"rate {report['failure_rate']:.1%} against {report['criterion'] or 'status only'}")
-    print(f"{'output':<24}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
-          f"{'min':>13}{'max':>13}")
+    report = campaign_report(
+        folder, tuple(args.output or DEFAULT_OUTPUTS), criterion, not args.no_plots
+    )
+    print(
+        f"{report['runs']} runs, {report['finished_normally']} finished normally, failure "
+        f"rate {report['failure_rate']:.1%} against {report['criterion'] or 'status only'}"
+    )
+    print(
+        f"{'output':<24}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
+        f"{'min':>13}{'max':>13}"
+    )
     for name, s in report["statistics"].items():
         if s.get("n"):
-            print(f"{name:<24}{s['mean']:>13.5g}{s['std']:>12.4g}{s['p5']:>13.5g}"
-                  f"{s['p50']:>13.5g}{s['p95']:>13.5g}{s['min']:>13.5g}{s['max']:>13.5g}")
+            print(
+                f"{name:<24}{s['mean']:>13.5g}{s['std']:>12.4g}{s['p5']:>13.5g}"
+                f"{s['p50']:>13.5g}{s['p95']:>13.5g}{s['min']:>13.5g}{s['max']:>13.5g}"
+            )
     return 0
 
 
@@ -226,12 +267,21 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
     folder = Path(args.result)
     if not (folder / "summary.json").is_file() or not (folder / "vehicle.urdf").is_file():
-        raise SpecError(str(folder), "<folder>", MISSING,
-                        "not a results folder with vehicle.urdf (write one with r2m2 simulate)")
+        raise SpecError(
+            str(folder),
+            "<folder>",
+            MISSING,
+            "not a results folder with vehicle.urdf (write one with r2m2 simulate)",
+        )
     if not args.html and not args.serve:
         args.html = str(folder / "animation.html")
-    vis = animate(Result.load(folder), html=args.html, serve=args.serve, fps=args.fps,
-                  max_frames=args.max_frames)
+    vis = animate(
+        Result.load(folder),
+        html=args.html,
+        serve=args.serve,
+        fps=args.fps,
+        max_frames=args.max_frames,
+    )
     if args.html:
         print(f"wrote {args.html} (self-contained, plays offline)")
     if args.serve:
@@ -261,23 +311,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_build)
     p = sub.add_parser("aero", help="generate a vehicle's aerodynamic database (semi-empirical)")
     p.add_argument("spec", help="vehicle spec file or shipped name")
-    p.add_argument("--regime", choices=("ascent", "descent"), default="ascent",
-                   help="nose first (ascent) or tail first (descent) for the beta tables")
+    p.add_argument(
+        "--regime",
+        choices=("ascent", "descent"),
+        default="ascent",
+        help="nose first (ascent) or tail first (descent) for the beta tables",
+    )
     p.add_argument("--stage", help="use this stage alone (e.g. the first stage in descent)")
     p.add_argument("--out", help="file to write (default vehicles/aero/<name>_<regime>.toml)")
     p.set_defaults(func=_cmd_aero)
     p = sub.add_parser("simulate", help="fly a scenario and write results and figures")
     p.add_argument("scenario", help="scenario file, or a shipped name such as 'benchmark-ascent'")
     p.add_argument("--out", help="results folder (default results/<scenario>)")
-    p.add_argument("--set", action="append", metavar="PATH=VALUE",
-                   help="override a scenario field, e.g. --set controller.kp=[2,2,2]")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="PATH=VALUE",
+        help="override a scenario field, e.g. --set controller.kp=[2,2,2]",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--progress", action="store_true", help="progress bar even when not a tty")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
     p = sub.add_parser("animate", help="animate a flight in Meshcat (HTML export or server)")
     p.add_argument("result", help="results folder of r2m2 simulate")
-    p.add_argument("--html", help="write a self-contained HTML file (default RESULT/animation.html)")
+    p.add_argument(
+        "--html", help="write a self-contained HTML file (default RESULT/animation.html)"
+    )
     p.add_argument("--serve", action="store_true", help="start a meshcat server on localhost")
     p.add_argument("--fps", type=int, default=30)
     p.add_argument("--max-frames", type=int, default=450, help="subsample long flights")
@@ -288,24 +348,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
     p.add_argument("--runs", type=int, help="override the number of runs")
-    p.add_argument("--set", action="append", metavar="PATH=VALUE",
-                   help="override a campaign field, e.g. --set overrides.end.time=30")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="PATH=VALUE",
+        help="override a campaign field, e.g. --set overrides.end.time=30",
+    )
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_montecarlo)
     p = sub.add_parser("montecarlo-report", help="statistics and figures of a campaign folder")
     p.add_argument("folder")
     p.add_argument("--output", action="append", help="summary field to analyse (repeatable)")
-    p.add_argument("--criterion", action="append", metavar="NAME=LIMIT",
-                   help="failure criterion, e.g. max_pitch_error_deg=1 (or _error in rad)")
+    p.add_argument(
+        "--criterion",
+        action="append",
+        metavar="NAME=LIMIT",
+        help="failure criterion, e.g. max_pitch_error_deg=1 (or _error in rad)",
+    )
     p.add_argument("--no-plots", action="store_true")
     p.set_defaults(func=_cmd_report)
     p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
     p.add_argument("scenario", nargs="?", default="benchmark-ascent")
     p.add_argument("--set", action="append", metavar="PATH=VALUE")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
-    p.add_argument("--convergence", action="store_true",
-                   help="also fly with dt/2 and dt/4 and report the differences")
+    p.add_argument(
+        "--convergence",
+        action="store_true",
+        help="also fly with dt/2 and dt/4 and report the differences",
+    )
     p.set_defaults(func=_cmd_bench)
     return parser
 

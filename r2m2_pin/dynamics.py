@@ -146,16 +146,21 @@ class Detail:
 class Plant:
     """Fixed data and scratch buffers of one run's dynamics (one per run; never shared)."""
 
-    def __init__(self, layout: VehicleLayout, options: PlantOptions = PlantOptions(),
-                 vehicle: VehicleModel | None = None):
+    def __init__(
+        self,
+        layout: VehicleLayout,
+        options: PlantOptions = PlantOptions(),
+        vehicle: VehicleModel | None = None,
+    ):
         self.layout = layout
         self.options = options
         self.vm = vehicle or VehicleModel(layout)
         model = self.vm.model
         self.model, self.data = model, self.vm.data
         self.nq, self.nv = model.nq, model.nv
-        self.prop = build_propulsion(layout, options.engine_dynamics, options.min_throttle,
-                                     options.pressure_correction)
+        self.prop = build_propulsion(
+            layout, options.engine_dynamics, options.min_throttle, options.pressure_correction
+        )
         engines, fins = layout.engines, layout.fins
         ne, nf, nr, nt = len(engines), len(fins), len(layout.thrusters), len(layout.tanks)
         self.ne, self.nf, self.nr, self.nt = ne, nf, nr, nt
@@ -171,17 +176,25 @@ class Plant:
         self.actuators = ActuatorBank.build(
             np.repeat([e.gimbal_max for e in gimballed], 2),
             np.repeat([e.gimbal_rate_max for e in gimballed], 2),
-            [f.max_deflection for f in fins], [f.rate_max for f in fins],
-            options.gimbal_servo, options.fin_servo)
+            [f.max_deflection for f in fins],
+            [f.rate_max for f in fins],
+            options.gimbal_servo,
+            options.fin_servo,
+        )
 
         # Engines: joints for thrust, geometry for variable-mass effects.
         self.engine_yaw_joint = [j[1] if j is not None else None for j in self.vm.engine_joints]
         self.unit_thrust = pin.Force(np.array([1.0, 0.0, 0.0]), np.zeros(3))
         fixed = [k for k, e in enumerate(engines) if not e.gimballed]
         self.fixed_engines = fixed
-        self.fixed_wrench = np.array([np.r_[engines[k].R_mount[:, 0],
-                                            np.cross(engines[k].pivot_A, engines[k].R_mount[:, 0])]
-                                      for k in fixed]).reshape(-1, 6)
+        self.fixed_wrench = np.array(
+            [
+                np.r_[
+                    engines[k].R_mount[:, 0], np.cross(engines[k].pivot_A, engines[k].R_mount[:, 0])
+                ]
+                for k in fixed
+            ]
+        ).reshape(-1, 6)
         self.pivot = np.array([e.pivot_A for e in engines]).reshape(-1, 3)
         self.exit_offset = np.array([e.exit_offset for e in engines], float)
         self.exit_radius = np.array([e.exit_radius for e in engines], float)
@@ -195,8 +208,10 @@ class Plant:
 
         # Fins: unit forces at the centre of pressure (fin hinge frame), geometry.
         self.fin_joints = self.vm.fin_joints
-        self.fin_unit = [pin.Force(np.array([0.0, 0.0, 1.0]),
-                                   np.array([f.cp_F[1], -f.cp_F[0], 0.0])) for f in fins]
+        self.fin_unit = [
+            pin.Force(np.array([0.0, 0.0, 1.0]), np.array([f.cp_F[1], -f.cp_F[0], 0.0]))
+            for f in fins
+        ]
         self.fin_cp = [tuple(float(c) for c in f.cp_F) for f in fins]
         self.fin_R0 = [f.R_A_F for f in fins]
 
@@ -213,14 +228,31 @@ class Plant:
             pitch_q = int(self.gimbal_pitch_q[k]) if e.gimballed else -1
             yaw_q = int(self.gimbal_yaw_q[k]) if e.gimballed else -1
             mount = None if np.allclose(e.R_mount, np.eye(3)) else tuple(e.R_mount.ravel().tolist())
-            self.engine_geom.append((float(e.pivot_A[0]), float(e.pivot_A[1]), float(e.pivot_A[2]),
-                                     float(e.exit_offset), 0.25 * e.exit_radius**2, pitch_q, yaw_q,
-                                     mount))
+            self.engine_geom.append(
+                (
+                    float(e.pivot_A[0]),
+                    float(e.pivot_A[1]),
+                    float(e.pivot_A[2]),
+                    float(e.exit_offset),
+                    0.25 * e.exit_radius**2,
+                    pitch_q,
+                    yaw_q,
+                    mount,
+                )
+            )
         self.g0_isp = [G0 * e.isp for e in engines]
         self.feed_rows = [row.tolist() for row in self.prop.feed]
         self.zeros_e = [0.0] * ne
-        self.fin_geom = [(float(f.cp_F[0]), float(f.cp_F[1]), float(f.cp_F[2]), f.cn_max * f.area,
-                          tuple(float(c) for c in f.R_A_F.ravel())) for f in fins]
+        self.fin_geom = [
+            (
+                float(f.cp_F[0]),
+                float(f.cp_F[1]),
+                float(f.cp_F[2]),
+                f.cn_max * f.area,
+                tuple(float(c) for c in f.R_A_F.ravel()),
+            )
+            for f in fins
+        ]
         self.fin_qi = [int(i) for i in self.fin_q]
         self.joint_index = list(zip(self.joint_q.tolist(), self.joint_v.tolist()))
         bank = self.actuators
@@ -230,8 +262,10 @@ class Plant:
         self.rate_max = bank.rate_max.tolist()
         self.angle_max = bank.angle_max.tolist()
         self._targets_buf = np.zeros(len(self.joint_index))
-        self.joint_table = [(iq, iv, w2 / c, c, rm) for (iq, iv), w2, c, rm in zip(
-            self.joint_index, self.wn2, self.c_damp, self.rate_max)]
+        self.joint_table = [
+            (iq, iv, w2 / c, c, rm)
+            for (iq, iv), w2, c, rm in zip(self.joint_index, self.wn2, self.c_damp, self.rate_max)
+        ]
         self.tank_rates = TankRates(layout)
         self._sl_tanks = self.state_layout.tanks
         self._x_size = self.state_layout.size
@@ -259,21 +293,39 @@ class Plant:
         """Inputs constant over a controller period (zero-order hold), prepared once: commanded
         thrust per engine, clipped joint targets, RCS wrench of the open valves."""
         prop = self.prop
-        thrust_cmd = commanded_thrust(prop, np.asarray(cmd.throttle, float), failures.derating,
-                                      failures.engine_on)
+        thrust_cmd = commanded_thrust(
+            prop, np.asarray(cmd.throttle, float), failures.derating, failures.engine_on
+        )
         self._targets_buf[: len(self.gimbal_q)] = cmd.gimbal
-        self._targets_buf[len(self.gimbal_q):] = cmd.fins
+        self._targets_buf[len(self.gimbal_q) :] = cmd.fins
         targets = np.clip(self._targets_buf, -self.actuators.angle_max, self.actuators.angle_max)
         rcs_open = np.asarray(cmd.rcs, bool) & ~failures.rcs_stuck
-        wrench = tuple((rcs_open.astype(float) @ self.rcs_wrench).tolist()) if self.nr else (0.0,) * 6
-        return HeldInputs(thrust_cmd, thrust_cmd.tolist(), targets.tolist(),
-                          self.actuators.jammed.tolist(), rcs_open.astype(float), wrench,
-                          failures.engine_on.astype(float), bool(rcs_open.any()),
-                          (~failures.rcs_stuck).astype(float))
+        wrench = (
+            tuple((rcs_open.astype(float) @ self.rcs_wrench).tolist()) if self.nr else (0.0,) * 6
+        )
+        return HeldInputs(
+            thrust_cmd,
+            thrust_cmd.tolist(),
+            targets.tolist(),
+            self.actuators.jammed.tolist(),
+            rcs_open.astype(float),
+            wrench,
+            failures.engine_on.astype(float),
+            bool(rcs_open.any()),
+            (~failures.rcs_stuck).astype(float),
+        )
 
     # ------------------------------------------------------------------ right-hand side
-    def rhs(self, t: float, q: np.ndarray, v: np.ndarray, x: np.ndarray, held_in: HeldInputs,
-            held: bool = False, detail: Detail | None = None):
+    def rhs(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        x: np.ndarray,
+        held_in: HeldInputs,
+        held: bool = False,
+        detail: Detail | None = None,
+    ):
         """(a, xdot): joint-space acceleration (nv,) and extra-state derivative."""
         model, data, opts, sl = self.model, self.data, self.options, self.state_layout
         planet = opts.planet
@@ -331,11 +383,21 @@ class Plant:
         state = None
         rho = atm.density
         if opts.aero is not None and rho > 0.0:
-            state = aero_state(r00 * vax + r10 * vay + r20 * vaz, r01 * vax + r11 * vay + r21 * vaz,
-                               r02 * vax + r12 * vay + r22 * vaz, rho, atm.speed_of_sound)
-            loads = body_loads(opts.aero, state, (cbx, cby, cbz),
-                               (wbx - r20 * w_e, wby - r21 * w_e, wbz - r22 * w_e),
-                               opts.cx_scale, opts.cn_scale)
+            state = aero_state(
+                r00 * vax + r10 * vay + r20 * vaz,
+                r01 * vax + r11 * vay + r21 * vaz,
+                r02 * vax + r12 * vay + r22 * vaz,
+                rho,
+                atm.speed_of_sound,
+            )
+            loads = body_loads(
+                opts.aero,
+                state,
+                (cbx, cby, cbz),
+                (wbx - r20 * w_e, wby - r21 * w_e, wbz - r22 * w_e),
+                opts.cx_scale,
+                opts.cn_scale,
+            )
             fx, fy, fz = loads.F_B
             mx, my, mz = loads.M_O_B
 
@@ -365,8 +427,11 @@ class Plant:
                 vy = ly + az_ * px - ax_ * pz - a1
                 vz = lz + ax_ * py - ay_ * px - (sd * a0 + cd * a2)
                 speed2 = vx * vx + vy * vy + vz * vz
-                lift = (-0.5 * rho_f * speed2 * cn_area * math.sin(math.atan2(vz, vx))
-                        if speed2 > 0.0 else 0.0)
+                lift = (
+                    -0.5 * rho_f * speed2 * cn_area * math.sin(math.atan2(vz, vx))
+                    if speed2 > 0.0
+                    else 0.0
+                )
                 fin_forces.append(lift)
                 fext[j] = self.fin_unit[k] * lift
 
@@ -375,8 +440,9 @@ class Plant:
         es = sl.engine
         if prop.n_states:
             xe = x[es]
-            thrust_vac_a = (np.maximum(prop.C @ xe + prop.D @ held_in.thrust_cmd, 0.0)
-                            * held_in.engine_on)
+            thrust_vac_a = (
+                np.maximum(prop.C @ xe + prop.D @ held_in.thrust_cmd, 0.0) * held_in.engine_on
+            )
             xe_dot = prop.A @ xe + prop.B @ held_in.thrust_cmd
             thrust_vac = thrust_vac_a.tolist()
         else:
@@ -388,7 +454,7 @@ class Plant:
             thrust = thrust_vac
         any_thrust = False
         last = self._thrust_set
-        for k, (j, geom) in enumerate(zip(self.engine_yaw_joint, self.engine_geom)):
+        for k, j in enumerate(self.engine_yaw_joint):
             f = thrust[k]
             if f != 0.0:
                 any_thrust = True
@@ -398,8 +464,12 @@ class Plant:
                     last[k] = f
             elif f != 0.0:  # fixed engine merged into the base: thrust at the pivot
                 w = self.fixed_wrench[self.fixed_engines.index(k)]
-                fx += f * w[0]; fy += f * w[1]; fz += f * w[2]  # noqa: E702
-                mx += f * w[3]; my += f * w[4]; mz += f * w[5]  # noqa: E702
+                fx += f * w[0]
+                fy += f * w[1]
+                fz += f * w[2]
+                mx += f * w[3]
+                my += f * w[4]
+                mz += f * w[5]
 
         w = None
         if sl.n_valves:  # first-order valves: thrust follows the valve state
@@ -409,8 +479,12 @@ class Plant:
         elif held_in.rcs_any:
             w = held_in.rcs_wrench
         if w is not None:
-            fx += w[0]; fy += w[1]; fz += w[2]  # noqa: E702
-            mx += w[3]; my += w[4]; mz += w[5]  # noqa: E702
+            fx += w[0]
+            fy += w[1]
+            fz += w[2]
+            mx += w[3]
+            my += w[4]
+            mz += w[5]
 
         # ---------------------------------------------------------- variable-mass effects
         mdot = [f / g for f, g in zip(thrust_vac, self.g0_isp)] if any_thrust else self.zeros_e
@@ -437,12 +511,17 @@ class Plant:
                         nx, ny, nz = 1.0, 0.0, 0.0
                     if mount is not None:  # mounting error: nozzle axis in A = R_mount n
                         m0, m1, m2, m3, m4, m5, m6, m7, m8 = mount
-                        nx, ny, nz = (m0 * nx + m1 * ny + m2 * nz, m3 * nx + m4 * ny + m5 * nz,
-                                      m6 * nx + m7 * ny + m8 * nz)
+                        nx, ny, nz = (
+                            m0 * nx + m1 * ny + m2 * nz,
+                            m3 * nx + m4 * ny + m5 * nz,
+                            m6 * nx + m7 * ny + m8 * nz,
+                        )
                     ex_ = px_ + off * nx - cbx
                     ey_ = py_ + off * ny - cby
                     ez_ = pz_ + off * nz - cbz
-                    sx += md * ex_; sy += md * ey_; sz += md * ez_  # noqa: E702
+                    sx += md * ex_
+                    sy += md * ey_
+                    sz += md * ez_
                     # J_e = (|r|^2 + R^2/4) E - r r^T + (R^2/4) n n^T
                     rr = ex_ * ex_ + ey_ * ey_ + ez_ * ez_ + r2q
                     jxx += md * (rr - ex_ * ex_ + r2q * nx * nx)
@@ -452,40 +531,60 @@ class Plant:
                     jxz += md * (-ex_ * ez_ + r2q * nx * nz)
                     jyz += md * (-ey_ * ez_ + r2q * ny * nz)
                 if opts.jet_damping:
-                    m_jet = (-(jxx * wbx + jxy * wby + jxz * wbz),
-                             -(jxy * wbx + jyy * wby + jyz * wbz),
-                             -(jxz * wbx + jyz * wby + jzz * wbz))
-                    mx += m_jet[0]; my += m_jet[1]; mz += m_jet[2]  # noqa: E702
+                    m_jet = (
+                        -(jxx * wbx + jxy * wby + jxz * wbz),
+                        -(jxy * wbx + jyy * wby + jyz * wbz),
+                        -(jxz * wbx + jyz * wby + jzz * wbz),
+                    )
+                    mx += m_jet[0]
+                    my += m_jet[1]
+                    mz += m_jet[2]
                 if opts.coriolis:  # F_C2 = -2 omega x sum mdot r_e, at the CoM
                     c0 = -2.0 * (wby * sz - wbz * sy)
                     c1 = -2.0 * (wbz * sx - wbx * sz)
                     c2 = -2.0 * (wbx * sy - wby * sx)
                     f_cor = (c0, c1, c2)
-                    fx += c0; fy += c1; fz += c2  # noqa: E702
+                    fx += c0
+                    fy += c1
+                    fz += c2
                     mx += cby * c2 - cbz * c1
                     my += cbz * c0 - cbx * c2
                     mz += cbx * c1 - cby * c0
             if opts.inertia_rate:
                 (i00, i01, i02), (_, i11, i12), (_, _, i22) = inertia_rate(
-                    self.tank_rates, masses, tank_dot, mass,
-                    (mass * cbx, mass * cby, mass * cbz), tank_states).tolist()
-                m_idot = (-(i00 * wbx + i01 * wby + i02 * wbz), -(i01 * wbx + i11 * wby + i12 * wbz),
-                          -(i02 * wbx + i12 * wby + i22 * wbz))
-                mx += m_idot[0]; my += m_idot[1]; mz += m_idot[2]  # noqa: E702
+                    self.tank_rates,
+                    masses,
+                    tank_dot,
+                    mass,
+                    (mass * cbx, mass * cby, mass * cbz),
+                    tank_states,
+                ).tolist()
+                m_idot = (
+                    -(i00 * wbx + i01 * wby + i02 * wbz),
+                    -(i01 * wbx + i11 * wby + i12 * wbz),
+                    -(i02 * wbx + i12 * wby + i22 * wbz),
+                )
+                mx += m_idot[0]
+                my += m_idot[1]
+                mz += m_idot[2]
         m_gg = None
         if opts.gravity_gradient:
             pin.crba(model, data, ql)
             inertia_b = data.Ycrb[BASE_JOINT].inertia
             R_IB = np.array(((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)))
-            m_gg = R_IB.T @ gravity_gradient_torque(planet.gm, (rx, ry, rz),
-                                                    R_IB @ inertia_b @ R_IB.T)
-            mx += m_gg[0]; my += m_gg[1]; mz += m_gg[2]  # noqa: E702
+            m_gg = R_IB.T @ gravity_gradient_torque(
+                planet.gm, (rx, ry, rz), R_IB @ inertia_b @ R_IB.T
+            )
+            mx += m_gg[0]
+            my += m_gg[1]
+            mz += m_gg[2]
         fext[BASE_JOINT] = pin.Force(np.array((fx, fy, fz, mx, my, mz)))
 
         # ---------------------------------------------------------- accelerations
         acc = []
         for (iq, iv, rate_gain, damp, rate_max), target, jam in zip(
-                self.joint_table, held_in.targets, held_in.jammed):
+            self.joint_table, held_in.targets, held_in.jammed
+        ):
             if jam:
                 acc.append(0.0)
                 continue
@@ -517,13 +616,31 @@ class Plant:
             pin.ccrba(model, data, ql, v)
             R_IB = np.array(((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)))
             detail.values.update(
-                mass=mass, com_B=np.array((cbx, cby, cbz)), com_I=np.array((rx, ry, rz)),
-                vcom_I=np.array((vcx, vcy, vcz)), lat=lat, lon=lon, alt=alt, atmosphere=atm,
-                aero=state, loads=loads, thrust=np.array(thrust), thrust_vac=np.array(thrust_vac),
-                mdot=np.array(mdot), fin_force=np.array(fin_forces), hinge=hinge,
-                m_jet=m_jet, m_idot=m_idot, f_coriolis=f_cor, m_gg=m_gg,
-                gravity_I=np.array((gx, gy, gz)), R_IB=R_IB,
-                base_wrench=np.array((fx, fy, fz, mx, my, mz)), a=a_out,
-                tank_dot=np.array(tank_dot), inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
-                h_G=data.hg.vector.copy())
+                mass=mass,
+                com_B=np.array((cbx, cby, cbz)),
+                com_I=np.array((rx, ry, rz)),
+                vcom_I=np.array((vcx, vcy, vcz)),
+                lat=lat,
+                lon=lon,
+                alt=alt,
+                atmosphere=atm,
+                aero=state,
+                loads=loads,
+                thrust=np.array(thrust),
+                thrust_vac=np.array(thrust_vac),
+                mdot=np.array(mdot),
+                fin_force=np.array(fin_forces),
+                hinge=hinge,
+                m_jet=m_jet,
+                m_idot=m_idot,
+                f_coriolis=f_cor,
+                m_gg=m_gg,
+                gravity_I=np.array((gx, gy, gz)),
+                R_IB=R_IB,
+                base_wrench=np.array((fx, fy, fz, mx, my, mz)),
+                a=a_out,
+                tank_dot=np.array(tank_dot),
+                inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
+                h_G=data.hg.vector.copy(),
+            )
         return a_out, xdot

@@ -57,11 +57,21 @@ def attitude_G(R_GB: np.ndarray) -> tuple[float, float, float]:
 def R_GB_from(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll) (closed form of :func:`euler321_to_R`)."""
     tilt = math.pi / 2 - pitch
-    cr, sr, ct, st, cy, sy = (math.cos(roll), math.sin(roll), math.cos(tilt), math.sin(tilt),
-                              math.cos(yaw), math.sin(yaw))
-    return np.array([[cy * ct, cy * st * sr - sy * cr, cy * st * cr + sy * sr],
-                     [sy * ct, sy * st * sr + cy * cr, sy * st * cr - cy * sr],
-                     [-st, ct * sr, ct * cr]])
+    cr, sr, ct, st, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(tilt),
+        math.sin(tilt),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    return np.array(
+        [
+            [cy * ct, cy * st * sr - sy * cr, cy * st * cr + sy * sr],
+            [sy * ct, sy * st * sr + cy * cr, sy * st * cr - cy * sr],
+            [-st, ct * sr, ct * cr],
+        ]
+    )
 
 
 # ---------------------------------------------------------------------------- guidance
@@ -123,7 +133,9 @@ class GyroNavigation:
 
     def __post_init__(self):
         self._rng = np.random.default_rng(self.seed)
-        self._bias = self._rng.normal(0.0, self.bias_sigma, 3) if self.bias_sigma > 0 else np.zeros(3)
+        self._bias = (
+            self._rng.normal(0.0, self.bias_sigma, 3) if self.bias_sigma > 0 else np.zeros(3)
+        )
 
     def __call__(self, nav):
         """Replace the true attitude and rate of ``nav`` by the estimate."""
@@ -137,10 +149,12 @@ class GyroNavigation:
             angle = np.linalg.norm(omega) * dt
             if angle > 0:
                 axis = omega / np.linalg.norm(omega)
-                K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
-                              [-axis[1], axis[0], 0]])
-                self._R = self._R @ (np.eye(3) + math.sin(angle) * K
-                                     + (1 - math.cos(angle)) * K @ K)
+                K = np.array(
+                    [[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]]
+                )
+                self._R = self._R @ (
+                    np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+                )
         self._t = nav.t
         nav.R_IB = self._R.copy()
         nav.omega_B = omega
@@ -180,8 +194,9 @@ class PdInversion:
             err *= math.atan2(s, 0.5 * (np.trace(E) - 1.0)) / s
         rate_ref = R_GB.T @ ref.rate
         omega_rel = nav.omega_B - nav.omega_planet_B
-        rate_cmd = np.clip(self.kp / np.maximum(self.kd, 1e-12) * err, -self.max_rate,
-                           self.max_rate)
+        rate_cmd = np.clip(
+            self.kp / np.maximum(self.kd, 1e-12) * err, -self.max_rate, self.max_rate
+        )
         inertia = self.inertia(nav.mass)
         alpha = self.kd * (rate_cmd + rate_ref - omega_rel)
         wx, wy, wz = nav.omega_B.tolist()
@@ -210,15 +225,20 @@ class Allocator:
             self._geo = {
                 "pivot": np.array([lay.engines[k].pivot_A for k in g]).reshape(-1, 3),
                 "tmax": np.array([lay.engines[k].thrust_max for k in g]),
-                "hinge_cp": np.array([f.hinge_A + f.R_A_F @ f.cp_F for f in lay.fins]).reshape(-1, 3),
+                "hinge_cp": np.array([f.hinge_A + f.R_A_F @ f.cp_F for f in lay.fins]).reshape(
+                    -1, 3
+                ),
                 "R_AF": np.array([f.R_A_F for f in lay.fins]).reshape(-1, 3, 3),
                 "rcs_pos": np.array([t.position_A for t in lay.thrusters]).reshape(-1, 3),
-                "rcs_force": np.array([-t.R_A_T[:, 2] * t.thrust_max
-                                       for t in lay.thrusters]).reshape(-1, 3),
+                "rcs_force": np.array(
+                    [-t.R_A_T[:, 2] * t.thrust_max for t in lay.thrusters]
+                ).reshape(-1, 3),
             }
             geo = self._geo
-            geo["fin_rows"] = [(tuple(p.tolist()), tuple(R.ravel().tolist()))
-                               for p, R in zip(geo["hinge_cp"], geo["R_AF"])]
+            geo["fin_rows"] = [
+                (tuple(p.tolist()), tuple(R.ravel().tolist()))
+                for p, R in zip(geo["hinge_cp"], geo["R_AF"])
+            ]
             geo["rcs_moment0"] = np.cross(geo["rcs_pos"], geo["rcs_force"]) if plant.nr else None
             self._plant_id = id(plant)
         return self._geo
@@ -284,13 +304,21 @@ class Allocator:
             residual = M_cmd - achieved
             mag = np.abs(residual)
             self._axis_active = (mag > self.rcs_deadband) | (
-                self._axis_active & (mag > self.rcs_deadband - self.rcs_hysteresis))
+                self._axis_active & (mag > self.rcs_deadband - self.rcs_hysteresis)
+            )
             if self._axis_active.any():
                 demand = np.where(self._axis_active, residual, 0.0)
                 f = geo["rcs_force"]
-                A = (geo["rcs_moment0"] - np.column_stack([com[1] * f[:, 2] - com[2] * f[:, 1],
-                                                           com[2] * f[:, 0] - com[0] * f[:, 2],
-                                                           com[0] * f[:, 1] - com[1] * f[:, 0]])).T
+                A = (
+                    geo["rcs_moment0"]
+                    - np.column_stack(
+                        [
+                            com[1] * f[:, 2] - com[2] * f[:, 1],
+                            com[2] * f[:, 0] - com[0] * f[:, 2],
+                            com[0] * f[:, 1] - com[1] * f[:, 0],
+                        ]
+                    )
+                ).T
                 s, _ = nnls(A, demand)
                 rcs = s > 0.5
                 if not rcs.any() and s.max() > 0.0:
@@ -326,8 +354,12 @@ class Gnc:
         throttle = np.clip(ref.throttle, 0.0, 1.0)
         gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
         actual = attitude_G(R_GB)
-        self.telemetry = {"euler_cmd": np.array(ref.attitude), "euler_G": np.array(actual),
-                          "attitude_error": err, "M_cmd_B": M_cmd}
+        self.telemetry = {
+            "euler_cmd": np.array(ref.attitude),
+            "euler_G": np.array(actual),
+            "attitude_error": err,
+            "M_cmd_B": M_cmd,
+        }
         return Commands(throttle, gimbal, fins, rcs)
 
 
@@ -343,22 +375,35 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
     for name in ("throttle", "pitch", "yaw", "roll"):
         prof = getattr(g, name)
         if prof is not None and len(prof.time) != len(prof.value):
-            raise SpecError(source, f"guidance.{name}.value", list(prof.value),
-                            f"needs {len(prof.time)} values, one per time")
+            raise SpecError(
+                source,
+                f"guidance.{name}.value",
+                list(prof.value),
+                f"needs {len(prof.time)} values, one per time",
+            )
         if prof is not None and any(b < a for a, b in zip(prof.time, prof.time[1:])):
-            raise SpecError(source, f"guidance.{name}.time", list(prof.time),
-                            "times must not decrease")
+            raise SpecError(
+                source, f"guidance.{name}.time", list(prof.time), "times must not decrease"
+            )
     names = [e.name for e in plant.layout.engines]
     per_engine = {}
     for name, prof in g.throttle_engines.items():
         if name not in names:
-            raise SpecError(source, f"guidance.throttle_engines.{name}", name,
-                            f"no such engine (have {', '.join(names)})")
+            raise SpecError(
+                source,
+                f"guidance.throttle_engines.{name}",
+                name,
+                f"no such engine (have {', '.join(names)})",
+            )
         per_engine[names.index(name)] = _profile(prof)
     zero = Profile((0.0,), (0.0,))
-    guidance = ProfileGuidance(_profile(g.throttle), per_engine,
-                               _profile(g.pitch) or Profile((0.0,), (math.pi / 2,)),
-                               _profile(g.yaw) or zero, _profile(g.roll) or zero)
+    guidance = ProfileGuidance(
+        _profile(g.throttle),
+        per_engine,
+        _profile(g.pitch) or Profile((0.0,), (math.pi / 2,)),
+        _profile(g.yaw) or zero,
+        _profile(g.roll) or zero,
+    )
     c = scenario.controller
     vm = plant.vm
     full = vm.centroidal(vm.neutral())
@@ -368,10 +413,14 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
     inertia_empty = np.diag(empty.inertia_G_A)
     vm.set_tank_masses([t.initial_mass for t in plant.layout.tanks])
     controller = PdInversion(
-        np.array(c.kp), np.array(c.kd),
+        np.array(c.kp),
+        np.array(c.kd),
         np.array(c.inertia_full) if c.inertia_full else inertia_full,
         np.array(c.inertia_empty) if c.inertia_empty else inertia_empty,
-        full.mass, empty.mass, c.max_rate)
+        full.mass,
+        empty.mass,
+        c.max_rate,
+    )
     a = scenario.allocation
     allocator = Allocator(a.tvc, a.fins, a.rcs_deadband, a.rcs_hysteresis, a.tvc_min_effectiveness)
     i = scenario.initial
@@ -381,4 +430,3 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
     if n.type == "imu":
         navigation = GyroNavigation(n.gyro_noise, n.gyro_bias, n.seed)
     return Gnc(plant, guidance, controller, allocator, R_EG, navigation)
-

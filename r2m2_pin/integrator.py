@@ -12,7 +12,7 @@ and the velocity v are Euclidean and use the classical RK4 weights.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -29,8 +29,9 @@ def dexpinv(xi: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
-def rkmk4_step(model: pin.Model, f: Rhs, t: float, q: np.ndarray, v: np.ndarray,
-               x: np.ndarray, h: float):
+def rkmk4_step(
+    model: pin.Model, f: Rhs, t: float, q: np.ndarray, v: np.ndarray, x: np.ndarray, h: float
+):
     """One RKMK4 step of size h: returns (q, v, x) at t + h."""
     a1, x1 = f(t, q, v, x)
     k1 = v
@@ -48,8 +49,11 @@ def rkmk4_step(model: pin.Model, f: Rhs, t: float, q: np.ndarray, v: np.ndarray,
     k4 = dexpinv(xi, v4)
     h6 = h / 6.0
     q_new = pin.integrate(model, q, h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
-    return (q_new, v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
-            x + h6 * (x1 + 2.0 * x2 + 2.0 * x3 + x4))
+    return (
+        q_new,
+        v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        x + h6 * (x1 + 2.0 * x2 + 2.0 * x3 + x4),
+    )
 
 
 def naive_rk4_step(model: pin.Model, f: Rhs, t: float, q, v, x, h: float):
@@ -63,5 +67,8 @@ def naive_rk4_step(model: pin.Model, f: Rhs, t: float, q, v, x, h: float):
     v4 = v + h * a3
     a4, x4 = f(t + h, pin.integrate(model, q, h * v3), v4, x + h * x3)
     h6 = h / 6.0
-    return (pin.integrate(model, q, h6 * (v + 2 * v2 + 2 * v3 + v4)),
-            v + h6 * (a1 + 2 * a2 + 2 * a3 + a4), x + h6 * (x1 + 2 * x2 + 2 * x3 + x4))
+    return (
+        pin.integrate(model, q, h6 * (v + 2 * v2 + 2 * v3 + v4)),
+        v + h6 * (a1 + 2 * a2 + 2 * a3 + a4),
+        x + h6 * (x1 + 2 * x2 + 2 * x3 + x4),
+    )

@@ -68,8 +68,11 @@ def dry_base_inertia(layout: VehicleLayout) -> pin.Inertia:
     for eng in layout.engines:
         if not eng.gimballed:
             R = eng.R_mount
-            total += pin.Inertia(eng.mass, eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0]),
-                                 R @ eng.inertia_C_E @ R.T)
+            total += pin.Inertia(
+                eng.mass,
+                eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0]),
+                R @ eng.inertia_C_E @ R.T,
+            )
     return total
 
 
@@ -128,8 +131,9 @@ class VehicleModel:
         Dynamic parameters (m, m c, I about the frame origin) are linear in the parts, so the
         tanks are summed as plain floats and Pinocchio builds one inertia (a few microseconds).
         """
-        self.set_tank_states([tank_state(t.geometry, float(m))
-                              for t, m in zip(self.layout.tanks, masses)])
+        self.set_tank_states(
+            [tank_state(t.geometry, float(m)) for t, m in zip(self.layout.tanks, masses)]
+        )
 
     def set_tank_states(self, states) -> None:
         """Same as :meth:`set_tank_masses` from already evaluated :class:`TankState` records."""

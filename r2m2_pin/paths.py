@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import SpecError, MISSING
+from .errors import MISSING, SpecError
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 VEHICLES_DIR = REPO_ROOT / "vehicles"
@@ -21,8 +21,12 @@ def resolve_spec(name_or_path: str | Path, kind: str = "vehicle") -> Path:
         if candidate.is_file():
             return _relative(candidate)
     shipped = sorted(p.stem for p in VEHICLES_DIR.glob("*.toml"))
-    raise SpecError(str(name_or_path), "<file>", MISSING,
-                    f"no such {kind} file or shipped name (shipped: {', '.join(shipped)})")
+    raise SpecError(
+        str(name_or_path),
+        "<file>",
+        MISSING,
+        f"no such {kind} file or shipped name (shipped: {', '.join(shipped)})",
+    )
 
 
 def _relative(path: Path) -> Path:

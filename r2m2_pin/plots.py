@@ -128,9 +128,12 @@ def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
     """All figures that the recorded channels allow; returns the files written."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    out = [trajectory(r, folder / "trajectory.png"), mass_properties(r, folder / "mci.png"),
-           reference_profiles(r, folder / "reference_profiles.png"),
-           actuators(r, folder / "actuators.png")]
+    out = [
+        trajectory(r, folder / "trajectory.png"),
+        mass_properties(r, folder / "mci.png"),
+        reference_profiles(r, folder / "reference_profiles.png"),
+        actuators(r, folder / "actuators.png"),
+    ]
     if "euler_cmd" in r.channels and "euler_G" in r.channels:
         out.append(tracking(r, folder / "tracking.png"))
     return out

@@ -48,11 +48,14 @@ class EngineDynamics:
         else:
             raise ValueError(f"unknown engine dynamics {self.kind!r}")
         if len(num) > len(den):
-            raise ValueError("engine transfer function must be proper (numerator order <= "
-                             "denominator order)")
+            raise ValueError(
+                "engine transfer function must be proper (numerator order <= denominator order)"
+            )
         A, B, C, D = signal.tf2ss(num, den)
         if A.size and np.any(np.linalg.eigvals(A).real >= 0.0):
-            raise ValueError("engine transfer function must be stable (poles in the left half-plane)")
+            raise ValueError(
+                "engine transfer function must be stable (poles in the left half-plane)"
+            )
         dc = float(num[-1] / den[-1]) if den[-1] != 0 else np.inf
         if not np.isclose(dc, 1.0, rtol=1e-9):
             raise ValueError(f"engine transfer function must have unit steady-state gain, has {dc}")
@@ -76,8 +79,12 @@ class PropulsionModel:
     n_states: int
 
 
-def build_propulsion(layout: VehicleLayout, dynamics: EngineDynamics = EngineDynamics(),
-                     min_throttle: float = 0.0, pressure_correction: bool = False) -> PropulsionModel:
+def build_propulsion(
+    layout: VehicleLayout,
+    dynamics: EngineDynamics = EngineDynamics(),
+    min_throttle: float = 0.0,
+    pressure_correction: bool = False,
+) -> PropulsionModel:
     """Assemble the propulsion model of a vehicle layout."""
     if not 0.0 <= min_throttle <= 1.0:
         raise ValueError(f"min_throttle must be in [0, 1], not {min_throttle}")
@@ -89,8 +96,11 @@ def build_propulsion(layout: VehicleLayout, dynamics: EngineDynamics = EngineDyn
         for t in eng.feeds:
             kinds.setdefault(layout.tanks[t].contents, []).append(t)
         gamma = eng.of_ratio
-        share = {"fuel": 1.0 / (1.0 + gamma) if gamma else 0.0,
-                 "oxidizer": gamma / (1.0 + gamma) if gamma else 0.0, "solid": 1.0}
+        share = {
+            "fuel": 1.0 / (1.0 + gamma) if gamma else 0.0,
+            "oxidizer": gamma / (1.0 + gamma) if gamma else 0.0,
+            "solid": 1.0,
+        }
         for kind, tanks in kinds.items():
             for t in tanks:
                 feed[t, e] = share[kind] / len(tanks)
@@ -104,12 +114,20 @@ def build_propulsion(layout: VehicleLayout, dynamics: EngineDynamics = EngineDyn
         thrust_max=np.array([e.thrust_max for e in engines], float),
         isp=np.array([e.isp for e in engines], float),
         exit_area=np.array([np.pi * e.exit_radius**2 for e in engines], float),
-        feed=feed, min_throttle=float(min_throttle), pressure_correction=pressure_correction,
-        A=A, B=B, C=C, D=D, n_states=k * ne)
+        feed=feed,
+        min_throttle=float(min_throttle),
+        pressure_correction=pressure_correction,
+        A=A,
+        B=B,
+        C=C,
+        D=D,
+        n_states=k * ne,
+    )
 
 
-def commanded_thrust(prop: PropulsionModel, throttle: np.ndarray, derating: np.ndarray,
-                     active: np.ndarray) -> np.ndarray:
+def commanded_thrust(
+    prop: PropulsionModel, throttle: np.ndarray, derating: np.ndarray, active: np.ndarray
+) -> np.ndarray:
     """F_cmd = xi delta F_max per engine (N); throttle clipped to [min_throttle, 1], 0 = off."""
     delta = np.where(throttle > 0.0, np.clip(throttle, prop.min_throttle, 1.0), 0.0)
     return delta * derating * prop.thrust_max * active

@@ -105,8 +105,14 @@ class Result:
         with np.load(folder / "timeseries.npz") as data:
             channels = {k: data[k] for k in data.files}
         urdf = folder / "vehicle.urdf"
-        return cls(summary.pop("status"), summary.pop("message"), channels, summary,
-                   summary.pop("events", []), urdf.read_text() if urdf.is_file() else None)
+        return cls(
+            summary.pop("status"),
+            summary.pop("message"),
+            channels,
+            summary,
+            summary.pop("events", []),
+            urdf.read_text() if urdf.is_file() else None,
+        )
 
 
 def export_csv(channels: dict[str, np.ndarray], path: Path) -> None:

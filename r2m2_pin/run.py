@@ -3,9 +3,10 @@ integration settings, fly, and write results."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -41,18 +42,25 @@ class Prepared:
         result = simulate(self.plant, self.initial, self.controller, self.config, progress)
         result.summary["scenario"] = self.scenario.name
         result.summary["vehicle"] = self.layout.name
-        result.summary["site"] = {"latitude": self.scenario.initial.latitude,
-                                  "longitude": self.scenario.initial.longitude,
-                                  "altitude": self.scenario.initial.altitude}
+        result.summary["site"] = {
+            "latitude": self.scenario.initial.latitude,
+            "longitude": self.scenario.initial.longitude,
+            "altitude": self.scenario.initial.altitude,
+        }
         planet = self.plant.options.planet
-        result.summary["planet"] = {"body": self.scenario.planet.body, "shape": planet.shape,
-                                    "rotating": planet.rotating}
+        result.summary["planet"] = {
+            "body": self.scenario.planet.body,
+            "shape": planet.shape,
+            "rotating": planet.rotating,
+        }
         lay = self.layout
         result.summary["parts"] = {
             "engines": [e.name for e in lay.engines],
             "gimballed": [e.gimballed for e in lay.engines],
             "exit_offset": [e.exit_offset for e in lay.engines],
-            "fins": [f.name for f in lay.fins], "thrusters": [t.name for t in lay.thrusters]}
+            "fins": [f.name for f in lay.fins],
+            "thrusters": [t.name for t in lay.thrusters],
+        }
         result.vehicle_urdf = self.plant.vm.urdf
         return result
 
@@ -61,10 +69,15 @@ def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> Ae
     opt = s.aero
     if opt.drag_coefficient is not None:
         if layout.aero is None:
-            raise SpecError(source, "aero.drag_coefficient", opt.drag_coefficient,
-                            "the vehicle spec needs an [aero] reference_area")
-        return drag_only_database(opt.drag_coefficient, layout.aero.reference_area,
-                                  layout.aero.reference_length)
+            raise SpecError(
+                source,
+                "aero.drag_coefficient",
+                opt.drag_coefficient,
+                "the vehicle spec needs an [aero] reference_area",
+            )
+        return drag_only_database(
+            opt.drag_coefficient, layout.aero.reference_area, layout.aero.reference_length
+        )
     if opt.table == "none":
         return None
     if layout.aero is not None and opt.table in layout.aero.tables:
@@ -73,8 +86,12 @@ def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> Ae
     if path.is_file():
         return load_database(path)
     have = sorted(layout.aero.tables) if layout.aero else []
-    raise SpecError(source, "aero.table", opt.table,
-                    f"neither a table of the vehicle ({', '.join(have) or 'none'}) nor a file")
+    raise SpecError(
+        source,
+        "aero.table",
+        opt.table,
+        f"neither a table of the vehicle ({', '.join(have) or 'none'}) nor a file",
+    )
 
 
 def _wind(s: ScenarioSpec, base: Path, source: str) -> Wind | None:
@@ -86,8 +103,14 @@ def _wind(s: ScenarioSpec, base: Path, source: str) -> Wind | None:
     turb = None
     if w.turbulence is not None:
         t = w.turbulence
-        turb = DrydenTurbulence(t.sigma_horizontal, t.sigma_vertical, t.length_horizontal,
-                                t.length_vertical, t.altitude_max, seed=t.seed)
+        turb = DrydenTurbulence(
+            t.sigma_horizontal,
+            t.sigma_vertical,
+            t.length_horizontal,
+            t.length_vertical,
+            t.altitude_max,
+            seed=t.seed,
+        )
     if profile is None and not gusts and turb is None:
         return None
     from .environment.wind import CALM
@@ -98,29 +121,40 @@ def _wind(s: ScenarioSpec, base: Path, source: str) -> Wind | None:
 def plant_options(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> PlantOptions:
     p = s.planet
     planet = PLANETS[p.body].with_options(
-        shape=p.shape, rotating=p.rotating,
-        gravity_terms="point" if p.gravity == "none" else p.gravity)
+        shape=p.shape,
+        rotating=p.rotating,
+        gravity_terms="point" if p.gravity == "none" else p.gravity,
+    )
     if p.gravity == "none":
         planet = planet.with_options(gm=0.0)
     prop = s.propulsion
     try:
-        dynamics = EngineDynamics(prop.dynamics, prop.time_constant, tuple(prop.numerator),
-                                  tuple(prop.denominator))
+        dynamics = EngineDynamics(
+            prop.dynamics, prop.time_constant, tuple(prop.numerator), tuple(prop.denominator)
+        )
         dynamics.state_space()
     except ValueError as exc:
         raise SpecError(source, "propulsion", prop.dynamics, str(exc)) from None
     a = s.actuators
     return PlantOptions(
-        planet=planet, atmosphere=s.atmosphere.model, wind=_wind(s, base, source),
-        aero=_aero(s, layout, base, source), fins_aero=s.aero.fins, cx_scale=s.aero.cx_scale,
-        cn_scale=s.aero.cn_scale, gravity_gradient=p.gravity_gradient,
-        engine_dynamics=dynamics, min_throttle=prop.min_throttle,
+        planet=planet,
+        atmosphere=s.atmosphere.model,
+        wind=_wind(s, base, source),
+        aero=_aero(s, layout, base, source),
+        fins_aero=s.aero.fins,
+        cx_scale=s.aero.cx_scale,
+        cn_scale=s.aero.cn_scale,
+        gravity_gradient=p.gravity_gradient,
+        engine_dynamics=dynamics,
+        min_throttle=prop.min_throttle,
         pressure_correction=prop.pressure_correction,
         rcs_valve_time_constant=s.rcs.valve_time_constant,
         gimbal_servo=ServoParams(a.gimbal_wn, a.gimbal_zeta),
         fin_servo=ServoParams(a.fin_wn, a.fin_zeta),
-        inertia_rate=s.variable_mass.inertia_rate, jet_damping=s.variable_mass.jet_damping,
-        coriolis=s.variable_mass.coriolis)
+        inertia_rate=s.variable_mass.inertia_rate,
+        jet_damping=s.variable_mass.jet_damping,
+        coriolis=s.variable_mass.coriolis,
+    )
 
 
 def build_controller(s: ScenarioSpec, plant: Plant, source: str):
@@ -131,9 +165,13 @@ def build_controller(s: ScenarioSpec, plant: Plant, source: str):
     return build_gnc(s, plant, source)
 
 
-def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
-            spec: ScenarioSpec | None = None, vehicle_raw: dict | None = None,
-            vehicle_dir: str | Path | None = None) -> Prepared:
+def prepare(
+    scenario: str | Path,
+    overrides: dict[str, Any] | None = None,
+    spec: ScenarioSpec | None = None,
+    vehicle_raw: dict | None = None,
+    vehicle_dir: str | Path | None = None,
+) -> Prepared:
     """Load a scenario (name in vehicles/ or path) and build its run. ``vehicle_raw`` replaces
     the vehicle spec file by an in-memory mapping (a Monte Carlo draw), validated the same way
     with paths relative to ``vehicle_dir``."""
@@ -141,8 +179,11 @@ def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
     s = spec or load_scenario(path, overrides)
     base = path.parent
     vehicle = s.vehicle
-    vehicle_path = base / vehicle if (base / vehicle).is_file() else (
-        base / f"{vehicle}.toml" if (base / f"{vehicle}.toml").is_file() else vehicle)
+    vehicle_path = (
+        base / vehicle
+        if (base / vehicle).is_file()
+        else (base / f"{vehicle}.toml" if (base / f"{vehicle}.toml").is_file() else vehicle)
+    )
     if vehicle_raw is not None:
         from .vehicle.layout import build_layout
         from .vehicle.spec import vehicle_spec_from_dict
@@ -154,19 +195,32 @@ def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
         layout = load_vehicle(vehicle_path)
     if s.mounting:
         try:
-            layout = with_mounting_errors(layout, [(m.target, m.rotation, m.translation)
-                                                   for m in s.mounting])
+            layout = with_mounting_errors(
+                layout, [(m.target, m.rotation, m.translation) for m in s.mounting]
+            )
         except ValueError as exc:
-            k = next(i for i, m in enumerate(s.mounting)
-                     if m.target not in {p.name for p in layout.engines + layout.fins})
-            raise SpecError(str(path), f"mounting[{k}].target", s.mounting[k].target,
-                            str(exc)) from None
+            k = next(
+                i
+                for i, m in enumerate(s.mounting)
+                if m.target not in {p.name for p in layout.engines + layout.fins}
+            )
+            raise SpecError(
+                str(path), f"mounting[{k}].target", s.mounting[k].target, str(exc)
+            ) from None
     options = plant_options(s, layout, base, str(path))
     plant = Plant(layout, options)
     i = s.initial
-    initial = initial_state(options.planet, 0.0, i.latitude, i.longitude, i.altitude,
-                            i.velocity_N, i.euler, i.omega,
-                            "E" if i.omega_relative_to == "planet" else "I")
+    initial = initial_state(
+        options.planet,
+        0.0,
+        i.latitude,
+        i.longitude,
+        i.altitude,
+        i.velocity_N,
+        i.euler,
+        i.omega,
+        "E" if i.omega_relative_to == "planet" else "I",
+    )
     if i.attitude == "launch_frame":  # body axes = guidance frame G (x up, z = -downrange)
         from .gnc import launch_frame
 
@@ -178,26 +232,43 @@ def prepare(scenario: str | Path, overrides: dict[str, Any] | None = None,
     end = s.end
     try:
         config = RunConfig(
-            t_end=end.time, dt=s.integrator.dt, controller_dt=s.integrator.controller_dt,
+            t_end=end.time,
+            dt=s.integrator.dt,
+            controller_dt=s.integrator.controller_dt,
             output_dt=s.integrator.output_dt,
             ground_altitude=end.ground_altitude if end.ground_detection else None,
-            events=tuple(TimeEvent(e.time, e.action, e.target, e.value, e.continue_run)
-                         for e in s.events), on_pad=i.on_pad, method=s.integrator.method,
-            rtol=s.integrator.rtol, atol=s.integrator.atol)
+            events=tuple(
+                TimeEvent(e.time, e.action, e.target, e.value, e.continue_run) for e in s.events
+            ),
+            on_pad=i.on_pad,
+            method=s.integrator.method,
+            rtol=s.integrator.rtol,
+            atol=s.integrator.atol,
+        )
     except ValueError as exc:
         raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None
     _check_event_targets(s, layout, str(path))
     if config.method == "adaptive" and (s.controller.type != "open_loop" or i.on_pad):
-        raise SpecError(str(path), "integrator.method", "adaptive",
-                        "the adaptive integrator is for runs without a discrete controller "
-                        "(controller.type = open_loop) that start in flight")
+        raise SpecError(
+            str(path),
+            "integrator.method",
+            "adaptive",
+            "the adaptive integrator is for runs without a discrete controller "
+            "(controller.type = open_loop) that start in flight",
+        )
     controller = build_controller(s, plant, str(path))
     return Prepared(s, path, layout, plant, initial, controller, config)
 
 
 def _check_event_targets(s: ScenarioSpec, layout: VehicleLayout, source: str) -> None:
-    pools = {"engine_failure": layout.engines, "cutoff": layout.engines, "tvc_jam": layout.engines,
-             "fin_jam": layout.fins, "rcs_stuck": layout.thrusters, "separate": layout.structures}
+    pools = {
+        "engine_failure": layout.engines,
+        "cutoff": layout.engines,
+        "tvc_jam": layout.engines,
+        "fin_jam": layout.fins,
+        "rcs_stuck": layout.thrusters,
+        "separate": layout.structures,
+    }
     for k, e in enumerate(s.events):
         if e.action == "end" or e.target == "all":
             continue
@@ -205,13 +276,20 @@ def _check_event_targets(s: ScenarioSpec, layout: VehicleLayout, source: str) ->
         targets = [t.strip() for t in e.target.split(",")] if e.action == "separate" else [e.target]
         for target in targets:
             if target not in names:
-                raise SpecError(source, f"events[{k}].target", e.target,
-                                f"no such part for {e.action} (have {', '.join(names)})")
+                raise SpecError(
+                    source,
+                    f"events[{k}].target",
+                    e.target,
+                    f"no such part for {e.action} (have {', '.join(names)})",
+                )
 
 
-def run_scenario(scenario: str | Path, out: str | Path | None = None,
-                 overrides: dict[str, Any] | None = None,
-                 progress: Callable[[float], None] | None = None) -> Result:
+def run_scenario(
+    scenario: str | Path,
+    out: str | Path | None = None,
+    overrides: dict[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Result:
     """Prepare, fly and (if ``out``) save a scenario."""
     prepared = prepare(scenario, overrides)
     result = prepared.run(progress)
@@ -219,5 +297,3 @@ def run_scenario(scenario: str | Path, out: str | Path | None = None,
         opts = prepared.scenario.output
         result.save(out, csv_export=opts.csv, mat_export=opts.mat)
     return result
-
-

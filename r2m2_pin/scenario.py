@@ -121,8 +121,9 @@ class EndSpec(_Spec):
 
 class EventSpec(_Spec):
     time: NonNeg
-    action: Literal["engine_failure", "cutoff", "tvc_jam", "fin_jam", "rcs_stuck", "separate",
-                    "end"]
+    action: Literal[
+        "engine_failure", "cutoff", "tvc_jam", "fin_jam", "rcs_stuck", "separate", "end"
+    ]
     target: str = "all"
     value: float = 0.0
     continue_run: bool = False
@@ -266,5 +267,3 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
     if overrides:
         apply_overrides(raw, overrides)
     return parse_spec(raw, str(path), ScenarioSpec)
-
-

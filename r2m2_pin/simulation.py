@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -80,10 +81,12 @@ class OpenLoop:
 
     def __call__(self, t: float, nav: NavState, plant: Plant) -> Commands:
         ng = len(plant.gimbal_q)
-        return Commands(np.broadcast_to(np.asarray(self.throttle, float), (plant.ne,)).copy(),
-                        np.zeros(ng) if self.gimbal is None else np.asarray(self.gimbal, float),
-                        np.zeros(plant.nf) if self.fins is None else np.asarray(self.fins, float),
-                        np.zeros(plant.nr, bool))
+        return Commands(
+            np.broadcast_to(np.asarray(self.throttle, float), (plant.ne,)).copy(),
+            np.zeros(ng) if self.gimbal is None else np.asarray(self.gimbal, float),
+            np.zeros(plant.nf) if self.fins is None else np.asarray(self.fins, float),
+            np.zeros(plant.nr, bool),
+        )
 
 
 @dataclass(frozen=True)
@@ -129,8 +132,10 @@ class RunConfig:
         for name in ("controller_dt", "output_dt"):
             ratio = getattr(self, name) / self.dt
             if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-                raise ValueError(f"{name} ({getattr(self, name)} s) must be a whole multiple of "
-                                 f"the step dt ({self.dt} s)")
+                raise ValueError(
+                    f"{name} ({getattr(self, name)} s) must be a whole multiple of "
+                    f"the step dt ({self.dt} s)"
+                )
 
 
 # ---------------------------------------------------------------------------- the run
@@ -184,20 +189,37 @@ def navigation(plant: Plant, t: float, q, v, x, run: _Run | None = None) -> NavS
     speed2 = air[0] * air[0] + air[1] * air[1] + air[2] * air[2]
     failures = run.failures if run is not None else None
     return NavState(
-        t=t, r_I=r_I, v_I=np.array(v_I), R_IB=R_IB, omega_B=v[3:6].copy(), lat=lat, lon=lon,
-        alt=alt, v_rel_N=R_NE @ v_rel_E, euler_NB=R_to_euler321(R_NE @ R_EI @ R_IB),
-        mass=mass, com_B=R_IB.T @ com_w, inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
+        t=t,
+        r_I=r_I,
+        v_I=np.array(v_I),
+        R_IB=R_IB,
+        omega_B=v[3:6].copy(),
+        lat=lat,
+        lon=lon,
+        alt=alt,
+        v_rel_N=R_NE @ v_rel_E,
+        euler_NB=R_to_euler321(R_NE @ R_EI @ R_IB),
+        mass=mass,
+        com_B=R_IB.T @ com_w,
+        inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
         q_dyn=0.5 * atm.density * speed2,
         mach=math.sqrt(speed2) / atm.speed_of_sound if atm.density > 0 else 0.0,
-        thrust=np.zeros(plant.ne), t_liftoff=run.t_liftoff if run is not None else None,
+        thrust=np.zeros(plant.ne),
+        t_liftoff=run.t_liftoff if run is not None else None,
         engine_on=failures.engine_on.copy() if failures is not None else np.ones(plant.ne, bool),
         omega_planet_B=R_IB.T @ np.array([0.0, 0.0, w]),
-        v_air_B=R_IB.T @ np.array(air))
+        v_air_B=R_IB.T @ np.array(air),
+    )
 
 
-def simulate(plant: Plant, initial: InertialState, controller: Controller, config: RunConfig,
-             progress: Callable[[float], None] | None = None,
-             plant_factory: Callable | None = None) -> Result:
+def simulate(
+    plant: Plant,
+    initial: InertialState,
+    controller: Controller,
+    config: RunConfig,
+    progress: Callable[[float], None] | None = None,
+    plant_factory: Callable | None = None,
+) -> Result:
     """Fly ``plant`` from ``initial`` under ``controller`` until ``config.t_end`` or an end event.
 
     Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "diverged"); a normal
@@ -209,8 +231,14 @@ def simulate(plant: Plant, initial: InertialState, controller: Controller, confi
     wall0 = _time.perf_counter()
     q, v, x = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
-    run = _Run(plant, q, v, x, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
-               held=config.on_pad)
+    run = _Run(
+        plant,
+        q,
+        v,
+        x,
+        Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
+        held=config.on_pad,
+    )
     recorder = _Recorder()
     pending = sorted(config.events, key=lambda e: e.time)
     events_log: list[dict] = []
@@ -275,8 +303,9 @@ def simulate(plant: Plant, initial: InertialState, controller: Controller, confi
         while pending and pending[0].time <= t + 1e-12:
             event = pending.pop(0)
             outcome = _apply_time_event(run, event, plant_factory)
-            events_log.append(dict(time=t, event=event.action, target=event.target,
-                                   value=event.value, **outcome))
+            events_log.append(
+                dict(time=t, event=event.action, target=event.target, value=event.value, **outcome)
+            )
             if event.action == "end" or (event.action == "separate" and not event.continue_run):
                 status, message = "ok", f"{event.action} at t = {t:.6g} s"
                 finished = True
@@ -390,8 +419,9 @@ def _state_events(run, config, t, h, q1, v1, x1, f, held_in, up, before, after):
         return None
     best = None
     for key in candidates:
-        root, state = _locate(run, config, t, h, key, f, held_in, up, before[key], after[key],
-                              (q1, v1, x1))
+        root, state = _locate(
+            run, config, t, h, key, f, held_in, up, before[key], after[key], (q1, v1, x1)
+        )
         if best is None or root < best[0]:
             best = (root, state, key)
     root, state, key = best
@@ -399,8 +429,10 @@ def _state_events(run, config, t, h, q1, v1, x1, f, held_in, up, before, after):
     info: dict = {}
     if kind == "depletion":
         tnk = key[1]
-        info = {"tank": run.plant.layout.tanks[tnk].name,
-                "engines": [k for k, e in enumerate(run.plant.layout.engines) if tnk in e.feeds]}
+        info = {
+            "tank": run.plant.layout.tanks[tnk].name,
+            "engines": [k for k, e in enumerate(run.plant.layout.engines) if tnk in e.feeds],
+        }
         # exactly at the residual
         state[2][run.plant.state_layout.tanks][tnk] = run.plant.residual[tnk]
     return root, state, kind, info
@@ -441,8 +473,12 @@ def _check(plant: Plant, q, v, x) -> str | None:
     total = float(q.sum() + v.sum() + x.sum())
     qx, qy, qz, qw = q[3:7].tolist()
     vx, vy, vz = v[:3].tolist()
-    if (math.isfinite(total) and abs(qx * qx + qy * qy + qz * qz + qw * qw - 1.0) < 2e-6
-            and vx * vx + vy * vy + vz * vz < 1.0e10 and (x.size == 0 or x.min() >= -1e-6)):
+    if (
+        math.isfinite(total)
+        and abs(qx * qx + qy * qy + qz * qz + qw * qw - 1.0) < 2e-6
+        and vx * vx + vy * vy + vz * vz < 1.0e10
+        and (x.size == 0 or x.min() >= -1e-6)
+    ):
         return None
     if not np.all(np.isfinite(q[:3])):
         return "base position is not finite"
@@ -470,8 +506,10 @@ def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
         if event.target == "all":
             return list(range(len(items)))
         if event.target not in names:
-            raise ValueError(f"event at t = {event.time}: no {what} named {event.target!r} "
-                             f"(have {', '.join(names)})")
+            raise ValueError(
+                f"event at t = {event.time}: no {what} named {event.target!r} "
+                f"(have {', '.join(names)})"
+            )
         return [names.index(event.target)]
 
     if event.action == "engine_failure":
@@ -499,7 +537,8 @@ def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
     elif event.action == "separate" and event.continue_run:
         dropped = {s.strip() for s in event.target.split(",")}
         new_plant = (plant_factory or (lambda layout: Plant(layout, plant.options)))(
-            without(lay, dropped))
+            without(lay, dropped)
+        )
         _transfer(run, new_plant)
         return {"remaining_mass": float(new_plant.vm.centroidal(new_plant.q_local).mass)}
     return {}
@@ -522,8 +561,11 @@ def _transfer(run: _Run, new: Plant) -> None:
         x[new.state_layout.tanks][k] = run.x[old.state_layout.tanks][old_tanks.index(tank.name)]
     old_eng = [e.name for e in old.layout.engines]
     keep = [old_eng.index(e.name) for e in new.layout.engines]
-    run.failures = Failures(run.failures.derating[keep].copy(), run.failures.engine_on[keep].copy(),
-                            np.zeros(new.nr, bool))
+    run.failures = Failures(
+        run.failures.derating[keep].copy(),
+        run.failures.engine_on[keep].copy(),
+        np.zeros(new.nr, bool),
+    )
     run.plant, run.q, run.v, run.x = new, q, v, x
 
 
@@ -542,25 +584,41 @@ class _Recorder:
         tvc = np.zeros((plant.ne, 2))
         tvc_cmd = np.zeros((plant.ne, 2))
         for slot, k in enumerate(plant.gimballed_index):
-            tvc[k] = run.q[plant.gimbal_q[2 * slot: 2 * slot + 2]]
-            tvc_cmd[k] = cmd.gimbal[2 * slot: 2 * slot + 2]
+            tvc[k] = run.q[plant.gimbal_q[2 * slot : 2 * slot + 2]]
+            tvc_cmd[k] = cmd.gimbal[2 * slot : 2 * slot + 2]
         row = {
-            "t": t, "latitude": nav.lat, "longitude": nav.lon, "altitude": nav.alt,
-            "r_I": nav.r_I, "v_I": nav.v_I, "v_rel_N": nav.v_rel_N, "r_base_I": run.q[:3].copy(),
-            "quat_IB": run.q[3:7].copy(), "euler_NB": np.array(nav.euler_NB),
-            "omega_B": run.v[3:6].copy(), "mass": val["mass"], "com_B": val["com_B"],
-            "inertia_C_B": val["inertia_C_B"], "density": val["atmosphere"].density,
+            "t": t,
+            "latitude": nav.lat,
+            "longitude": nav.lon,
+            "altitude": nav.alt,
+            "r_I": nav.r_I,
+            "v_I": nav.v_I,
+            "v_rel_N": nav.v_rel_N,
+            "r_base_I": run.q[:3].copy(),
+            "quat_IB": run.q[3:7].copy(),
+            "euler_NB": np.array(nav.euler_NB),
+            "omega_B": run.v[3:6].copy(),
+            "mass": val["mass"],
+            "com_B": val["com_B"],
+            "inertia_C_B": val["inertia_C_B"],
+            "density": val["atmosphere"].density,
             "pressure": val["atmosphere"].pressure,
-            "mach": aero.mach if aero else 0.0, "q_dyn": aero.q_dyn if aero else 0.0,
-            "alpha": aero.alpha if aero else 0.0, "beta": aero.beta if aero else 0.0,
-            "alpha_tot": aero.alpha_tot if aero else 0.0, "thrust": val["thrust"],
+            "mach": aero.mach if aero else 0.0,
+            "q_dyn": aero.q_dyn if aero else 0.0,
+            "alpha": aero.alpha if aero else 0.0,
+            "beta": aero.beta if aero else 0.0,
+            "alpha_tot": aero.alpha_tot if aero else 0.0,
+            "thrust": val["thrust"],
             "throttle": np.asarray(cmd.throttle, float) * run.failures.engine_on,
-            "tvc": tvc.ravel(), "tvc_cmd": tvc_cmd.ravel(), "fins": run.q[plant.fin_q].copy(),
+            "tvc": tvc.ravel(),
+            "tvc_cmd": tvc_cmd.ravel(),
+            "fins": run.q[plant.fin_q].copy(),
             "fins_cmd": np.asarray(cmd.fins, float),
             "rcs": np.asarray(cmd.rcs, float) * ~run.failures.rcs_stuck,
             "hinge_torque": val["hinge"][plant.joint_v - 6],
             "propellant": run.x[plant.state_layout.tanks].copy(),
-            "F_aero_B": np.array(loads.F_B), "M_aero_B": np.array(loads.M_C_B),
+            "F_aero_B": np.array(loads.F_B),
+            "M_aero_B": np.array(loads.M_C_B),
             "v_air_B": np.array((aero.u, aero.v, aero.w)) if aero else np.zeros(3),
             "fin_force": val["fin_force"],
             "F_thrust_B": _thrust_vector_B(plant, run.q, val["thrust"]),
@@ -597,21 +655,27 @@ def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run) -> dict
     plant = run.plant
     speed_rel = float(np.linalg.norm(ch["v_rel_N"][-1])) if len(ch["t"]) else math.nan
     return {
-        "t_final": t, "altitude": float(ch["altitude"][-1]),
+        "t_final": t,
+        "altitude": float(ch["altitude"][-1]),
         "speed_inertial": float(np.linalg.norm(ch["v_I"][-1])),
-        "speed_relative": speed_rel, "mass": float(ch["mass"][-1]),
-        "propellant": {tk.name: float(m) for tk, m in zip(plant.layout.tanks, run.x[
-            plant.state_layout.tanks])},
-        "max_q_dyn": float(np.max(ch["q_dyn"])), "max_mach": float(np.max(ch["mach"])),
-        "t_liftoff": run.t_liftoff, "wall_time": wall,
-        "real_time_factor": t / wall if wall > 0 else math.inf, "rhs_evaluations": rhs_calls,
+        "speed_relative": speed_rel,
+        "mass": float(ch["mass"][-1]),
+        "propellant": {
+            tk.name: float(m) for tk, m in zip(plant.layout.tanks, run.x[plant.state_layout.tanks])
+        },
+        "max_q_dyn": float(np.max(ch["q_dyn"])),
+        "max_mach": float(np.max(ch["mach"])),
+        "t_liftoff": run.t_liftoff,
+        "wall_time": wall,
+        "real_time_factor": t / wall if wall > 0 else math.inf,
+        "rhs_evaluations": rhs_calls,
     }
 
 
-
 # ---------------------------------------------------------------------------- adaptive
-def simulate_adaptive(plant: Plant, initial: InertialState, controller: Controller,
-                      config: RunConfig) -> Result:
+def simulate_adaptive(
+    plant: Plant, initial: InertialState, controller: Controller, config: RunConfig
+) -> Result:
     """Variable-step run with scipy's DOP853 for runs without a discrete controller: the
     commands are evaluated once per segment between time events. The configuration is carried
     as (base position, unit quaternion, joint angles) with q_dot = 1/2 q (x) (w, 0); depletion
@@ -621,8 +685,9 @@ def simulate_adaptive(plant: Plant, initial: InertialState, controller: Controll
     wall0 = _time.perf_counter()
     q0, v0, x0 = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
-    run = _Run(plant, q0, v0, x0, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
-               held=False)
+    run = _Run(
+        plant, q0, v0, x0, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)), held=False
+    )
     nq, nv = plant.nq, plant.nv
     recorder = _Recorder()
     events_log: list[dict] = []
@@ -633,7 +698,7 @@ def simulate_adaptive(plant: Plant, initial: InertialState, controller: Controll
     def split(y):
         q = y[:nq].copy()
         q[3:7] /= np.linalg.norm(q[3:7])
-        return q, y[nq:nq + nv], y[nq + nv:]
+        return q, y[nq : nq + nv], y[nq + nv :]
 
     while t < config.t_end - 1e-12:
         cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
@@ -657,23 +722,45 @@ def simulate_adaptive(plant: Plant, initial: InertialState, controller: Controll
             return np.concatenate([dq, a, xdot])
 
         terminal = []
-        feeding = sorted({tk for k, e in enumerate(run.plant.layout.engines)
-                          if run.failures.engine_on[k] and held_in.thrust_list[k] > 0
-                          for tk in e.feeds})
+        feeding = sorted(
+            {
+                tk
+                for k, e in enumerate(run.plant.layout.engines)
+                if run.failures.engine_on[k] and held_in.thrust_list[k] > 0
+                for tk in e.feeds
+            }
+        )
         for tk in feeding:
-            ev = (lambda tt, y, tk=tk: y[nq + nv + tk] - run.plant.residual[tk])
-            ev.terminal, ev.direction = True, -1
-            terminal.append(("depletion", tk, ev))
+
+            def depleted(tt, y, tk=tk):
+                return y[nq + nv + tk] - run.plant.residual[tk]
+
+            depleted.terminal, depleted.direction = True, -1
+            terminal.append(("depletion", tk, depleted))
         if config.ground_altitude is not None:
-            ev = (lambda tt, y: _base_altitude(run.plant, tt, y[:3]) - config.ground_altitude)
-            ev.terminal, ev.direction = True, -1
-            terminal.append(("ground", 0, ev))
+
+            def ground(tt, y):
+                return _base_altitude(run.plant, tt, y[:3]) - config.ground_altitude
+
+            ground.terminal, ground.direction = True, -1
+            terminal.append(("ground", 0, ground))
         y0 = np.concatenate([run.q, run.v, run.x])
         grid = np.arange(t, t_stop, config.output_dt)
-        sol = solve_ivp(f, (t, t_stop), y0, method="DOP853", rtol=config.rtol, atol=config.atol,
-                        dense_output=True, events=[e[2] for e in terminal] or None)
+        sol = solve_ivp(
+            f,
+            (t, t_stop),
+            y0,
+            method="DOP853",
+            rtol=config.rtol,
+            atol=config.atol,
+            dense_output=True,
+            events=[e[2] for e in terminal] or None,
+        )
         if sol.status == -1:
-            status, message = "diverged", f"integrator failed at t = {sol.t[-1]:.6g} s: {sol.message}"
+            status, message = (
+                "diverged",
+                f"integrator failed at t = {sol.t[-1]:.6g} s: {sol.message}",
+            )
             break
         t_end_seg = sol.t[-1]
         for tt in grid[grid <= t_end_seg]:
@@ -695,19 +782,28 @@ def simulate_adaptive(plant: Plant, initial: InertialState, controller: Controll
             engines = [k for k, e in enumerate(run.plant.layout.engines) if tk in e.feeds]
             for k in engines:
                 run.failures.engine_on[k] = False
-            events_log.append(dict(time=t, event="depletion",
-                                   tank=run.plant.layout.tanks[tk].name, engines=engines))
+            events_log.append(
+                dict(
+                    time=t, event="depletion", tank=run.plant.layout.tanks[tk].name, engines=engines
+                )
+            )
             continue
         while pending and pending[0].time <= t + 1e-12:
             event = pending.pop(0)
             outcome = _apply_time_event(run, event, None)
-            events_log.append(dict(time=t, event=event.action, target=event.target,
-                                   value=event.value, **outcome))
+            events_log.append(
+                dict(time=t, event=event.action, target=event.target, value=event.value, **outcome)
+            )
             if event.action == "end" or (event.action == "separate" and not event.continue_run):
                 status, message = "ok", f"{event.action} at t = {t:.6g} s"
                 t = config.t_end
     recorder.record(run, min(t, config.t_end), cmd, held_in, controller)
     wall = _time.perf_counter() - wall0
     channels = recorder.channels()
-    return Result(status, message, channels,
-                  _summary(channels, min(t, config.t_end), wall, run.rhs_calls, run), events_log)
+    return Result(
+        status,
+        message,
+        channels,
+        _summary(channels, min(t, config.t_end), wall, run.rhs_calls, run),
+        events_log,
+    )

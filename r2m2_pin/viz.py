@@ -73,11 +73,14 @@ class SceneRecorder:
         script = Path(VIEWER_ROOT, "main.min.js").read_text()
         return (
             "<!DOCTYPE html>\n<html>\n<head><meta charset=utf-8><title>r2m2-pin flight</title>"
-            "</head>\n<body>\n<div id=\"meshcat-pane\"></div>\n<script>\n" + script
+            '</head>\n<body>\n<div id="meshcat-pane"></div>\n<script>\n'
+            + script
             + "\n</script>\n<script>\nvar viewer = new MeshCat.Viewer("
-            "document.getElementById(\"meshcat-pane\"));\n" + "".join(commands)
+            'document.getElementById("meshcat-pane"));\n'
+            + "".join(commands)
             + "\n</script>\n<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh;"
-            " overflow: hidden;}</style>\n</body>\n</html>\n")
+            " overflow: hidden;}</style>\n</body>\n</html>\n"
+        )
 
 
 def _display_track(result, planet):
@@ -120,8 +123,14 @@ def _timeline_png(t_end: float) -> bytes:
     return buf.getvalue()
 
 
-def animate(result, html: str | Path | None = None, serve: bool = False, fps: int = 30,
-            max_frames: int = 450, open_browser: bool = False):
+def animate(
+    result,
+    html: str | Path | None = None,
+    serve: bool = False,
+    fps: int = 30,
+    max_frames: int = 450,
+    open_browser: bool = False,
+):
     """Build and animate the scene of ``result`` (a :class:`~r2m2_pin.results.Result` with its
     ``vehicle_urdf``); returns the meshcat Visualizer. ``html`` writes the standalone file."""
     import meshcat
@@ -136,7 +145,8 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
         raise ValueError("the result has no vehicle.urdf (fly it with r2m2 simulate)")
     pl = result.summary.get("planet", {"body": "earth"})
     planet = PLANETS[pl.get("body", "earth")].with_options(
-        shape=pl.get("shape", "ellipsoid"), rotating=pl.get("rotating", True))
+        shape=pl.get("shape", "ellipsoid"), rotating=pl.get("rotating", True)
+    )
     model = pin.buildModelFromXML(result.vehicle_urdf, pin.JointModelFreeFlyer())
     visual = pin.buildGeomFromUrdfString(model, result.vehicle_urdf, pin.GeometryType.VISUAL)
     data = model.createData()
@@ -149,20 +159,23 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
 
     t = result["t"]
     pos, rot, R_LI = _display_track(result, planet)
-    size = max([float(np.linalg.norm(go.placement.translation)) for go in
-                visual.geometryObjects] + [1.0])  # vehicle scale, m
+    size = max(
+        [float(np.linalg.norm(go.placement.translation)) for go in visual.geometryObjects] + [1.0]
+    )  # vehicle scale, m
     extent = max(200.0, float(np.abs(pos[:, :2]).max()) * 1.2)
     world = vis[f"{root}/world"]
-    world["ground"].set_object(g.Box([2 * extent, 2 * extent, 0.2]),
-                               g.MeshLambertMaterial(color=0x5d7a4a))
+    world["ground"].set_object(
+        g.Box([2 * extent, 2 * extent, 0.2]), g.MeshLambertMaterial(color=0x5D7A4A)
+    )
     world["ground"].set_transform(tf.translation_matrix([0, 0, -0.1]))
     world["pad"].set_object(g.Box([30.0, 30.0, 1.0]), g.MeshLambertMaterial(color=0x999999))
     world["pad"].set_transform(tf.translation_matrix([0, 0, 0.5]))
     trail = pos + np.einsum("kij,kj->ki", rot, result["com_B"])
-    world["trail"].set_object(g.Line(g.PointsGeometry(trail.T.astype(np.float32)),
-                                     g.LineBasicMaterial(color=0xffaa00)))
-    world["com"].set_object(g.Sphere(0.025 * size), g.MeshLambertMaterial(color=0xff00ff))
-    world["vair"].set_object(g.Cylinder(1.0, 0.15), g.MeshLambertMaterial(color=0x00aaff))
+    world["trail"].set_object(
+        g.Line(g.PointsGeometry(trail.T.astype(np.float32)), g.LineBasicMaterial(color=0xFFAA00))
+    )
+    world["com"].set_object(g.Sphere(0.025 * size), g.MeshLambertMaterial(color=0xFF00FF))
+    world["vair"].set_object(g.Cylinder(1.0, 0.15), g.MeshLambertMaterial(color=0x00AAFF))
 
     parts = result.summary["parts"]
     engines = [model.getFrameId(name) for name in parts["engines"]]
@@ -170,24 +183,30 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
     joints = _joint_setter(model, parts)
     thrust_max = float(np.nanmax(result["thrust"])) if result["thrust"].size else 0.0
     for k in range(len(engines)):
-        world[f"plume/{k}"].set_object(g.Cylinder(1.0, radiusTop=0.05, radiusBottom=1.0),
-                                       g.MeshBasicMaterial(color=0xffa040, opacity=0.7,
-                                                           transparent=True))
+        world[f"plume/{k}"].set_object(
+            g.Cylinder(1.0, radiusTop=0.05, radiusBottom=1.0),
+            g.MeshBasicMaterial(color=0xFFA040, opacity=0.7, transparent=True),
+        )
     thruster_ids = [model.getFrameId(n) for n in parts["thrusters"]]
     for k in range(len(thruster_ids)):
-        world[f"rcs/{k}"].set_object(g.Cylinder(1.0, radiusTop=0.02, radiusBottom=0.25),
-                                     g.MeshBasicMaterial(color=0xff2020))
+        world[f"rcs/{k}"].set_object(
+            g.Cylinder(1.0, radiusTop=0.02, radiusBottom=0.25), g.MeshBasicMaterial(color=0xFF2020)
+        )
     hud = vis[f"{root}/hud"]
     png = _timeline_png(float(t[-1]))
     bar = 1.0 * size  # time bar length, below the vehicle
-    hud["timeline"].set_object(g.Box([bar, 0.001 * bar, 0.1 * bar]), g.MeshBasicMaterial(
-        map=g.ImageTexture(image=g.PngImage(png))))
+    hud["timeline"].set_object(
+        g.Box([bar, 0.001 * bar, 0.1 * bar]),
+        g.MeshBasicMaterial(map=g.ImageTexture(image=g.PngImage(png))),
+    )
     hud["timeline"].set_transform(tf.translation_matrix([0.0, 0.0, -1.2 * size]))
-    hud["marker"].set_object(g.Box([0.012 * bar, 0.012 * bar, 0.05 * bar]),
-                             g.MeshBasicMaterial(color=0xff0000))
+    hud["marker"].set_object(
+        g.Box([0.012 * bar, 0.012 * bar, 0.05 * bar]), g.MeshBasicMaterial(color=0xFF0000)
+    )
     # meshcat's camera is y-up: (x, z, -y) of the scene
     vis["/Cameras/default/rotated/<object>"].set_property(
-        "position", [1.4 * size + 2.0, 0.4 * size + 1.0, 1.4 * size + 2.0])
+        "position", [1.4 * size + 2.0, 0.4 * size + 1.0, 1.4 * size + 2.0]
+    )
     vis["/Cameras/default/rotated/<object>"].set_property("far", 2.0e5)
     vis["/Grid"].set_property("visible", False)  # the world moves; the ground plane is ours
 
@@ -208,8 +227,9 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
             fv[f"{root}/world"].set_transform(tf.translation_matrix(-com))
             fv[f"{root}/world/com"].set_transform(tf.translation_matrix(com))
             v_air = rot[k] @ result["v_air_B"][k] if "v_air_B" in result.channels else np.zeros(3)
-            fv[f"{root}/world/vair"].set_transform(_arrow(com, v_air, scale=0.001 * size,
-                                                          max_len=1.2 * size))
+            fv[f"{root}/world/vair"].set_transform(
+                _arrow(com, v_air, scale=0.001 * size, max_len=1.2 * size)
+            )
             for e, fid in enumerate(engines):
                 frac = result["thrust"][k, e] / thrust_max if thrust_max > 0 else 0.0
                 M = data.oMf[fid]
@@ -219,7 +239,8 @@ def animate(result, html: str | Path | None = None, serve: bool = False, fps: in
                 fv[f"{root}/world/rcs/{j}"].set_transform(_jet(data.oMf[fid], on))
             x = bar * (t[k] / max(t[-1], 1e-9) - 0.5)
             fv[f"{root}/hud/marker"].set_transform(
-                tf.translation_matrix([x, -0.004 * bar, -1.2 * size]))
+                tf.translation_matrix([x, -0.004 * bar, -1.2 * size])
+            )
     viz.viewer = vis
     vis.set_animation(anim, play=True, repetitions=1000)
     if html is not None:
@@ -294,9 +315,9 @@ def _jet(M: pin.SE3, on: bool):
     return _along(M.translation + 0.6 * direction, -direction, 1.2, 1.0)
 
 
-def load_and_animate(folder: str | Path, html: str | Path | None = None, serve: bool = False,
-                     **kwargs):
+def load_and_animate(
+    folder: str | Path, html: str | Path | None = None, serve: bool = False, **kwargs
+):
     from .results import Result
 
     return animate(Result.load(folder), html=html, serve=serve, **kwargs)
-

@@ -14,23 +14,63 @@ from r2m2_pin.vehicle.spec import vehicle_spec_from_dict
 TINY = 1e-6  # kg: a massless shell/engine as far as the physics can tell
 
 
-def cylinder_spec(burn: str, radius=0.5, length=4.0, density=1000.0, initial_fraction=1.0,
-                  residual=100.0, thrust=30000.0, isp=250.0, exit_radius=None) -> dict:
+def cylinder_spec(
+    burn: str,
+    radius=0.5,
+    length=4.0,
+    density=1000.0,
+    initial_fraction=1.0,
+    residual=100.0,
+    thrust=30000.0,
+    isp=250.0,
+    exit_radius=None,
+) -> dict:
     """A propellant cylinder with a weightless case and a weightless fixed engine whose exit
     plane is the cylinder's aft face (x = 0)."""
     capacity = density * math.pi * radius**2 * length
     return {
         "name": "cylinder",
-        "stages": [{"name": "case", "x_bottom": 0.0, "length": length, "radius": radius,
-                    "dry_mass": TINY, "com": [length / 2, 0, 0], "inertia": [1e-9, 1e-9, 1e-9]}],
-        "tanks": [{"name": "grain", "contents": "solid", "burn": burn, "density": density,
-                   "initial_mass": capacity * initial_fraction, "radius": radius,
-                   "length": length, "x_bottom": 0.0, "residual_mass": residual}],
-        "engines": [{"name": "motor", "pivot_x": 1e-6, "mass": TINY,
-                     "inertia": [1e-9, 1e-9, 1e-9], "com_offset": -1e-7,
-                     "thrust_max": thrust, "isp_s": isp, "feeds": ["grain"],
-                     "exit_radius": exit_radius or radius, "exit_offset": -1e-6,
-                     "gimbal_max": 0.0, "visual_length": 0.1, "visual_radius": 0.1}],
+        "stages": [
+            {
+                "name": "case",
+                "x_bottom": 0.0,
+                "length": length,
+                "radius": radius,
+                "dry_mass": TINY,
+                "com": [length / 2, 0, 0],
+                "inertia": [1e-9, 1e-9, 1e-9],
+            }
+        ],
+        "tanks": [
+            {
+                "name": "grain",
+                "contents": "solid",
+                "burn": burn,
+                "density": density,
+                "initial_mass": capacity * initial_fraction,
+                "radius": radius,
+                "length": length,
+                "x_bottom": 0.0,
+                "residual_mass": residual,
+            }
+        ],
+        "engines": [
+            {
+                "name": "motor",
+                "pivot_x": 1e-6,
+                "mass": TINY,
+                "inertia": [1e-9, 1e-9, 1e-9],
+                "com_offset": -1e-7,
+                "thrust_max": thrust,
+                "isp_s": isp,
+                "feeds": ["grain"],
+                "exit_radius": exit_radius or radius,
+                "exit_offset": -1e-6,
+                "gimbal_max": 0.0,
+                "visual_length": 0.1,
+                "visual_radius": 0.1,
+            }
+        ],
     }
 
 

@@ -5,7 +5,17 @@ from .generator import BodyGeometry, body_geometry, generate_database
 from .loads import AeroState, BodyLoads, FinLoad, aero_state, body_loads, fin_load
 
 __all__ = [
-    "AeroDatabase", "AeroState", "BodyGeometry", "BodyLoads", "Coefficients", "FinLoad",
-    "aero_state", "body_geometry", "body_loads", "drag_only_database", "fin_load",
-    "generate_database", "load_database",
+    "AeroDatabase",
+    "AeroState",
+    "BodyGeometry",
+    "BodyLoads",
+    "Coefficients",
+    "FinLoad",
+    "aero_state",
+    "body_geometry",
+    "body_loads",
+    "drag_only_database",
+    "fin_load",
+    "generate_database",
+    "load_database",
 ]

@@ -40,8 +40,14 @@ import numpy as np
 
 from ..errors import MISSING, SpecError
 
-COEFFICIENTS = {"cx": "alpha_tot", "cy": "beta", "cz": "alpha",
-                "cl": "alpha_tot", "cm": "alpha", "cn": "beta"}
+COEFFICIENTS = {
+    "cx": "alpha_tot",
+    "cy": "beta",
+    "cz": "alpha",
+    "cl": "alpha_tot",
+    "cm": "alpha",
+    "cn": "beta",
+}
 DAMPING = ("clp", "cmq", "cnr")
 
 
@@ -129,8 +135,10 @@ class AeroDatabase:
         cx, cl = values["alpha_tot"]
         cy, cn = values["beta"]
         cz, cm = values["alpha"]
-        damp = [0.0 if row is None else row[0] if len(row) == 1 else
-                row[i] + wm * (row[i1] - row[i]) for row in self._damping_rows]
+        damp = [
+            0.0 if row is None else row[0] if len(row) == 1 else row[i] + wm * (row[i1] - row[i])
+            for row in self._damping_rows
+        ]
         return Coefficients(cx, cy, cz, cl, cm, cn, damp[0], damp[1], damp[2], clamped)
 
     def _lookup_general(self, i, i1, wm, clamped, alpha, beta, alpha_tot) -> Coefficients:
@@ -146,8 +154,10 @@ class AeroDatabase:
             lo = r0[j] + wa * (r0[j1] - r0[j])
             hi = r1[j] + wa * (r1[j1] - r1[j])
             out.append(lo + wm * (hi - lo))
-        damp = [0.0 if row is None else row[0] if len(row) == 1 else
-                row[i] + wm * (row[i1] - row[i]) for row in self._damping_rows]
+        damp = [
+            0.0 if row is None else row[0] if len(row) == 1 else row[i] + wm * (row[i1] - row[i])
+            for row in self._damping_rows
+        ]
         return Coefficients(*out, *damp, clamped)
 
 
@@ -194,8 +204,15 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
     if not isinstance(header, dict):
         _fail(path, "header", MISSING, "missing [header] table")
     for key in header:
-        if key not in ("name", "source", "reference_area", "reference_length",
-                       "moment_reference", "axes", "mach"):
+        if key not in (
+            "name",
+            "source",
+            "reference_area",
+            "reference_length",
+            "moment_reference",
+            "axes",
+            "mach",
+        ):
             _fail(path, f"header.{key}", header[key], "unknown header field")
     for key in ("reference_area", "reference_length"):
         value = header.get(key, MISSING)
@@ -206,11 +223,16 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
     ref = header.get("moment_reference", MISSING)
     if ref == "com":
         moment_reference = None
-    elif (isinstance(ref, list) and len(ref) == 3
-          and all(isinstance(x, (int, float)) and math.isfinite(x) for x in ref)):
+    elif (
+        isinstance(ref, list)
+        and len(ref) == 3
+        and all(isinstance(x, (int, float)) and math.isfinite(x) for x in ref)
+    ):
         moment_reference = tuple(float(x) for x in ref)
     else:
-        _fail(path, "header.moment_reference", ref, 'must be [x, y, z] (m, assembly frame) or "com"')
+        _fail(
+            path, "header.moment_reference", ref, 'must be [x, y, z] (m, assembly frame) or "com"'
+        )
     mach = _axis(path, "header.mach", header.get("mach", MISSING))
     if mach[0] < 0:
         _fail(path, "header.mach[0]", mach[0], "Mach numbers cannot be negative")
@@ -228,14 +250,22 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
         angles = _axis(path, f"{key}.angle_deg", t.get("angle_deg", MISSING), math.pi / 180.0)
         values = t.get("values", MISSING)
         if not isinstance(values, list) or len(values) != len(mach):
-            _fail(path, f"{key}.values", "..." if isinstance(values, list) else values,
-                  f"needs {len(mach)} rows, one per Mach number"
-                  + (f" (has {len(values)})" if isinstance(values, list) else ""))
+            _fail(
+                path,
+                f"{key}.values",
+                "..." if isinstance(values, list) else values,
+                f"needs {len(mach)} rows, one per Mach number"
+                + (f" (has {len(values)})" if isinstance(values, list) else ""),
+            )
         rows = []
         for r, row in enumerate(values):
             if not isinstance(row, list) or len(row) != len(angles):
-                _fail(path, f"{key}.values[{r}]", f"{len(row) if isinstance(row, list) else row}"
-                      " entries", f"ragged grid: needs {len(angles)} entries, one per angle")
+                _fail(
+                    path,
+                    f"{key}.values[{r}]",
+                    f"{len(row) if isinstance(row, list) else row} entries",
+                    f"ragged grid: needs {len(angles)} entries, one per angle",
+                )
             for c, v in enumerate(row):
                 if not isinstance(v, (int, float)) or not math.isfinite(v):
                     _fail(path, f"{key}.values[{r}][{c}]", v, "must be a finite number")
@@ -252,9 +282,17 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
             if not isinstance(v, (int, float)) or not math.isfinite(v):
                 _fail(path, f"damping.{key}[{c}]", v, "must be a finite number")
         damping[key] = tuple(float(v) for v in row)
-    return AeroDatabase(str(header.get("name", Path(path).stem)), str(header.get("source", "")),
-                        float(header["reference_area"]), float(header["reference_length"]),
-                        moment_reference, mach, tables, damping, str(path))
+    return AeroDatabase(
+        str(header.get("name", Path(path).stem)),
+        str(header.get("source", "")),
+        float(header["reference_area"]),
+        float(header["reference_length"]),
+        moment_reference,
+        mach,
+        tables,
+        damping,
+        str(path),
+    )
 
 
 def load_database(path: str | Path) -> AeroDatabase:
@@ -272,20 +310,31 @@ def load_database(path: str | Path) -> AeroDatabase:
 
 def database_to_toml(db: AeroDatabase) -> str:
     """Text of a database file (angles written in degrees)."""
+
     def fmt(values) -> str:
         return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
 
     ref = '"com"' if db.moment_reference is None else fmt(db.moment_reference)
-    lines = ["# Aerodynamic coefficient database (r2m2-pin format, see r2m2_pin.aero.database).",
-             "[header]", f"name = {db.name!r}".replace("'", '"'),
-             f"source = {db.source!r}".replace("'", '"'),
-             f"reference_area = {db.reference_area:.6g}",
-             f"reference_length = {db.reference_length:.6g}", f"moment_reference = {ref}",
-             'axes = "body"', f"mach = {fmt(db.mach)}", ""]
+    lines = [
+        "# Aerodynamic coefficient database (r2m2-pin format, see r2m2_pin.aero.database).",
+        "[header]",
+        f"name = {db.name!r}".replace("'", '"'),
+        f"source = {db.source!r}".replace("'", '"'),
+        f"reference_area = {db.reference_area:.6g}",
+        f"reference_length = {db.reference_length:.6g}",
+        f"moment_reference = {ref}",
+        'axes = "body"',
+        f"mach = {fmt(db.mach)}",
+        "",
+    ]
     for key in COEFFICIENTS:
         t = db.tables[key]
-        lines += [f"[{key}]", f'angle = "{t.angle_kind}"',
-                  f"angle_deg = {fmt(np.degrees(t.angles))}", "values = ["]
+        lines += [
+            f"[{key}]",
+            f'angle = "{t.angle_kind}"',
+            f"angle_deg = {fmt(np.degrees(t.angles))}",
+            "values = [",
+        ]
         lines += [f"  {fmt(row)}," for row in t.values] + ["]", ""]
     if db.damping:
         lines.append("[damping]")
@@ -293,8 +342,9 @@ def database_to_toml(db: AeroDatabase) -> str:
     return "\n".join(lines) + "\n"
 
 
-def drag_only_database(cd: float, reference_area: float, reference_length: float = 1.0,
-                       cmq: float = 0.0) -> AeroDatabase:
+def drag_only_database(
+    cd: float, reference_area: float, reference_length: float = 1.0, cmq: float = 0.0
+) -> AeroDatabase:
     """A body whose aerodynamic force is pure drag of constant coefficient ``cd`` (a sphere):
     cx = cd cos(alpha_tot), cy = cd sin(beta), cz = cd sin(alpha), no moment about the CoM.
 
@@ -308,12 +358,21 @@ def drag_only_database(cd: float, reference_area: float, reference_length: float
     def t(kind, grid, row):
         return Table2D(kind, tuple(grid), (tuple(row), tuple(row)))
 
-    tables = {"cx": t("alpha_tot", tot, cd * np.cos(tot)),
-              "cy": t("beta", beta, cd * np.sin(beta)),
-              "cz": t("alpha", alpha, cd * np.sin(alpha)),
-              "cl": t("alpha_tot", tot, np.zeros(tot.size)),
-              "cm": t("alpha", alpha, np.zeros(alpha.size)),
-              "cn": t("beta", beta, np.zeros(beta.size))}
-    return AeroDatabase("drag only", f"constant drag coefficient {cd}", reference_area,
-                        reference_length, None, (0.0, 50.0), tables,
-                        {"clp": (cmq,), "cmq": (cmq,), "cnr": (cmq,)} if cmq else {})
+    tables = {
+        "cx": t("alpha_tot", tot, cd * np.cos(tot)),
+        "cy": t("beta", beta, cd * np.sin(beta)),
+        "cz": t("alpha", alpha, cd * np.sin(alpha)),
+        "cl": t("alpha_tot", tot, np.zeros(tot.size)),
+        "cm": t("alpha", alpha, np.zeros(alpha.size)),
+        "cn": t("beta", beta, np.zeros(beta.size)),
+    }
+    return AeroDatabase(
+        "drag only",
+        f"constant drag coefficient {cd}",
+        reference_area,
+        reference_length,
+        None,
+        (0.0, 50.0),
+        tables,
+        {"clp": (cmq,), "cmq": (cmq,), "cnr": (cmq,)} if cmq else {},
+    )

@@ -48,8 +48,30 @@ import numpy as np
 from .database import AeroDatabase, Table2D
 
 GAMMA = 1.4
-MACH_GRID = (0.0, 0.3, 0.5, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2, 1.4, 1.6, 2.0, 2.5,
-             3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+MACH_GRID = (
+    0.0,
+    0.3,
+    0.5,
+    0.7,
+    0.8,
+    0.85,
+    0.9,
+    0.95,
+    1.0,
+    1.05,
+    1.1,
+    1.2,
+    1.4,
+    1.6,
+    2.0,
+    2.5,
+    3.0,
+    4.0,
+    5.0,
+    6.0,
+    8.0,
+    10.0,
+)
 _FINE = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0] + [7.5 + 2.5 * k for k in range(67)]
 TOTAL_GRID_DEG = tuple(sorted(set(_FINE + [180.0 - a for a in _FINE])))  # 0..180
 ALPHA_GRID_DEG = tuple(sorted(set([-a for a in TOTAL_GRID_DEG] + list(TOTAL_GRID_DEG))))
@@ -102,8 +124,11 @@ def stagnation_cp(mach: float) -> float:
         p0 = (1.0 + 0.5 * (g - 1.0) * mach * mach) ** (g / (g - 1.0))
     else:
         m2 = mach * mach
-        p0 = (((g + 1.0) ** 2 * m2 / (4.0 * g * m2 - 2.0 * (g - 1.0))) ** (g / (g - 1.0))
-              * (1.0 - g + 2.0 * g * m2) / (g + 1.0))
+        p0 = (
+            ((g + 1.0) ** 2 * m2 / (4.0 * g * m2 - 2.0 * (g - 1.0))) ** (g / (g - 1.0))
+            * (1.0 - g + 2.0 * g * m2)
+            / (g + 1.0)
+        )
     return (p0 - 1.0) * 2.0 / (g * mach * mach)
 
 
@@ -157,13 +182,20 @@ def centres_of_pressure(g: BodyGeometry) -> dict[str, float]:
     r, ln = g.radius, g.nose_length
     l_cyl = g.x_cyl_top - g.x_bottom
     a_cyl, a_nose = 2.0 * r * l_cyl, r * ln
-    x_pc = (a_cyl * (g.x_bottom + 0.5 * l_cyl) + a_nose * (g.x_cyl_top + ln / 3.0)) / (a_cyl + a_nose)
+    x_pc = (a_cyl * (g.x_bottom + 0.5 * l_cyl) + a_nose * (g.x_cyl_top + ln / 3.0)) / (
+        a_cyl + a_nose
+    )
     return {"nose": g.x_top - 2.0 * ln / 3.0, "tail": g.x_bottom, "crossflow": x_pc}
 
 
-def generate_database(g: BodyGeometry, regime: str = "ascent", name: str = "generated",
-                      reference_area: float | None = None, reference_length: float | None = None,
-                      moment_reference_x: float | None = None) -> AeroDatabase:
+def generate_database(
+    g: BodyGeometry,
+    regime: str = "ascent",
+    name: str = "generated",
+    reference_area: float | None = None,
+    reference_length: float | None = None,
+    moment_reference_x: float | None = None,
+) -> AeroDatabase:
     """Build the full database for ``regime`` "ascent" (nose first) or "descent" (tail first)."""
     if regime not in ("ascent", "descent"):
         raise ValueError(f"regime must be 'ascent' or 'descent', not {regime!r}")
@@ -197,8 +229,12 @@ def generate_database(g: BodyGeometry, regime: str = "ascent", name: str = "gene
     for mach in MACH_GRID:
         ca_f = axial_zero_incidence(g, mach, "nose") * area_scale
         ca_b = axial_zero_incidence(g, mach, "tail") * area_scale
-        rows["cx"].append(tuple(ca_f * math.cos(a) ** 2 if a <= math.pi / 2
-                                else -ca_b * math.cos(a) ** 2 for a in tot))
+        rows["cx"].append(
+            tuple(
+                ca_f * math.cos(a) ** 2 if a <= math.pi / 2 else -ca_b * math.cos(a) ** 2
+                for a in tot
+            )
+        )
         rows["cl"].append(tuple(0.0 for _ in tot))
         cz, cm = zip(*(signed(mach, a, "nose") for a in alpha))
         rows["cz"].append(tuple(cz))
@@ -206,16 +242,33 @@ def generate_database(g: BodyGeometry, regime: str = "ascent", name: str = "gene
         cy, lever = zip(*(signed(mach, b, lead_beta) for b in beta))
         rows["cy"].append(tuple(cy))
         rows["cn"].append(tuple(-x for x in lever))  # c_n = -(x_cp - x_ref)/L c_y
-    kinds = {"cx": ("alpha_tot", tot), "cl": ("alpha_tot", tot), "cz": ("alpha", alpha),
-             "cm": ("alpha", alpha), "cy": ("beta", beta), "cn": ("beta", beta)}
-    tables = {k: Table2D(kinds[k][0], tuple(float(x) for x in kinds[k][1]), tuple(rows[k]))
-              for k in rows}
+    kinds = {
+        "cx": ("alpha_tot", tot),
+        "cl": ("alpha_tot", tot),
+        "cz": ("alpha", alpha),
+        "cm": ("alpha", alpha),
+        "cy": ("beta", beta),
+        "cn": ("beta", beta),
+    }
+    tables = {
+        k: Table2D(kinds[k][0], tuple(float(x) for x in kinds[k][1]), tuple(rows[k])) for k in rows
+    }
     x_sb = cps["nose" if regime == "ascent" else "tail"]
     damp = -2.0 * 2.0 * ((x_sb - x_ref) / l_ref) ** 2 * area_scale
-    source = (f"r2m2-pin semi-empirical generator ({regime}): Jorgensen TR R-474 normal force, "
-              "Fleeman/Hoerner axial force; see r2m2_pin.aero.generator")
-    return AeroDatabase(name, source, s_ref, l_ref, (x_ref, 0.0, 0.0), MACH_GRID, tables,
-                        {"clp": (0.0,), "cmq": (damp,), "cnr": (damp,)})
+    source = (
+        f"r2m2-pin semi-empirical generator ({regime}): Jorgensen TR R-474 normal force, "
+        "Fleeman/Hoerner axial force; see r2m2_pin.aero.generator"
+    )
+    return AeroDatabase(
+        name,
+        source,
+        s_ref,
+        l_ref,
+        (x_ref, 0.0, 0.0),
+        MACH_GRID,
+        tables,
+        {"clp": (0.0,), "cmq": (damp,), "cnr": (damp,)},
+    )
 
 
 def body_geometry(layout, regime: str = "ascent", stage: str | None = None) -> BodyGeometry:
@@ -228,5 +281,9 @@ def body_geometry(layout, regime: str = "ascent", stage: str | None = None) -> B
             raise ValueError(f"no stage named {stage!r}")
     bottom = min(p.visual.x_bottom for p in parts)
     top_part = max(parts, key=lambda p: p.visual.x_bottom + p.visual.length)
-    return BodyGeometry(bottom, top_part.visual.x_bottom + top_part.visual.length,
-                        max(p.visual.radius for p in parts), top_part.visual.nose_length)
+    return BodyGeometry(
+        bottom,
+        top_part.visual.x_bottom + top_part.visual.length,
+        max(p.visual.radius for p in parts),
+        top_part.visual.nose_length,
+    )

@@ -38,8 +38,17 @@ def aero_state(u: float, v: float, w: float, density: float, speed_of_sound: flo
     beta = math.asin(max(-1.0, min(1.0, v / speed)))
     alpha = math.atan2(w, u)
     alpha_tot = math.acos(max(-1.0, min(1.0, u / speed)))
-    return AeroState(speed, speed / speed_of_sound, 0.5 * density * speed * speed, alpha, beta,
-                     alpha_tot, u, v, w)
+    return AeroState(
+        speed,
+        speed / speed_of_sound,
+        0.5 * density * speed * speed,
+        alpha,
+        beta,
+        alpha_tot,
+        u,
+        v,
+        w,
+    )
 
 
 class BodyLoads(NamedTuple):
@@ -56,8 +65,14 @@ class BodyLoads(NamedTuple):
 ZERO_LOADS = BodyLoads((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), False)
 
 
-def body_loads(db: AeroDatabase, state: AeroState, com_B, omega_air_B,
-               cx_scale: float = 1.0, cn_scale: float = 1.0) -> BodyLoads:
+def body_loads(
+    db: AeroDatabase,
+    state: AeroState,
+    com_B,
+    omega_air_B,
+    cx_scale: float = 1.0,
+    cn_scale: float = 1.0,
+) -> BodyLoads:
     """Eq. 6 loads plus damping, referred exactly to the CoM and to the body origin.
 
     ``com_B`` CoM in body axes from the body origin (m); ``omega_air_B`` body rate relative to the
@@ -84,10 +99,12 @@ def body_loads(db: AeroDatabase, state: AeroState, com_B, omega_air_B,
     mox = mx + ry * fz - rz * fy
     moy = my + rz * fx - rx * fz
     moz = mz + rx * fy - ry * fx
-    return BodyLoads((fx, fy, fz),
-                     (mox - (cy_ * fz - cz_ * fy), moy - (cz_ * fx - cx_ * fz),
-                      moz - (cx_ * fy - cy_ * fx)),
-                     (mox, moy, moz), c.clamped)
+    return BodyLoads(
+        (fx, fy, fz),
+        (mox - (cy_ * fz - cz_ * fy), moy - (cz_ * fx - cx_ * fz), moz - (cx_ * fy - cy_ * fx)),
+        (mox, moy, moz),
+        c.clamped,
+    )
 
 
 class FinLoad(NamedTuple):

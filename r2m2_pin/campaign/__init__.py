@@ -4,5 +4,14 @@ from .report import campaign_report, statistics
 from .runner import execute_case, finished_runs, run_campaign
 from .spec import Campaign, Case, draw_case, load_campaign
 
-__all__ = ["Campaign", "Case", "campaign_report", "draw_case", "execute_case", "finished_runs",
-           "load_campaign", "run_campaign", "statistics"]
+__all__ = [
+    "Campaign",
+    "Case",
+    "campaign_report",
+    "draw_case",
+    "execute_case",
+    "finished_runs",
+    "load_campaign",
+    "run_campaign",
+    "statistics",
+]

@@ -10,8 +10,16 @@ import numpy as np
 from ..results import Result
 from .runner import finished_runs
 
-DEFAULT_OUTPUTS = ("altitude", "speed_relative", "mass", "max_q_dyn", "max_mach",
-                   "max_pitch_error", "max_roll_error", "max_yaw_error")
+DEFAULT_OUTPUTS = (
+    "altitude",
+    "speed_relative",
+    "mass",
+    "max_q_dyn",
+    "max_mach",
+    "max_pitch_error",
+    "max_roll_error",
+    "max_yaw_error",
+)
 
 
 def statistics(values: np.ndarray) -> dict[str, float]:
@@ -20,9 +28,13 @@ def statistics(values: np.ndarray) -> dict[str, float]:
     v = v[np.isfinite(v)]
     if v.size == 0:
         return {"n": 0}
-    out = {"n": int(v.size), "mean": float(v.mean()),
-           "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
-           "min": float(v.min()), "max": float(v.max())}
+    out = {
+        "n": int(v.size),
+        "mean": float(v.mean()),
+        "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
+        "min": float(v.min()),
+        "max": float(v.max()),
+    }
     for p in (1, 5, 50, 95, 99):
         out[f"p{p}"] = float(np.percentile(v, p))
     return out
@@ -42,8 +54,12 @@ def criterion_failures(rows: list[dict], criterion: dict[str, float]) -> list[in
     return bad
 
 
-def campaign_report(folder: str | Path, outputs=DEFAULT_OUTPUTS,
-                    criterion: dict[str, float] | None = None, figures: bool = True) -> dict:
+def campaign_report(
+    folder: str | Path,
+    outputs=DEFAULT_OUTPUTS,
+    criterion: dict[str, float] | None = None,
+    figures: bool = True,
+) -> dict:
     """Statistics of ``outputs`` over the finished runs, the failure rate against ``criterion``
     (default: the campaign file's) and figures; writes ``report.json`` into the folder."""
     folder = Path(folder)
@@ -51,15 +67,21 @@ def campaign_report(folder: str | Path, outputs=DEFAULT_OUTPUTS,
     if criterion is None:
         meta = folder / "campaign.json"
         spec = json.loads(meta.read_text())["campaign"] if meta.is_file() else {}
-        criterion = {k: v for k, v in spec.get("criterion", {}).items()
-                     if k != "after_time" and v is not None}
+        criterion = {
+            k: v
+            for k, v in spec.get("criterion", {}).items()
+            if k != "after_time" and v is not None
+        }
     stats = {name: statistics([r.get(name, np.nan) for r in rows]) for name in outputs}
     failing = criterion_failures(rows, criterion)
-    report = {"runs": len(rows),
-              "finished_normally": sum(r["status"] in ("ok", "impact") for r in rows),
-              "criterion": criterion, "failed_runs": failing,
-              "failure_rate": len(failing) / len(rows) if rows else float("nan"),
-              "statistics": stats}
+    report = {
+        "runs": len(rows),
+        "finished_normally": sum(r["status"] in ("ok", "impact") for r in rows),
+        "criterion": criterion,
+        "failed_runs": failing,
+        "failure_rate": len(failing) / len(rows) if rows else float("nan"),
+        "statistics": stats,
+    }
     if figures and rows:
         report["figures"] = [str(p.name) for p in _figures(folder, rows, outputs)]
     (folder / "report.json").write_text(json.dumps(report, indent=2) + "\n")
@@ -82,8 +104,7 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
         t = r["t"]
         ax[0].plot(t, r["altitude"] / 1000.0, lw=0.6, alpha=0.6)
         if "euler_cmd" in r.channels:
-            ax[1].plot(t, np.degrees(r["euler_cmd"][:, 1] - r["euler_G"][:, 1]), lw=0.6,
-                       alpha=0.6)
+            ax[1].plot(t, np.degrees(r["euler_cmd"][:, 1] - r["euler_G"][:, 1]), lw=0.6, alpha=0.6)
         if r["tvc"].size:
             ax[2].plot(t, np.degrees(r["tvc"][:, 0]), lw=0.6, alpha=0.6)
     ax[0].set_ylabel("altitude [km]")
@@ -104,7 +125,7 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
     for a, name in zip(np.ravel(axes), names):
         a.hist([r.get(name, np.nan) for r in rows], bins=20)
         a.set_title(name, fontsize=9)
-    for a in np.ravel(axes)[len(names):]:
+    for a in np.ravel(axes)[len(names) :]:
         a.axis("off")
     fig.tight_layout()
     path = folder / "histograms.png"
@@ -117,8 +138,13 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
     a.scatter([r["speed_relative"] for r in ok], [r["altitude"] / 1000.0 for r in ok], s=10)
     bad = [r for r in rows if r["status"] not in ("ok", "impact") and "altitude" in r]
     if bad:
-        a.scatter([r["speed_relative"] for r in bad], [r["altitude"] / 1000.0 for r in bad],
-                  s=14, c="red", label="not ok")
+        a.scatter(
+            [r["speed_relative"] for r in bad],
+            [r["altitude"] / 1000.0 for r in bad],
+            s=14,
+            c="red",
+            label="not ok",
+        )
         a.legend()
     a.set_xlabel("final planet-relative speed [m/s]")
     a.set_ylabel("final altitude [km]")

@@ -19,15 +19,25 @@ import shutil
 import time
 import traceback
 import uuid
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from .spec import Campaign, Case, draw_case, validate_cases
 
-SUMMARY_KEYS = ("t_final", "altitude", "speed_inertial", "speed_relative", "mass", "max_q_dyn",
-                "max_mach", "wall_time", "real_time_factor", "rhs_evaluations")
+SUMMARY_KEYS = (
+    "t_final",
+    "altitude",
+    "speed_inertial",
+    "speed_relative",
+    "mass",
+    "max_q_dyn",
+    "max_mach",
+    "wall_time",
+    "real_time_factor",
+    "rhs_evaluations",
+)
 
 
 def run_folder(root: Path, k: int) -> Path:
@@ -40,9 +50,11 @@ def tracking_errors(result, after: float) -> dict[str, float]:
         return {}
     err = np.abs(result["euler_cmd"] - result["euler_G"])
     late = result["t"] > after
-    return {"max_roll_error": float(err[:, 0].max()),
-            "max_pitch_error": float(err[late, 1].max()) if late.any() else 0.0,
-            "max_yaw_error": float(err[:, 2].max())}
+    return {
+        "max_roll_error": float(err[:, 0].max()),
+        "max_pitch_error": float(err[late, 1].max()) if late.any() else 0.0,
+        "max_yaw_error": float(err[:, 2].max()),
+    }
 
 
 def execute_case(case: Case, root: str, after: float = 25.0) -> dict:
@@ -56,8 +68,12 @@ def execute_case(case: Case, root: str, after: float = 25.0) -> dict:
     row = {"run": case.index, "status": "error", "message": ""}
     t0 = time.perf_counter()
     try:
-        prepared = prepare(case.scenario_path, case.scenario_overrides,
-                           vehicle_raw=case.vehicle_raw, vehicle_dir=case.vehicle_dir)
+        prepared = prepare(
+            case.scenario_path,
+            case.scenario_overrides,
+            vehicle_raw=case.vehicle_raw,
+            vehicle_dir=case.vehicle_dir,
+        )
         result = prepared.run()
         result.save(tmp, csv_export=False, mat_export=False)
         row.update(status=result.status, message=result.message)
@@ -66,11 +82,13 @@ def execute_case(case: Case, root: str, after: float = 25.0) -> dict:
     except Exception as exc:  # noqa: BLE001 - recorded, the campaign goes on
         row["message"] = f"{type(exc).__name__}: {exc}"
         (tmp / "traceback.txt").write_text(traceback.format_exc())
-        (tmp / "summary.json").write_text(json.dumps({"status": "error",
-                                                      "message": row["message"]}) + "\n")
+        (tmp / "summary.json").write_text(
+            json.dumps({"status": "error", "message": row["message"]}) + "\n"
+        )
     row["worker_wall_time"] = time.perf_counter() - t0
-    (tmp / "params.json").write_text(json.dumps({"run": case.index, "draws": case.draws,
-                                                 "row": row}, indent=1) + "\n")
+    (tmp / "params.json").write_text(
+        json.dumps({"run": case.index, "draws": case.draws, "row": row}, indent=1) + "\n"
+    )
     try:
         os.replace(tmp, final)
     except OSError:  # another worker finished the same run first: keep theirs
@@ -120,17 +138,22 @@ def write_table(root: Path, rows: list[dict]) -> Path:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        table = pa.Table.from_pylist([{c: r.get(c) for c in columns}
-                                      for r in sorted(rows, key=lambda r: r["run"])])
+        table = pa.Table.from_pylist(
+            [{c: r.get(c) for c in columns} for r in sorted(rows, key=lambda r: r["run"])]
+        )
         pq.write_table(table, root / "campaign.parquet")
     except ImportError:
         pass
     return path
 
 
-def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2,
-                 scheduler: str | None = None,
-                 progress: Callable[[int, int, int, float], None] | None = None) -> list[dict]:
+def run_campaign(
+    campaign: Campaign,
+    out: str | Path,
+    workers: int = 2,
+    scheduler: str | None = None,
+    progress: Callable[[int, int, int, float], None] | None = None,
+) -> list[dict]:
     """Draw, validate and fly every run not yet stored in ``out``; returns all rows.
 
     ``workers`` local Dask worker processes (one thread each) unless ``scheduler`` names an
@@ -142,39 +165,79 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2,
     validate_cases(campaign, cases)
     for stale in (root / "runs").glob(".tmp-*"):  # left by a killed campaign
         shutil.rmtree(stale, ignore_errors=True)
-    (root / "campaign.json").write_text(json.dumps({
-        "campaign": campaign.spec.model_dump(), "source": campaign.source.name,
-        "scenario": campaign.scenario_path.name,
-        "draws": {c.index: c.draws for c in cases}}, indent=1, default=str) + "\n")
+    (root / "campaign.json").write_text(
+        json.dumps(
+            {
+                "campaign": campaign.spec.model_dump(),
+                "source": campaign.source.name,
+                "scenario": campaign.scenario_path.name,
+                "draws": {c.index: c.draws for c in cases},
+            },
+            indent=1,
+            default=str,
+        )
+        + "\n"
+    )
     done = finished_runs(root)
     todo = [c for c in cases if c.index not in done]
     total = len(cases)
     failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
     if todo:
-        failed += _execute(todo, root, workers, scheduler, progress, len(done), failed, total,
-                           campaign.spec.criterion.after_time)
+        failed += _execute(
+            todo,
+            root,
+            workers,
+            scheduler,
+            progress,
+            len(done),
+            failed,
+            total,
+            campaign.spec.criterion.after_time,
+        )
     rows = list(finished_runs(root).values())
     write_table(root, rows)
     return rows
 
 
-def _execute(todo: list[Case], root: Path, workers: int, scheduler: str | None, progress,
-             already: int, failed: int, total: int, after: float) -> int:
+def _execute(
+    todo: list[Case],
+    root: Path,
+    workers: int,
+    scheduler: str | None,
+    progress,
+    already: int,
+    failed: int,
+    total: int,
+    after: float,
+) -> int:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+        )
         client = Client(cluster)
     else:
         client = Client(scheduler)
     start = time.perf_counter()
     new_failed = 0
     try:
-        futures = [client.submit(execute_case, case, str(root), after, pure=False,
-                                 key=f"r2m2-run-{case.index}-{uuid.uuid4().hex[:6]}")
-                   for case in todo]
+        futures = [
+            client.submit(
+                execute_case,
+                case,
+                str(root),
+                after,
+                pure=False,
+                key=f"r2m2-run-{case.index}-{uuid.uuid4().hex[:6]}",
+            )
+            for case in todo
+        ]
         done = already
         for future in as_completed(futures):
             row = future.result()
@@ -183,12 +246,14 @@ def _execute(todo: list[Case], root: Path, workers: int, scheduler: str | None, 
                 new_failed += 1
             if progress is not None:
                 elapsed = time.perf_counter() - start
-                progress(done, failed + new_failed, total,
-                         (done - already) / elapsed * 60.0 if elapsed > 0 else math.nan)
+                progress(
+                    done,
+                    failed + new_failed,
+                    total,
+                    (done - already) / elapsed * 60.0 if elapsed > 0 else math.nan,
+                )
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
     return new_failed
-
-

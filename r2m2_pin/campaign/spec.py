@@ -98,8 +98,9 @@ class Campaign:
     vehicle_path: Path
 
 
-def load_campaign(path: str | Path, runs: int | None = None,
-                  overrides: dict[str, Any] | None = None) -> Campaign:
+def load_campaign(
+    path: str | Path, runs: int | None = None, overrides: dict[str, Any] | None = None
+) -> Campaign:
     """Read and validate a campaign; ``runs`` and ``overrides`` come from the CLI."""
     path = resolve_spec(path, "campaign")
     raw = load_toml(path)
@@ -108,24 +109,29 @@ def load_campaign(path: str | Path, runs: int | None = None,
     if overrides:
         apply_overrides(raw, overrides)
     spec = parse_spec(raw, str(path), CampaignSpec)
-    scenario_path = (path.parent / spec.scenario if (path.parent / spec.scenario).is_file()
-                     else resolve_spec(spec.scenario, "scenario"))
+    scenario_path = (
+        path.parent / spec.scenario
+        if (path.parent / spec.scenario).is_file()
+        else resolve_spec(spec.scenario, "scenario")
+    )
     scenario_raw = load_toml(scenario_path)
     vehicle_name = scenario_raw.get("vehicle", "")
     base = scenario_path.parent
-    vehicle_path = next((p for p in (base / vehicle_name, base / f"{vehicle_name}.toml")
-                         if p.is_file()), None) or resolve_spec(vehicle_name)
-    campaign = Campaign(spec, path, scenario_path, scenario_raw, load_toml(vehicle_path),
-                        vehicle_path)
+    vehicle_path = next(
+        (p for p in (base / vehicle_name, base / f"{vehicle_name}.toml") if p.is_file()), None
+    ) or resolve_spec(vehicle_name)
+    campaign = Campaign(
+        spec, path, scenario_path, scenario_raw, load_toml(vehicle_path), vehicle_path
+    )
     _check_paths(campaign)
     return campaign
 
 
 def _split(path: str) -> tuple[str, str]:
     if path.startswith("vehicle."):
-        return "vehicle", path[len("vehicle."):]
+        return "vehicle", path[len("vehicle.") :]
     if path.startswith("scenario."):
-        return "scenario", path[len("scenario."):]
+        return "scenario", path[len("scenario.") :]
     return "scenario", path
 
 
@@ -150,14 +156,22 @@ def _check_paths(c: Campaign) -> None:
             raise SpecError(str(c.source), f"{field}.path", d.path, str(exc).strip('"')) from None
         if d.distribution == "normal":
             if (d.sigma is None) == (d.sigma_rel is None):
-                raise SpecError(str(c.source), f"{field}.sigma", d.sigma,
-                                "give exactly one of sigma and sigma_rel")
+                raise SpecError(
+                    str(c.source),
+                    f"{field}.sigma",
+                    d.sigma,
+                    "give exactly one of sigma and sigma_rel",
+                )
         else:
             absolute = d.low is not None and d.high is not None
             relative = d.low_rel is not None and d.high_rel is not None
             if absolute == relative:
-                raise SpecError(str(c.source), f"{field}.low", d.low,
-                                "give low and high, or low_rel and high_rel")
+                raise SpecError(
+                    str(c.source),
+                    f"{field}.low",
+                    d.low,
+                    "give low and high, or low_rel and high_rel",
+                )
             lo, hi = (d.low, d.high) if absolute else (d.low_rel, d.high_rel)
             if not hi > lo:
                 raise SpecError(str(c.source), f"{field}.high", hi, f"must exceed low ({lo})")
@@ -165,8 +179,12 @@ def _check_paths(c: Campaign) -> None:
             raise SpecError(str(c.source), f"{field}.path", d.path, "nominal value not finite")
     for k, f in enumerate(c.spec.failures):
         if not f.time[1] >= f.time[0]:
-            raise SpecError(str(c.source), f"failures[{k}].time", list(f.time),
-                            "must be [from, to] with to >= from")
+            raise SpecError(
+                str(c.source),
+                f"failures[{k}].time",
+                list(f.time),
+                "must be [from, to] with to >= from",
+            )
 
 
 def _draw_one(d: DispersionSpec, nominal: float, rng: np.random.Generator) -> float:
@@ -231,6 +249,6 @@ def validate_cases(c: Campaign, cases: list[Case]) -> None:
             apply_overrides(raw, case.scenario_overrides, where)
             parse_spec(raw, where, ScenarioSpec)
         except SpecError as exc:
-            raise SpecError(where, exc.field, exc.value,
-                            f"{exc.message} (drawn: {case.draws})") from None
-
+            raise SpecError(
+                where, exc.field, exc.value, f"{exc.message} (drawn: {case.draws})"
+            ) from None

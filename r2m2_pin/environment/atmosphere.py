@@ -47,8 +47,21 @@ Z_TOP = R0 * H_TOP / (R0 - H_TOP)
 
 # Table 8 of the standard: M/M0 against geometric altitude, 80-86 km.
 _Z_RATIO = tuple(80000.0 + 500.0 * k for k in range(13))
-_M_RATIO = (1.0, 0.999996, 0.999989, 0.999971, 0.999941, 0.999909, 0.999870, 0.999829,
-            0.999786, 0.999741, 0.999694, 0.999641, 0.999579)
+_M_RATIO = (
+    1.0,
+    0.999996,
+    0.999989,
+    0.999971,
+    0.999941,
+    0.999909,
+    0.999870,
+    0.999829,
+    0.999786,
+    0.999741,
+    0.999694,
+    0.999641,
+    0.999579,
+)
 
 
 class AtmosphereState(NamedTuple):
@@ -93,8 +106,13 @@ def coesa1976(z: float) -> AtmosphereState:
         tm = _T[-1]
         p = _P[-1] * math.exp(-GMR * (h - H_TOP) / tm)
     t = tm * _molecular_weight_ratio(z)
-    return AtmosphereState(t, p, p * M0 / (R_STAR * tm), math.sqrt(GAMMA * R_STAR * tm / M0),
-                           SUTHERLAND_BETA * t * math.sqrt(t) / (t + SUTHERLAND_S))
+    return AtmosphereState(
+        t,
+        p,
+        p * M0 / (R_STAR * tm),
+        math.sqrt(GAMMA * R_STAR * tm / M0),
+        SUTHERLAND_BETA * t * math.sqrt(t) / (t + SUTHERLAND_S),
+    )
 
 
 VACUUM = AtmosphereState(0.0, 0.0, 0.0, math.inf, 0.0)

@@ -58,8 +58,13 @@ def geodetic_to_pcpf(planet: Planet, lat: float, lon: float, alt: float) -> np.n
     a, e2 = planet.radius_equatorial, planet.e2
     sl, cl = math.sin(lat), math.cos(lat)
     n = a / math.sqrt(1.0 - e2 * sl * sl)
-    return np.array([(n + alt) * cl * math.cos(lon), (n + alt) * cl * math.sin(lon),
-                     (n * (1.0 - e2) + alt) * sl])
+    return np.array(
+        [
+            (n + alt) * cl * math.cos(lon),
+            (n + alt) * cl * math.sin(lon),
+            (n * (1.0 - e2) + alt) * sl,
+        ]
+    )
 
 
 def pcpf_to_geodetic(planet: Planet, r_E) -> tuple[float, float, float]:
@@ -133,8 +138,11 @@ def R_to_euler321(R: np.ndarray) -> tuple[float, float, float]:
     pitch = math.asin(max(-1.0, min(1.0, s)))
     if abs(s) > 1.0 - 1e-12:
         return math.atan2(-float(R[0, 1]), float(R[1, 1])), pitch, 0.0
-    return (math.atan2(float(R[1, 0]), float(R[0, 0])), pitch,
-            math.atan2(float(R[2, 1]), float(R[2, 2])))
+    return (
+        math.atan2(float(R[1, 0]), float(R[0, 0])),
+        pitch,
+        math.atan2(float(R[2, 1]), float(R[2, 2])),
+    )
 
 
 # --------------------------------------------------------------------------- states
@@ -148,9 +156,17 @@ class InertialState:
     omega_BI_B: np.ndarray
 
 
-def initial_state(planet: Planet, t: float, lat: float, lon: float, alt: float,
-                  v_rel_N=(0.0, 0.0, 0.0), euler_NB=(0.0, 0.0, 0.0), omega_B=(0.0, 0.0, 0.0),
-                  omega_relative_to: str = "E") -> InertialState:
+def initial_state(
+    planet: Planet,
+    t: float,
+    lat: float,
+    lon: float,
+    alt: float,
+    v_rel_N=(0.0, 0.0, 0.0),
+    euler_NB=(0.0, 0.0, 0.0),
+    omega_B=(0.0, 0.0, 0.0),
+    omega_relative_to: str = "E",
+) -> InertialState:
     """PCI state from what users give: geodetic position, planet-relative velocity in N,
     Euler angles (yaw, pitch, roll) of B relative to N, body rates relative to E ("E") or I ("I").
 

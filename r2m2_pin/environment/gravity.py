@@ -32,12 +32,16 @@ def potential(planet: Planet, r) -> float:
     s = z / rn
     j2, j3 = _terms(planet)
     ar = planet.radius_equatorial / rn
-    return planet.gm / rn * (1.0 - j2 * ar * ar * 0.5 * (3 * s * s - 1)
-                             - j3 * ar**3 * 0.5 * (5 * s**3 - 3 * s))
+    return (
+        planet.gm
+        / rn
+        * (1.0 - j2 * ar * ar * 0.5 * (3 * s * s - 1) - j3 * ar**3 * 0.5 * (5 * s**3 - 3 * s))
+    )
 
 
-def gravity_xyz(gm: float, radius: float, j2: float, j3: float,
-                x: float, y: float, z: float) -> tuple[float, float, float]:
+def gravity_xyz(
+    gm: float, radius: float, j2: float, j3: float, x: float, y: float, z: float
+) -> tuple[float, float, float]:
     """Gravitational acceleration (m/s^2) at (x, y, z) (m) as floats: the hot-path kernel."""
     r2 = x * x + y * y + z * z
     r = math.sqrt(r2)
@@ -65,8 +69,11 @@ def gravity_xyz(gm: float, radius: float, j2: float, j3: float,
 def gravity(planet: Planet, r) -> np.ndarray:
     """Gravitational acceleration at r (m), same axes as r (PCI), m/s^2."""
     j2, j3 = _terms(planet)
-    return np.array(gravity_xyz(planet.gm, planet.radius_equatorial, j2, j3,
-                                float(r[0]), float(r[1]), float(r[2])))
+    return np.array(
+        gravity_xyz(
+            planet.gm, planet.radius_equatorial, j2, j3, float(r[0]), float(r[1]), float(r[2])
+        )
+    )
 
 
 def gravity_gradient_torque(gm: float, r_com, inertia_C) -> np.ndarray:
@@ -81,5 +88,6 @@ def gravity_gradient_torque(gm: float, r_com, inertia_C) -> np.ndarray:
     rn2 = float(r @ r)
     Ir = np.asarray(inertia_C) @ r
     k = 3.0 * gm / (rn2 * rn2 * math.sqrt(rn2))
-    return k * np.array([r[1] * Ir[2] - r[2] * Ir[1], r[2] * Ir[0] - r[0] * Ir[2],
-                         r[0] * Ir[1] - r[1] * Ir[0]])
+    return k * np.array(
+        [r[1] * Ir[2] - r[2] * Ir[1], r[2] * Ir[0] - r[0] * Ir[2], r[0] * Ir[1] - r[1] * Ir[0]]
+    )

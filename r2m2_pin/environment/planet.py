@@ -64,20 +64,37 @@ class Planet:
 #: WGS-84 ellipsoid (NIMA TR8350.2) with EGM96 zonal terms J2 = 1.08262668e-3 (derived from the
 #: normalised C20 = -4.84165371736e-4) and J3 = -2.53265649e-6.
 EARTH = Planet(
-    name="Earth", gm=3.986004418e14, radius_equatorial=6378137.0,
-    flattening=1.0 / 298.257223563, omega=7.292115e-5, j2=1.08262668e-3, j3=-2.53265649e-6)
+    name="Earth",
+    gm=3.986004418e14,
+    radius_equatorial=6378137.0,
+    flattening=1.0 / 298.257223563,
+    omega=7.292115e-5,
+    j2=1.08262668e-3,
+    j3=-2.53265649e-6,
+)
 
 #: Moon: IAU 2015 mean radius 1737.4 km as a sphere, GM from GRAIL (GL0660B), J2 = 2.0330e-4,
 #: J3 = 8.4759e-6 (GRAIL, unnormalised); sidereal rotation 2.6617e-6 rad/s.
 MOON = Planet(
-    name="Moon", gm=4.9028001e12, radius_equatorial=1737400.0, flattening=0.0,
-    omega=2.6617073e-6, j2=2.0330e-4, j3=8.4759e-6)
+    name="Moon",
+    gm=4.9028001e12,
+    radius_equatorial=1737400.0,
+    flattening=0.0,
+    omega=2.6617073e-6,
+    j2=2.0330e-4,
+    j3=8.4759e-6,
+)
 
 #: Mars: IAU 2015 ellipsoid (3396.19 km, 1/f = 169.894), GM and J2 = 1.96045e-3,
 #: J3 = 3.1450e-5 (MRO120D), sidereal rotation 7.088218e-5 rad/s.
 MARS = Planet(
-    name="Mars", gm=4.282837e13, radius_equatorial=3396190.0, flattening=1.0 / 169.894,
-    omega=7.088218e-5, j2=1.96045e-3, j3=3.1450e-5)
+    name="Mars",
+    gm=4.282837e13,
+    radius_equatorial=3396190.0,
+    flattening=1.0 / 169.894,
+    omega=7.088218e-5,
+    j2=1.96045e-3,
+    j3=3.1450e-5,
+)
 
 PLANETS = {"earth": EARTH, "moon": MOON, "mars": MARS}
-

@@ -48,8 +48,9 @@ class WindProfile:
             raise ValueError("wind profile columns must have the same, non-zero length")
         if any(b <= a for a, b in zip(self.altitudes, self.altitudes[1:])):
             raise ValueError("wind profile altitudes must increase strictly")
-        object.__setattr__(self, "_cs", (math.cos(self.direction_rotation),
-                                         math.sin(self.direction_rotation)))
+        object.__setattr__(
+            self, "_cs", (math.cos(self.direction_rotation), math.sin(self.direction_rotation))
+        )
 
     def __call__(self, alt: float) -> tuple[float, float, float]:
         """(north, east, down) wind at geometric altitude ``alt`` (m), m/s."""
@@ -70,8 +71,9 @@ class WindProfile:
         return sc * (c * n - s * e), sc * (s * n + c * e), sc * d
 
     @classmethod
-    def from_csv(cls, path: str | Path, scale: float = 1.0,
-                 direction_rotation: float = 0.0) -> WindProfile:
+    def from_csv(
+        cls, path: str | Path, scale: float = 1.0, direction_rotation: float = 0.0
+    ) -> WindProfile:
         """Read columns altitude_m, north_m_s, east_m_s, down_m_s ('#' lines are comments)."""
         path = Path(path)
         need = ("altitude_m", "north_m_s", "east_m_s", "down_m_s")
@@ -81,8 +83,12 @@ class WindProfile:
         except FileNotFoundError:
             raise SpecError(str(path), "<file>", MISSING, "wind profile not found") from None
         if not rows or any(k not in rows[0] for k in need):
-            raise SpecError(str(path), "<header>", list(rows[0]) if rows else MISSING,
-                            f"a wind CSV needs the columns {', '.join(need)}")
+            raise SpecError(
+                str(path),
+                "<header>",
+                list(rows[0]) if rows else MISSING,
+                f"a wind CSV needs the columns {', '.join(need)}",
+            )
         cols = {k: [] for k in need}
         for i, row in enumerate(rows):
             for k in need:
@@ -94,9 +100,14 @@ class WindProfile:
                     raise SpecError(str(path), f"row {i + 1}.{k}", row[k], "not finite")
                 cols[k].append(value)
         try:
-            return cls(tuple(cols["altitude_m"]), tuple(cols["north_m_s"]),
-                       tuple(cols["east_m_s"]), tuple(cols["down_m_s"]), scale,
-                       direction_rotation)
+            return cls(
+                tuple(cols["altitude_m"]),
+                tuple(cols["north_m_s"]),
+                tuple(cols["east_m_s"]),
+                tuple(cols["down_m_s"]),
+                scale,
+                direction_rotation,
+            )
         except ValueError as exc:
             raise SpecError(str(path), "altitude_m", cols["altitude_m"][:5], str(exc)) from None
 
@@ -141,8 +152,9 @@ def dryden_psd(omega: np.ndarray, sigma: float, length: float, transverse: bool)
     return sigma**2 * 2.0 * length / math.pi / (1.0 + lw2)
 
 
-def synthesize(n: int, spacing: float, sigma: float, length: float, transverse: bool,
-               rng: np.random.Generator) -> np.ndarray:
+def synthesize(
+    n: int, spacing: float, sigma: float, length: float, transverse: bool, rng: np.random.Generator
+) -> np.ndarray:
     """A zero-mean Gaussian series of n samples at ``spacing`` (m) with the Dryden spectrum."""
     omega = 2.0 * math.pi * np.fft.rfftfreq(n, spacing)
     d_omega = 2.0 * math.pi / (n * spacing)
@@ -184,14 +196,18 @@ class DrydenTurbulence:
                 raise ValueError(f"{name} must be > 0")
         n = int(math.ceil(self.altitude_max / self.spacing)) + 1
         rng = np.random.default_rng(self.seed)
-        north = synthesize(n, self.spacing, self.sigma_horizontal, self.length_horizontal, True, rng)
+        north = synthesize(
+            n, self.spacing, self.sigma_horizontal, self.length_horizontal, True, rng
+        )
         east = synthesize(n, self.spacing, self.sigma_horizontal, self.length_horizontal, True, rng)
         down = synthesize(n, self.spacing, self.sigma_vertical, self.length_vertical, False, rng)
         alt = np.arange(n) * self.spacing
         start = self.altitude_max - self.taper
-        env = np.where(alt <= start, 1.0,
-                       0.5 * (1.0 + np.cos(np.pi * np.clip((alt - start) / max(self.taper, 1e-9),
-                                                           0.0, 1.0))))
+        env = np.where(
+            alt <= start,
+            1.0,
+            0.5 * (1.0 + np.cos(np.pi * np.clip((alt - start) / max(self.taper, 1e-9), 0.0, 1.0))),
+        )
         table = np.column_stack([north, east, down]) * env[:, None]
         object.__setattr__(self, "_table", np.vstack([table, np.zeros((1, 3))]).tolist())
 
@@ -233,6 +249,10 @@ def air_relative_velocity_I(r_I, v_I, omega_planet: float, wind_I) -> np.ndarray
     ``r_I`` position (m) and ``v_I`` inertial velocity (m/s) of the point, ``omega_planet`` the
     planet's rotation rate about z (rad/s), ``wind_I`` the wind (relative to the planet) in PCI.
     """
-    return np.array([v_I[0] + omega_planet * r_I[1] - wind_I[0],
-                     v_I[1] - omega_planet * r_I[0] - wind_I[1],
-                     v_I[2] - wind_I[2]])
+    return np.array(
+        [
+            v_I[0] + omega_planet * r_I[1] - wind_I[0],
+            v_I[1] - omega_planet * r_I[0] - wind_I[1],
+            v_I[2] - wind_I[2],
+        ]
+    )

@@ -162,12 +162,19 @@ class VehicleLayout:
 
 
 # --------------------------------------------------------------------------- patterns
-def pattern_offsets(pattern: str, count: int | None, radius: float, azimuth: float,
-                    axis_offset: tuple[float, float]) -> list[tuple[float, float]]:
+def pattern_offsets(
+    pattern: str, count: int | None, radius: float, azimuth: float, axis_offset: tuple[float, float]
+) -> list[tuple[float, float]]:
     """(y, z) positions of the engines of one cluster pattern."""
+
     def ring(n: int) -> list[tuple[float, float]]:
-        return [(radius * math.cos(azimuth + 2 * math.pi * k / n),
-                 radius * math.sin(azimuth + 2 * math.pi * k / n)) for k in range(n)]
+        return [
+            (
+                radius * math.cos(azimuth + 2 * math.pi * k / n),
+                radius * math.sin(azimuth + 2 * math.pi * k / n),
+            )
+            for k in range(n)
+        ]
 
     if pattern == "single":
         return [tuple(axis_offset)]
@@ -214,10 +221,15 @@ _IDENTITY = _Placement(np.eye(3), np.zeros(3))
 
 def _structure(s: StructureSpec, kind: str, name: str, place: _Placement) -> RigidPart:
     return RigidPart(
-        name=name, kind=kind, mass=s.dry_mass, com_A=place.point(s.com),
+        name=name,
+        kind=kind,
+        mass=s.dry_mass,
+        com_A=place.point(s.com),
         inertia_C_A=place.inertia(inertia_matrix(s.inertia)),
-        visual=Cylinder(s.radius, s.length, s.x_bottom), R_A_P=place.R,
-        origin_A=place.origin.copy())
+        visual=Cylinder(s.radius, s.length, s.x_bottom),
+        R_A_P=place.R,
+        origin_A=place.origin.copy(),
+    )
 
 
 def _tank(t: TankSpec, name: str, place: _Placement, stage: str) -> Tank:
@@ -225,25 +237,46 @@ def _tank(t: TankSpec, name: str, place: _Placement, stage: str) -> Tank:
     density = t.density if t.density is not None else t.initial_mass / (area * t.length)
     geometry = TankGeometry(t.burn, t.radius, t.length, density)
     load = t.initial_mass if t.initial_mass is not None else geometry.capacity
-    return Tank(name, t.contents, geometry, float(load), float(t.residual_mass),
-                place.point([t.x_bottom, *t.axis_offset]), stage)
+    return Tank(
+        name,
+        t.contents,
+        geometry,
+        float(load),
+        float(t.residual_mass),
+        place.point([t.x_bottom, *t.axis_offset]),
+        stage,
+    )
 
 
-def _engines(e: EngineSpec, tank_index: dict[str, int], prefix: str,
-             place: _Placement, stage: str) -> list[Engine]:
-    offsets = pattern_offsets(e.pattern, e.count, e.pattern_radius, e.pattern_azimuth,
-                              e.axis_offset)
+def _engines(
+    e: EngineSpec, tank_index: dict[str, int], prefix: str, place: _Placement, stage: str
+) -> list[Engine]:
+    offsets = pattern_offsets(
+        e.pattern, e.count, e.pattern_radius, e.pattern_azimuth, e.axis_offset
+    )
     out = []
     for k, (y, z) in enumerate(offsets):
         name = prefix + (e.name if e.pattern == "single" else f"{e.name}_{k}")
-        out.append(Engine(
-            name=name, pivot_A=place.point([e.pivot_x, y, z]), mass=e.mass,
-            inertia_C_E=inertia_matrix(e.inertia), com_offset=e.com_offset,
-            thrust_max=e.thrust_max, isp=e.isp_s, of_ratio=e.of_ratio,
-            feeds=tuple(tank_index[f] for f in e.feeds), exit_radius=e.exit_radius,
-            exit_offset=e.exit_offset, gimbal_max=e.gimbal_max,
-            gimbal_rate_max=e.gimbal_rate_max, visual_length=e.visual_length,
-            visual_radius=e.visual_radius, stage=stage))
+        out.append(
+            Engine(
+                name=name,
+                pivot_A=place.point([e.pivot_x, y, z]),
+                mass=e.mass,
+                inertia_C_E=inertia_matrix(e.inertia),
+                com_offset=e.com_offset,
+                thrust_max=e.thrust_max,
+                isp=e.isp_s,
+                of_ratio=e.of_ratio,
+                feeds=tuple(tank_index[f] for f in e.feeds),
+                exit_radius=e.exit_radius,
+                exit_offset=e.exit_offset,
+                gimbal_max=e.gimbal_max,
+                gimbal_rate_max=e.gimbal_rate_max,
+                visual_length=e.visual_length,
+                visual_radius=e.visual_radius,
+                stage=stage,
+            )
+        )
     return out
 
 
@@ -259,37 +292,62 @@ def _thrusters(r: RcsSpec, stage: str) -> list[Thruster]:
             pos = np.array([r.x, 0.0, 0.0]) + r.radius * radial
             dirs = [radial] if r.kind == "radial" else [tangent, -tangent]
             frames += [(pos, _frame_from_z(d)) for d in dirs]
-    return [Thruster(f"{r.name}_{k}", p, R, r.thrust_max, r.visual_radius, r.visual_length,
-                     stage) for k, (p, R) in enumerate(frames)]
+    return [
+        Thruster(f"{r.name}_{k}", p, R, r.thrust_max, r.visual_radius, r.visual_length, stage)
+        for k, (p, R) in enumerate(frames)
+    ]
 
 
 def _fins(f: FinSpec, stage: str) -> list[Fin]:
     out = []
-    inertia = (inertia_matrix(f.inertia) if f.inertia is not None
-               else _brick_inertia(f.mass, f.chord, f.span, f.thickness))
+    inertia = (
+        inertia_matrix(f.inertia)
+        if f.inertia is not None
+        else _brick_inertia(f.mass, f.chord, f.span, f.thickness)
+    )
     for k in range(f.count):
         phi = f.azimuth + 2 * math.pi * k / f.count
         hinge = np.array([f.x, f.radius * math.cos(phi), f.radius * math.sin(phi)])
-        out.append(Fin(
-            name=f"{f.name}_{k}" if f.count > 1 else f.name, hinge_A=hinge, R_A_F=rot_x(phi),
-            area=f.area, cn_max=f.cn_max, max_deflection=f.max_deflection, rate_max=f.rate_max,
-            mass=f.mass, inertia_C_F=inertia, com_F=np.array([f.com_offset, 0.5 * f.span, 0.0]),
-            cp_F=np.array([f.cp_offset, 0.5 * f.span, 0.0]), chord=f.chord, span=f.span,
-            thickness=f.thickness, stage=stage))
+        out.append(
+            Fin(
+                name=f"{f.name}_{k}" if f.count > 1 else f.name,
+                hinge_A=hinge,
+                R_A_F=rot_x(phi),
+                area=f.area,
+                cn_max=f.cn_max,
+                max_deflection=f.max_deflection,
+                rate_max=f.rate_max,
+                mass=f.mass,
+                inertia_C_F=inertia,
+                com_F=np.array([f.com_offset, 0.5 * f.span, 0.0]),
+                cp_F=np.array([f.cp_offset, 0.5 * f.span, 0.0]),
+                chord=f.chord,
+                span=f.span,
+                thickness=f.thickness,
+                stage=stage,
+            )
+        )
     return out
 
 
-def build_layout(spec: VehicleSpec, source: str = "<dict>",
-                 base_dir: Path | None = None) -> VehicleLayout:
+def build_layout(
+    spec: VehicleSpec, source: str = "<dict>", base_dir: Path | None = None
+) -> VehicleLayout:
     """Expand a validated spec into the flat SI layout (pure, deterministic)."""
     base_dir = base_dir or Path(".")
     structures: list[RigidPart] = [_structure(s, "stage", s.name, _IDENTITY) for s in spec.stages]
     if spec.payload is not None:
         p = spec.payload
-        structures.append(RigidPart(
-            name=p.name, kind="payload", mass=p.mass, com_A=np.asarray(p.com, float),
-            inertia_C_A=inertia_matrix(p.inertia),
-            visual=Cylinder(p.radius, p.length, p.x_bottom, p.nose_length)))
+        structures.append(
+            RigidPart(
+                name=p.name,
+                kind="payload",
+                mass=p.mass,
+                com_A=np.asarray(p.com, float),
+                inertia_C_A=inertia_matrix(p.inertia),
+                visual=Cylinder(p.radius, p.length, p.x_bottom, p.nose_length),
+            )
+        )
     default = spec.stages[0].name
 
     def host(part) -> str:
@@ -302,9 +360,16 @@ def build_layout(spec: VehicleSpec, source: str = "<dict>",
     for booster in spec.boosters:
         for k in range(booster.count):
             phi = booster.azimuth + 2 * math.pi * k / booster.count
-            place = _Placement(rot_x(phi), np.array([
-                booster.x_bottom, booster.radial_offset * math.cos(phi),
-                booster.radial_offset * math.sin(phi)]))
+            place = _Placement(
+                rot_x(phi),
+                np.array(
+                    [
+                        booster.x_bottom,
+                        booster.radial_offset * math.cos(phi),
+                        booster.radial_offset * math.sin(phi),
+                    ]
+                ),
+            )
             prefix = f"{booster.name}{k}_"
             host_name = prefix + booster.structure.name
             structures.append(_structure(booster.structure, "booster", host_name, place))
@@ -317,22 +382,41 @@ def build_layout(spec: VehicleSpec, source: str = "<dict>",
 
     aero = None
     if spec.aero is not None:
-        aero = AeroRef(spec.aero.reference_area, spec.aero.reference_length,
-                       {k: (base_dir / v) for k, v in spec.aero.tables.items()})
+        aero = AeroRef(
+            spec.aero.reference_area,
+            spec.aero.reference_length,
+            {k: (base_dir / v) for k, v in spec.aero.tables.items()},
+        )
     return VehicleLayout(
-        name=spec.name, description=spec.description, source=source,
-        structures=tuple(structures), tanks=tuple(tanks), engines=tuple(engines),
+        name=spec.name,
+        description=spec.description,
+        source=source,
+        structures=tuple(structures),
+        tanks=tuple(tanks),
+        engines=tuple(engines),
         thrusters=tuple(t for r in spec.rcs for t in _thrusters(r, host(r))),
-        fins=tuple(f for fs in spec.fins for f in _fins(fs, host(fs))), aero=aero)
+        fins=tuple(f for fs in spec.fins for f in _fins(fs, host(fs))),
+        aero=aero,
+    )
 
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Rz(yaw) Ry(pitch) Rx(roll), the URDF rpy convention."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def with_mounting_errors(layout: VehicleLayout, errors) -> VehicleLayout:
@@ -354,8 +438,10 @@ def with_mounting_errors(layout: VehicleLayout, errors) -> VehicleLayout:
             f = fins[k]
             fins[k] = replace(f, hinge_A=f.hinge_A + dp, R_A_F=f.R_A_F @ R)
         else:
-            raise ValueError(f"no engine or fin named {name!r} (engines: {', '.join(names_e)}; "
-                             f"fins: {', '.join(names_f) or 'none'})")
+            raise ValueError(
+                f"no engine or fin named {name!r} (engines: {', '.join(names_e)}; "
+                f"fins: {', '.join(names_f) or 'none'})"
+            )
     return replace(layout, engines=tuple(engines), fins=tuple(fins))
 
 
@@ -375,7 +461,12 @@ def without(layout: VehicleLayout, dropped: set[str]) -> VehicleLayout:
     structures = tuple(s for s in layout.structures if s.name not in dropped)
     if not structures:
         raise ValueError("separation would leave no vehicle")
-    return replace(layout, name=f"{layout.name}-{'-'.join(sorted(dropped))}-separated",
-                   structures=structures, tanks=tuple(keep_tanks), engines=tuple(engines),
-                   thrusters=tuple(t for t in layout.thrusters if t.stage not in dropped),
-                   fins=tuple(f for f in layout.fins if f.stage not in dropped))
+    return replace(
+        layout,
+        name=f"{layout.name}-{'-'.join(sorted(dropped))}-separated",
+        structures=structures,
+        tanks=tuple(keep_tanks),
+        engines=tuple(engines),
+        thrusters=tuple(t for t in layout.thrusters if t.stage not in dropped),
+        fins=tuple(f for f in layout.fins if f.stage not in dropped),
+    )

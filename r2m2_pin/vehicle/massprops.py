@@ -43,17 +43,36 @@ def part_properties(layout: VehicleLayout, tank_masses=None) -> list[PartProps]:
     parts = [PartProps(s.name, s.kind, s.mass, s.com_A, s.inertia_C_A) for s in layout.structures]
     for tank, m in zip(layout.tanks, tank_masses):
         st = tank_state(tank.geometry, m)
-        parts.append(PartProps(tank.name, f"tank ({tank.contents})", st.mass,
-                               tank.origin_A + np.array([st.com_x, 0.0, 0.0]),
-                               np.diag([st.i_axial, st.i_transverse, st.i_transverse])))
+        parts.append(
+            PartProps(
+                tank.name,
+                f"tank ({tank.contents})",
+                st.mass,
+                tank.origin_A + np.array([st.com_x, 0.0, 0.0]),
+                np.diag([st.i_axial, st.i_transverse, st.i_transverse]),
+            )
+        )
     for eng in layout.engines:
         R = eng.R_mount
-        parts.append(PartProps(eng.name, "engine", eng.mass,
-                               eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0]),
-                               R @ eng.inertia_C_E @ R.T))
+        parts.append(
+            PartProps(
+                eng.name,
+                "engine",
+                eng.mass,
+                eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0]),
+                R @ eng.inertia_C_E @ R.T,
+            )
+        )
     for fin in layout.fins:
-        parts.append(PartProps(fin.name, "fin", fin.mass, fin.hinge_A + fin.R_A_F @ fin.com_F,
-                               fin.R_A_F @ fin.inertia_C_F @ fin.R_A_F.T))
+        parts.append(
+            PartProps(
+                fin.name,
+                "fin",
+                fin.mass,
+                fin.hinge_A + fin.R_A_F @ fin.com_F,
+                fin.R_A_F @ fin.inertia_C_F @ fin.R_A_F.T,
+            )
+        )
     return [p for p in parts if p.mass > 0.0]
 
 
@@ -61,15 +80,22 @@ def mass_table(layout: VehicleLayout) -> str:
     """Text table: each part full and empty, then the totals."""
     full = part_properties(layout)
     empty = part_properties(layout, [t.residual_mass for t in layout.tanks])
-    head = (f"{'part':<18}{'kind':<17}{'state':<6}{'mass kg':>12}{'CoM x m':>9}{'y':>7}{'z':>7}"
-            f"{'Ixx':>12}{'Iyy':>12}{'Izz':>12}")
-    lines = [f"Mass properties of '{layout.name}' (assembly frame, inertia about each CoM)", head,
-             "-" * len(head)]
+    head = (
+        f"{'part':<18}{'kind':<17}{'state':<6}{'mass kg':>12}{'CoM x m':>9}{'y':>7}{'z':>7}"
+        f"{'Ixx':>12}{'Iyy':>12}{'Izz':>12}"
+    )
+    lines = [
+        f"Mass properties of '{layout.name}' (assembly frame, inertia about each CoM)",
+        head,
+        "-" * len(head),
+    ]
 
     def row(p: PartProps, state: str) -> str:
         c, inertia = p.com_A, p.inertia_C_A
-        return (f"{p.name:<18}{p.kind:<17}{state:<6}{p.mass:>12.1f}{c[0]:>9.3f}{c[1]:>7.3f}"
-                f"{c[2]:>7.3f}{inertia[0, 0]:>12.4g}{inertia[1, 1]:>12.4g}{inertia[2, 2]:>12.4g}")
+        return (
+            f"{p.name:<18}{p.kind:<17}{state:<6}{p.mass:>12.1f}{c[0]:>9.3f}{c[1]:>7.3f}"
+            f"{c[2]:>7.3f}{inertia[0, 0]:>12.4g}{inertia[1, 1]:>12.4g}{inertia[2, 2]:>12.4g}"
+        )
 
     names_empty = {p.name: p for p in empty}
     for p in full:

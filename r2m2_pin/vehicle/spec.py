@@ -73,7 +73,9 @@ def normalize_units(raw: Any, path: tuple = (), provenance: dict | None = None):
             out[si_key] = normalize_units(value, path + (si_key,), provenance)[0]
         return out, provenance
     if isinstance(raw, list):
-        return [normalize_units(v, path + (i,), provenance)[0] for i, v in enumerate(raw)], provenance
+        return [
+            normalize_units(v, path + (i,), provenance)[0] for i, v in enumerate(raw)
+        ], provenance
     return raw, provenance
 
 
@@ -96,12 +98,16 @@ def _fmt_loc(loc: tuple) -> str:
 def _inertia(values: tuple[float, ...]) -> tuple[float, ...]:
     """[Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the part's CoM, kg m^2."""
     if len(values) not in (3, 6):
-        raise ValueError("inertia needs 3 values [Ixx, Iyy, Izz] or 6 [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
+        raise ValueError(
+            "inertia needs 3 values [Ixx, Iyy, Izz] or 6 [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]"
+        )
     full = tuple(values) + (0.0, 0.0, 0.0) if len(values) == 3 else tuple(values)
     matrix = inertia_matrix(full)
     principal = np.linalg.eigvalsh(matrix)
     if principal[0] <= 0.0:
-        raise ValueError(f"inertia is not positive definite (principal moments {principal.tolist()})")
+        raise ValueError(
+            f"inertia is not positive definite (principal moments {principal.tolist()})"
+        )
     a, b, c = principal
     tol = 1e-9 * c
     if a + b < c - tol:
@@ -135,7 +141,7 @@ class _Spec(BaseModel):
 
 # --------------------------------------------------------------------------- parts
 class StructureSpec(_Spec):
-    """Dry structure of a stage: a rigid part drawn as a cylinder from x_bottom to x_bottom+length."""
+    """Dry structure of a stage: a rigid part drawn as a cylinder from x_bottom upwards."""
 
     name: Name
     x_bottom: float = 0.0
@@ -320,7 +326,7 @@ def validation_error(source: str, exc: ValidationError, provenance: dict, model:
     elif kind == "extra_forbidden":
         message = "unknown field" + _suggest(loc, model)
     if message.startswith("Value error, "):
-        message = message[len("Value error, "):]
+        message = message[len("Value error, ") :]
     return SpecError(source, _fmt_loc(loc), value, message)
 
 
@@ -424,24 +430,36 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
             host = hosts[host_name]
             reach = tank.radius + math.hypot(*tank.axis_offset)
             if reach > host.radius * (1 + 1e-12):
-                fail(f"{field}.radius", tank.radius,
-                     f"tank does not fit in stage '{host.name}' of radius {host.radius} m "
-                     f"(tank radius + axis offset = {reach:.6g} m)")
+                fail(
+                    f"{field}.radius",
+                    tank.radius,
+                    f"tank does not fit in stage '{host.name}' of radius {host.radius} m "
+                    f"(tank radius + axis offset = {reach:.6g} m)",
+                )
             lo, hi = host.x_bottom, host.x_bottom + host.length
             if tank.x_bottom < lo - 1e-9 or tank.x_bottom + tank.length > hi + 1e-9:
-                fail(f"{field}.x_bottom", tank.x_bottom,
-                     f"tank [{tank.x_bottom}, {tank.x_bottom + tank.length}] m lies outside "
-                     f"stage '{host.name}' [{lo}, {hi}] m")
+                fail(
+                    f"{field}.x_bottom",
+                    tank.x_bottom,
+                    f"tank [{tank.x_bottom}, {tank.x_bottom + tank.length}] m lies outside "
+                    f"stage '{host.name}' [{lo}, {hi}] m",
+                )
             if tank.density is None and tank.initial_mass is None:
                 fail(f"{field}.density", MISSING, "give density, initial_mass or both")
             capacity = tank_capacity(tank)
             load = tank.initial_mass if tank.initial_mass is not None else capacity
             if capacity is not None and load > capacity * (1 + 1e-9):
-                fail(f"{field}.initial_mass", tank.initial_mass,
-                     f"more than the tank holds ({capacity:.6g} kg = density x volume)")
+                fail(
+                    f"{field}.initial_mass",
+                    tank.initial_mass,
+                    f"more than the tank holds ({capacity:.6g} kg = density x volume)",
+                )
             if tank.residual_mass >= load:
-                fail(f"{field}.residual_mass", tank.residual_mass,
-                     f"residual must be smaller than the load ({load:.6g} kg)")
+                fail(
+                    f"{field}.residual_mass",
+                    tank.residual_mass,
+                    f"residual must be smaller than the load ({load:.6g} kg)",
+                )
 
     def check_engines(engines, where: str, tanks, hosts, default: str | None):
         by_name = {t.name: t for t in tanks}
@@ -453,8 +471,11 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
                 fail(f"{field}.stage", eng.stage, f"no such stage (have {sorted(hosts)})")
             for j, feed in enumerate(eng.feeds):
                 if feed not in by_name:
-                    fail(f"{field}.feeds[{j}]", feed,
-                         f"no such tank (have {sorted(by_name) or 'none'})")
+                    fail(
+                        f"{field}.feeds[{j}]",
+                        feed,
+                        f"no such tank (have {sorted(by_name) or 'none'})",
+                    )
             contents = {by_name[f].contents for f in eng.feeds}
             if contents == {"solid"}:
                 if eng.of_ratio is not None:
@@ -463,9 +484,12 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
                 if eng.of_ratio is None:
                     fail(f"{field}.of_ratio", MISSING, "required for a liquid engine")
             else:
-                fail(f"{field}.feeds", list(eng.feeds),
-                     "feed either solid tanks, or at least one fuel and one oxidizer tank "
-                     f"(got {sorted(contents)})")
+                fail(
+                    f"{field}.feeds",
+                    list(eng.feeds),
+                    "feed either solid tanks, or at least one fuel and one oxidizer tank "
+                    f"(got {sorted(contents)})",
+                )
             if eng.pattern == "single":
                 if eng.count is not None:
                     fail(f"{field}.count", eng.count, "only for pattern ring or ring_around_one")
@@ -475,11 +499,17 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
                 if eng.pattern == "cross5" and eng.count is not None:
                     fail(f"{field}.count", eng.count, "cross5 always has 5 engines")
                 if eng.pattern_radius <= 0.0:
-                    fail(f"{field}.pattern_radius", eng.pattern_radius,
-                         f"must be > 0 for pattern '{eng.pattern}'")
+                    fail(
+                        f"{field}.pattern_radius",
+                        eng.pattern_radius,
+                        f"must be > 0 for pattern '{eng.pattern}'",
+                    )
             if eng.exit_offset >= 0.0:
-                fail(f"{field}.exit_offset", eng.exit_offset,
-                     "the nozzle exit must lie aft of the pivot (negative offset along the thrust axis)")
+                fail(
+                    f"{field}.exit_offset",
+                    eng.exit_offset,
+                    "the nozzle exit must lie aft of the pivot (negative offset along the axis)",
+                )
 
     default_stage = spec.stages[0].name if len(spec.stages) == 1 else None
     check_tanks(spec.tanks, "tanks", stages, default_stage)
@@ -492,8 +522,9 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
         saved = dict(names)
         names.clear()  # booster part names are local to the booster (prefixed on assembly)
         check_tanks(booster.tanks, f"{where}.tanks", hosts, booster.structure.name)
-        check_engines(booster.engines, f"{where}.engines", booster.tanks, hosts,
-                      booster.structure.name)
+        check_engines(
+            booster.engines, f"{where}.engines", booster.tanks, hosts, booster.structure.name
+        )
         names.clear()
         names.update(saved)
 

@@ -55,15 +55,15 @@ class TankGeometry:
     capacity: float = field(init=False)  # mass of a completely full tank, kg
 
     def __post_init__(self):
-        object.__setattr__(self, "capacity",
-                           self.density * math.pi * self.radius**2 * self.length)
+        object.__setattr__(self, "capacity", self.density * math.pi * self.radius**2 * self.length)
 
 
 def tank_state(geometry: TankGeometry, mass: float) -> TankState:
     """Closed-form mass properties of ``mass`` kg of propellant left in the tank.
 
     ``mass`` is clipped to [0, capacity]; the formulas are exact cylinder / hollow-cylinder
-    results (e.g. centrifugal: I_axial = m (R^2 + r^2)/2, I_transverse = m ((R^2 + r^2)/4 + L^2/12)).
+    results (e.g. centrifugal: I_axial = m (R^2 + r^2)/2,
+    I_transverse = m ((R^2 + r^2)/4 + L^2/12)).
     """
     R, L, rho = geometry.radius, geometry.length, geometry.density
     m = min(max(mass, 0.0), geometry.capacity)
@@ -82,11 +82,19 @@ def tank_state(geometry: TankGeometry, mass: float) -> TankState:
         return TankState(m, L - 0.5 * h, 0.5 * m * R2, it, -0.5 * per_length, 0.5 * R2, dit)
     if burn == "centripetal":
         r2 = m / (rho * math.pi * L)
-        return TankState(m, 0.5 * L, 0.5 * m * r2, m * (r2 / 4.0 + L * L / 12.0),
-                         0.0, r2, 0.5 * r2 + L * L / 12.0)
+        return TankState(
+            m,
+            0.5 * L,
+            0.5 * m * r2,
+            m * (r2 / 4.0 + L * L / 12.0),
+            0.0,
+            r2,
+            0.5 * r2 + L * L / 12.0,
+        )
     if burn == "centrifugal":
         r2 = max(R2 - m / (rho * math.pi * L), 0.0)  # bore radius squared
         s = R2 + r2
-        return TankState(m, 0.5 * L, 0.5 * m * s, m * (s / 4.0 + L * L / 12.0),
-                         0.0, r2, 0.5 * r2 + L * L / 12.0)
+        return TankState(
+            m, 0.5 * L, 0.5 * m * s, m * (s / 4.0 + L * L / 12.0), 0.0, r2, 0.5 * r2 + L * L / 12.0
+        )
     raise ValueError(f"unknown burn type {burn!r} (one of {', '.join(BURN_TYPES)})")

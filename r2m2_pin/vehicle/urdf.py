@@ -77,30 +77,53 @@ def _material(kind: str) -> Material:
 
 
 def _inertial(mass: float, com, inertia: np.ndarray) -> Inertial:
-    return Inertial(origin=_clean(_tf(None, com)), mass=float(mass),
-                    inertia=np.round(np.asarray(inertia, float), 9))
+    return Inertial(
+        origin=_clean(_tf(None, com)),
+        mass=float(mass),
+        inertia=np.round(np.asarray(inertia, float), 9),
+    )
 
 
-def _cylinder_x(name: str, radius: float, length: float, x_center: float, kind: str,
-                R: np.ndarray | None = None, offset=(0.0, 0.0, 0.0)) -> Visual:
+def _cylinder_x(
+    name: str,
+    radius: float,
+    length: float,
+    x_center: float,
+    kind: str,
+    R: np.ndarray | None = None,
+    offset=(0.0, 0.0, 0.0),
+) -> Visual:
     """Cylinder along the x-axis of the link frame (rotated by R, centre shifted by offset)."""
     R = np.eye(3) if R is None else R
     centre = np.asarray(offset, float) + R @ np.array([x_center, 0.0, 0.0])
-    return Visual(name=name, origin=_clean(_tf(R @ _Z_TO_X, centre)),
-                  geometry=Geometry(cylinder=Cylinder(radius=float(radius), length=float(length))),
-                  material=_material(kind))
+    return Visual(
+        name=name,
+        origin=_clean(_tf(R @ _Z_TO_X, centre)),
+        geometry=Geometry(cylinder=Cylinder(radius=float(radius), length=float(length))),
+        material=_material(kind),
+    )
 
 
-def _stack(name: str, x_bottom: float, length: float, r_bottom: float, r_top: float,
-           kind: str, pieces: int, R=None, offset=(0.0, 0.0, 0.0)) -> list[Visual]:
+def _stack(
+    name: str,
+    x_bottom: float,
+    length: float,
+    r_bottom: float,
+    r_top: float,
+    kind: str,
+    pieces: int,
+    R=None,
+    offset=(0.0, 0.0, 0.0),
+) -> list[Visual]:
     """A cone-like shape from stacked cylinders (URDF has no cone primitive)."""
     visuals = []
     h = length / pieces
     for k in range(pieces):
         frac = (k + 0.5) / pieces
         radius = r_bottom + (r_top - r_bottom) * frac
-        visuals.append(_cylinder_x(f"{name}_{k}", radius, h, x_bottom + (k + 0.5) * h, kind,
-                                   R, offset))
+        visuals.append(
+            _cylinder_x(f"{name}_{k}", radius, h, x_bottom + (k + 0.5) * h, kind, R, offset)
+        )
     return visuals
 
 
@@ -119,67 +142,143 @@ def layout_to_robot(layout: VehicleLayout) -> Robot:
         com_local = R.T @ (part.com_A - o)
         inertia_local = R.T @ part.inertia_C_A @ R
         v = part.visual
-        visuals = [_cylinder_x(f"{part.name}_shell", v.radius, v.length,
-                               v.x_bottom + 0.5 * v.length, part.kind)]
+        visuals = [
+            _cylinder_x(
+                f"{part.name}_shell", v.radius, v.length, v.x_bottom + 0.5 * v.length, part.kind
+            )
+        ]
         if v.nose_length > 0.0:
-            visuals += _stack(f"{part.name}_nose", v.x_bottom + v.length, v.nose_length,
-                              v.radius, 0.15 * v.radius, part.kind, 5)
-        links.append(Link(name=part.name, inertial=_inertial(part.mass, com_local, inertia_local),
-                          visuals=visuals))
+            visuals += _stack(
+                f"{part.name}_nose",
+                v.x_bottom + v.length,
+                v.nose_length,
+                v.radius,
+                0.15 * v.radius,
+                part.kind,
+                5,
+            )
+        links.append(
+            Link(
+                name=part.name,
+                inertial=_inertial(part.mass, com_local, inertia_local),
+                visuals=visuals,
+            )
+        )
         joints.append(_fixed(f"{part.name}_mount", part.name, _tf(R, o)))
 
     for tank in layout.tanks:
         g = tank.geometry
         st = tank_state(g, tank.initial_mass)
-        links.append(Link(
-            name=f"tank_{tank.name}",
-            inertial=_inertial(st.mass, [st.com_x, 0, 0],
-                               np.diag([st.i_axial, st.i_transverse, st.i_transverse])),
-            visuals=[_cylinder_x(f"tank_{tank.name}_volume", g.radius, g.length, 0.5 * g.length,
-                                 tank.contents)]))
-        joints.append(_fixed(f"tank_{tank.name}_mount", f"tank_{tank.name}",
-                             _tf(None, tank.origin_A)))
+        links.append(
+            Link(
+                name=f"tank_{tank.name}",
+                inertial=_inertial(
+                    st.mass,
+                    [st.com_x, 0, 0],
+                    np.diag([st.i_axial, st.i_transverse, st.i_transverse]),
+                ),
+                visuals=[
+                    _cylinder_x(
+                        f"tank_{tank.name}_volume",
+                        g.radius,
+                        g.length,
+                        0.5 * g.length,
+                        tank.contents,
+                    )
+                ],
+            )
+        )
+        joints.append(
+            _fixed(f"tank_{tank.name}_mount", f"tank_{tank.name}", _tf(None, tank.origin_A))
+        )
 
     for eng in layout.engines:
         # Bell from the exit plane upwards, widest at the exit.
-        bell = _stack(f"{eng.name}_bell", eng.exit_offset, eng.visual_length,
-                      eng.visual_radius, 0.35 * eng.visual_radius, "engine", 4)
+        bell = _stack(
+            f"{eng.name}_bell",
+            eng.exit_offset,
+            eng.visual_length,
+            eng.visual_radius,
+            0.35 * eng.visual_radius,
+            "engine",
+            4,
+        )
         inertial = _inertial(eng.mass, [eng.com_offset, 0, 0], eng.inertia_C_E)
         if eng.gimballed:
-            limit = Limit(effort=1.0e7, velocity=float(eng.gimbal_rate_max),
-                          lower=-float(eng.gimbal_max), upper=float(eng.gimbal_max))
+            limit = Limit(
+                effort=1.0e7,
+                velocity=float(eng.gimbal_rate_max),
+                lower=-float(eng.gimbal_max),
+                upper=float(eng.gimbal_max),
+            )
             links.append(Link(name=f"{eng.name}_gimbal"))
-            joints.append(Joint(name=f"{eng.name}_pitch", type="revolute", parent=ROOT_LINK,
-                                child=f"{eng.name}_gimbal",
-                                origin=_clean(_tf(eng.R_mount, eng.pivot_A)),
-                                axis=np.array([0.0, 1.0, 0.0]), limit=limit))
-            joints.append(Joint(name=f"{eng.name}_yaw", type="revolute",
-                                parent=f"{eng.name}_gimbal", child=eng.name,
-                                origin=_clean(_tf()), axis=np.array([0.0, 0.0, 1.0]),
-                                limit=limit))
+            joints.append(
+                Joint(
+                    name=f"{eng.name}_pitch",
+                    type="revolute",
+                    parent=ROOT_LINK,
+                    child=f"{eng.name}_gimbal",
+                    origin=_clean(_tf(eng.R_mount, eng.pivot_A)),
+                    axis=np.array([0.0, 1.0, 0.0]),
+                    limit=limit,
+                )
+            )
+            joints.append(
+                Joint(
+                    name=f"{eng.name}_yaw",
+                    type="revolute",
+                    parent=f"{eng.name}_gimbal",
+                    child=eng.name,
+                    origin=_clean(_tf()),
+                    axis=np.array([0.0, 0.0, 1.0]),
+                    limit=limit,
+                )
+            )
         else:
             joints.append(_fixed(f"{eng.name}_mount", eng.name, _tf(eng.R_mount, eng.pivot_A)))
         links.append(Link(name=eng.name, inertial=inertial, visuals=bell))
 
     for fin in layout.fins:
-        limit = Limit(effort=1.0e6, velocity=float(fin.rate_max),
-                      lower=-float(fin.max_deflection), upper=float(fin.max_deflection))
-        box = Visual(name=f"{fin.name}_plate",
-                     origin=_clean(_tf(None, [fin.com_F[0], 0.5 * fin.span, 0.0])),
-                     geometry=Geometry(box=Box(size=np.array([fin.chord, fin.span, fin.thickness]))),
-                     material=_material("fin"))
-        links.append(Link(name=fin.name, inertial=_inertial(fin.mass, fin.com_F, fin.inertia_C_F),
-                          visuals=[box]))
-        joints.append(Joint(name=f"{fin.name}_hinge", type="revolute", parent=ROOT_LINK,
-                            child=fin.name, origin=_clean(_tf(fin.R_A_F, fin.hinge_A)),
-                            axis=np.array([0.0, 1.0, 0.0]), limit=limit))
+        limit = Limit(
+            effort=1.0e6,
+            velocity=float(fin.rate_max),
+            lower=-float(fin.max_deflection),
+            upper=float(fin.max_deflection),
+        )
+        box = Visual(
+            name=f"{fin.name}_plate",
+            origin=_clean(_tf(None, [fin.com_F[0], 0.5 * fin.span, 0.0])),
+            geometry=Geometry(box=Box(size=np.array([fin.chord, fin.span, fin.thickness]))),
+            material=_material("fin"),
+        )
+        links.append(
+            Link(
+                name=fin.name,
+                inertial=_inertial(fin.mass, fin.com_F, fin.inertia_C_F),
+                visuals=[box],
+            )
+        )
+        joints.append(
+            Joint(
+                name=f"{fin.name}_hinge",
+                type="revolute",
+                parent=ROOT_LINK,
+                child=fin.name,
+                origin=_clean(_tf(fin.R_A_F, fin.hinge_A)),
+                axis=np.array([0.0, 1.0, 0.0]),
+                limit=limit,
+            )
+        )
 
     for thr in layout.thrusters:
-        nozzle = Visual(name=f"{thr.name}_nozzle",
-                        origin=_clean(_tf(None, [0.0, 0.0, 0.5 * thr.visual_length])),
-                        geometry=Geometry(cylinder=Cylinder(radius=thr.visual_radius,
-                                                            length=thr.visual_length)),
-                        material=_material("rcs"))
+        nozzle = Visual(
+            name=f"{thr.name}_nozzle",
+            origin=_clean(_tf(None, [0.0, 0.0, 0.5 * thr.visual_length])),
+            geometry=Geometry(
+                cylinder=Cylinder(radius=thr.visual_radius, length=thr.visual_length)
+            ),
+            material=_material("rcs"),
+        )
         links.append(Link(name=thr.name, visuals=[nozzle]))
         joints.append(_fixed(f"{thr.name}_mount", thr.name, _tf(thr.R_A_T, thr.position_A)))
 
@@ -192,7 +291,8 @@ def layout_to_urdf(layout: VehicleLayout) -> str:
     robot = layout_to_robot(layout)
     element = URDF(robot=robot, build_scene_graph=False, load_meshes=False).write_xml()
     body = etree.tostring(element, pretty_print=True, encoding=str)
-    header = (f"<!-- {layout.name}: generated by r2m2-pin from {Path(layout.source).name}; "
-              "do not edit, run 'r2m2 build' instead -->\n")
+    header = (
+        f"<!-- {layout.name}: generated by r2m2-pin from {Path(layout.source).name}; "
+        "do not edit, run 'r2m2 build' instead -->\n"
+    )
     return '<?xml version="1.0"?>\n' + header + body
-

@@ -21,8 +21,21 @@ DEG = np.pi / 180.0
 @pytest.fixture(scope="module")
 def benchmark(tmp_path_factory):
     out = tmp_path_factory.mktemp("benchmark")
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "simulate", "benchmark-ascent",
-                          "--out", str(out), "--quiet"], capture_output=True, text=True, cwd=ROOT)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "r2m2_pin.cli",
+            "simulate",
+            "benchmark-ascent",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     return Result.load(out), out, run.stdout
 
@@ -67,8 +80,9 @@ def test_mass_bookkeeping():
     """Initial mass - integral of mdot = final mass to < 1 kg, propellant never below residual.
     Engine dynamics off so the thrust is constant over each 40 ms controller period: the
     left-point sum of mdot = F / (g0 Isp) over the outputs is then exact."""
-    prepared = prepare("benchmark-ascent", overrides={"propulsion.dynamics": "none",
-                                                      "integrator.output_dt": 0.04})
+    prepared = prepare(
+        "benchmark-ascent", overrides={"propulsion.dynamics": "none", "integrator.output_dt": 0.04}
+    )
     result = prepared.run()
     t, thrust = result["t"], result["thrust"]
     mdot = thrust.sum(axis=1) / (G0 * 282.0)

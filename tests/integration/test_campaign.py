@@ -73,8 +73,12 @@ def test_every_run_is_stored_and_reproducible_bit_for_bit(campaign_dir, tmp_path
     for name in ("r_I", "quat_IB", "tvc", "propellant"):
         np.testing.assert_array_equal(mine[name], theirs[name])
     # the draws differ between runs and follow the master seed
-    thrust = [json.loads((out / "runs" / f"run_{k:05d}" / "params.json").read_text())[
-        "draws"]["vehicle.engines[*].thrust_max"] for k in range(4)]
+    thrust = [
+        json.loads((out / "runs" / f"run_{k:05d}" / "params.json").read_text())["draws"][
+            "vehicle.engines[*].thrust_max"
+        ]
+        for k in range(4)
+    ]
     assert len(set(thrust)) == 4
     assert draw_case(campaign, 3).draws == draw_case(load_campaign(campaign.source), 3).draws
 
@@ -118,10 +122,22 @@ time = [1.0, 2.0]
 def test_killed_campaign_resumes_without_losing_runs(tmp_path):
     path = write(tmp_path, runs=8, end=10.0)
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "r2m2_pin.cli", "montecarlo", path, "--out", str(out),
-           "--workers", "2", "--quiet", "--no-plots"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+    cmd = [
+        sys.executable,
+        "-m",
+        "r2m2_pin.cli",
+        "montecarlo",
+        path,
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--quiet",
+        "--no-plots",
+    ]
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
     deadline = time.time() + 240
     while time.time() < deadline and len(finished_runs(out)) < 2:
         time.sleep(0.2)
@@ -129,8 +145,9 @@ def test_killed_campaign_resumes_without_losing_runs(tmp_path):
     proc.wait()
     before = finished_runs(out)
     assert 2 <= len(before) < 8, f"{len(before)} runs were done when killed"
-    stamps = {k: (out / "runs" / f"run_{k:05d}" / "timeseries.npz").stat().st_mtime_ns
-              for k in before}
+    stamps = {
+        k: (out / "runs" / f"run_{k:05d}" / "timeseries.npz").stat().st_mtime_ns for k in before
+    }
     run = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     after = finished_runs(out)
@@ -142,19 +159,29 @@ def test_killed_campaign_resumes_without_losing_runs(tmp_path):
 
 def test_bad_campaigns_are_refused_before_any_run(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(CAMPAIGN.format(runs=2, end=3.0, extra="").replace(
-        "vehicle.engines[*]", "vehicle.enginez[*]"))
+    bad.write_text(
+        CAMPAIGN.format(runs=2, end=3.0, extra="").replace(
+            "vehicle.engines[*]", "vehicle.enginez[*]"
+        )
+    )
     with pytest.raises(SpecError, match=r"dispersions\[0\]\.path.*no table 'enginez'"):
         load_campaign(bad)
     both = tmp_path / "both.toml"
-    both.write_text(CAMPAIGN.format(runs=2, end=3.0, extra="").replace(
-        "sigma_rel = 0.02", "sigma_rel = 0.02\nsigma = 1000.0"))
+    both.write_text(
+        CAMPAIGN.format(runs=2, end=3.0, extra="").replace(
+            "sigma_rel = 0.02", "sigma_rel = 0.02\nsigma = 1000.0"
+        )
+    )
     with pytest.raises(SpecError, match="exactly one of sigma"):
         load_campaign(both)
     invalid = tmp_path / "invalid.toml"
-    invalid.write_text(CAMPAIGN.format(runs=3, end=3.0, extra="").replace(
-        "low_rel = 0.99\nhigh_rel = 1.0", "low_rel = 1.5\nhigh_rel = 1.6"))
+    invalid.write_text(
+        CAMPAIGN.format(runs=3, end=3.0, extra="").replace(
+            "low_rel = 0.99\nhigh_rel = 1.0", "low_rel = 1.5\nhigh_rel = 1.6"
+        )
+    )
     with pytest.raises(SpecError, match=r"run 0.*more than the tank holds"):
         run_campaign(load_campaign(invalid), tmp_path / "never", workers=1)
     assert not (tmp_path / "never" / "runs").exists() or not list(
-        (tmp_path / "never" / "runs").iterdir())
+        (tmp_path / "never" / "runs").iterdir()
+    )

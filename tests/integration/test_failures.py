@@ -51,10 +51,17 @@ def test_fin_jam_and_rcs_stuck(nominal):
     after = fin["t"] > 9.0
     assert np.ptp(fin["fins"][after, 0]) < 1e-12
     assert np.abs(fin["fins"][after, 2] - nominal["fins"][after, 2]).max() > 1e-4
-    stuck = prepare("benchmark-ascent", overrides={"end.time": 112.0, "events": [
-        {"time": 110.0, "action": "cutoff", "target": "all"},
-        {"time": 1.0, "action": "rcs_stuck", "target": "rcs_1"},
-        {"time": 1.0, "action": "rcs_stuck", "target": "rcs_2"}]}).run()
+    stuck = prepare(
+        "benchmark-ascent",
+        overrides={
+            "end.time": 112.0,
+            "events": [
+                {"time": 110.0, "action": "cutoff", "target": "all"},
+                {"time": 1.0, "action": "rcs_stuck", "target": "rcs_1"},
+                {"time": 1.0, "action": "rcs_stuck", "target": "rcs_2"},
+            ],
+        },
+    ).run()
     full = prepare("benchmark-ascent").run()
     assert np.all(stuck["rcs"][:, 1:3] == 0.0)
     assert full["rcs"][:, 1:3].max() == 1.0, "nominally these thrusters fire after cut-off"

@@ -12,10 +12,17 @@ SHORT = {"end.time": 30.0, "events": []}
 
 
 def test_gyro_bias_degrades_tracking_reproducibly():
-    ov = {**SHORT, "navigation.type": "imu", "navigation.gyro_bias": 2e-4,
-          "navigation.gyro_noise": 1e-5, "navigation.seed": 3}
-    a, b = prepare("benchmark-ascent", overrides=ov).run(), prepare("benchmark-ascent",
-                                                                     overrides=ov).run()
+    ov = {
+        **SHORT,
+        "navigation.type": "imu",
+        "navigation.gyro_bias": 2e-4,
+        "navigation.gyro_noise": 1e-5,
+        "navigation.seed": 3,
+    }
+    a, b = (
+        prepare("benchmark-ascent", overrides=ov).run(),
+        prepare("benchmark-ascent", overrides=ov).run(),
+    )
     nominal = prepare("benchmark-ascent", overrides=SHORT).run()
     np.testing.assert_array_equal(a["euler_G"], b["euler_G"])  # seeded: bit-identical
     drift = np.abs(a["euler_G"][-1] - nominal["euler_G"][-1]).max()
@@ -40,10 +47,21 @@ def test_user_guidance_callable_replaces_the_profiles():
 
 def test_wind_profile_and_gust_change_the_flight():
     nominal = prepare("benchmark-ascent", overrides=SHORT).run()
-    windy = prepare("benchmark-ascent", overrides={
-        **SHORT, "wind.profile": "wind/representative.csv",
-        "wind.gusts": [{"amplitude": 15.0, "length": 1500.0, "start": 2000.0,
-                        "direction_N": [1.0, 0.0, 0.0]}]}).run()
+    windy = prepare(
+        "benchmark-ascent",
+        overrides={
+            **SHORT,
+            "wind.profile": "wind/representative.csv",
+            "wind.gusts": [
+                {
+                    "amplitude": 15.0,
+                    "length": 1500.0,
+                    "start": 2000.0,
+                    "direction_N": [1.0, 0.0, 0.0],
+                }
+            ],
+        },
+    ).run()
     assert np.abs(windy["beta"]).max() > np.radians(0.5), "a north gust on an eastward ascent"
     assert np.abs(nominal["beta"]).max() < np.radians(0.01)
     assert np.abs(windy["alpha"] - nominal["alpha"]).max() > np.radians(0.2)
@@ -55,7 +73,8 @@ def test_adaptive_integrator_agrees_with_rk4():
     assert adaptive.status == "impact"
     assert adaptive.summary["t_final"] == pytest.approx(fixed.summary["t_final"], rel=1e-9)
     assert adaptive.summary["speed_inertial"] == pytest.approx(
-        fixed.summary["speed_inertial"], rel=1e-9)
+        fixed.summary["speed_inertial"], rel=1e-9
+    )
 
 
 def test_adaptive_rejects_a_discrete_controller():
@@ -75,7 +94,7 @@ def test_allocation_options_fly_the_benchmark(option):
 
 
 def test_weighted_tvc_delivers_roll_equal_tvc_leaves_it_to_the_rcs():
-    from r2m2_pin.simulation import navigation, initial_configuration
+    from r2m2_pin.simulation import initial_configuration, navigation
 
     prepared = prepare("benchmark-ascent")
     plant, gnc = prepared.plant, prepared.controller

@@ -38,8 +38,7 @@ def test_dropped_sphere_matches_an_independent_point_mass_integration():
 
     hit = lambda t, y: y[0] - 0.5  # noqa: E731
     hit.terminal = True
-    ref = solve_ivp(f, (0, 400), [10000.0, 0.0], method="DOP853", rtol=1e-11, atol=1e-9,
-                    events=hit)
+    ref = solve_ivp(f, (0, 400), [10000.0, 0.0], method="DOP853", rtol=1e-11, atol=1e-9, events=hit)
     assert result.summary["t_final"] == pytest.approx(ref.t_events[0][0], rel=2e-6)
     assert result.summary["speed_inertial"] == pytest.approx(abs(ref.y_events[0][0][1]), rel=1e-6)
 
@@ -53,9 +52,21 @@ def test_dropped_sphere_on_the_rotating_earth_drifts_and_lands(tmp_path):
     loaded = Result.load(tmp_path)
     np.testing.assert_array_equal(loaded["r_I"], result["r_I"])
     summary = json.loads((tmp_path / "summary.json").read_text())
-    for key in ("status", "message", "t_final", "altitude", "speed_inertial", "speed_relative",
-                "mass", "propellant", "max_q_dyn", "max_mach", "wall_time", "real_time_factor",
-                "rhs_evaluations"):
+    for key in (
+        "status",
+        "message",
+        "t_final",
+        "altitude",
+        "speed_inertial",
+        "speed_relative",
+        "mass",
+        "propellant",
+        "max_q_dyn",
+        "max_mach",
+        "wall_time",
+        "real_time_factor",
+        "rhs_evaluations",
+    ):
         assert key in summary, key
     mat = loadmat(tmp_path / "timeseries.mat")
     np.testing.assert_allclose(mat["altitude"].ravel(), result["altitude"])
@@ -67,10 +78,36 @@ def test_every_channel_is_documented():
     result = run_scenario("tumbling-brick", overrides={"end.time": 1.0})
     undocumented = set(result.channels) - set(CHANNELS)
     assert not undocumented, undocumented
-    for name in ("t", "latitude", "longitude", "altitude", "r_I", "v_I", "v_rel_N", "quat_IB",
-                 "euler_NB", "omega_B", "mass", "com_B", "inertia_C_B", "density", "pressure",
-                 "mach", "q_dyn", "alpha", "beta", "thrust", "throttle", "tvc", "fins", "rcs",
-                 "hinge_torque", "propellant", "F_aero_B", "M_aero_B"):
+    for name in (
+        "t",
+        "latitude",
+        "longitude",
+        "altitude",
+        "r_I",
+        "v_I",
+        "v_rel_N",
+        "quat_IB",
+        "euler_NB",
+        "omega_B",
+        "mass",
+        "com_B",
+        "inertia_C_B",
+        "density",
+        "pressure",
+        "mach",
+        "q_dyn",
+        "alpha",
+        "beta",
+        "thrust",
+        "throttle",
+        "tvc",
+        "fins",
+        "rcs",
+        "hinge_torque",
+        "propellant",
+        "F_aero_B",
+        "M_aero_B",
+    ):
         assert name in result.channels, name
     assert result["inertia_C_B"].shape == (len(result["t"]), 3, 3)
 
@@ -91,9 +128,22 @@ def test_overrides_and_errors():
 
 
 def test_cli_simulate_bad_override_one_line(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "simulate", "dropped-sphere",
-                          "--out", str(tmp_path), "--set", "planet.bodyy=mars"],
-                         capture_output=True, text=True, cwd=ROOT)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "r2m2_pin.cli",
+            "simulate",
+            "dropped-sphere",
+            "--out",
+            str(tmp_path),
+            "--set",
+            "planet.bodyy=mars",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert "planet.bodyy" in run.stderr and "did you mean body" in run.stderr
 
@@ -108,9 +158,12 @@ def test_separation_continues_with_the_upper_part():
 
     plant = space_plant(load_vehicle("benchmark"))
     event = TimeEvent(1.0, "separate", "stage1", continue_run=True)
-    result = simulate(plant, space_state(omega=(0.0, 0.01, 0.0), velocity=(0.0, 100.0, 0.0)),
-                      OpenLoop(0.0), RunConfig(t_end=2.0, dt=0.01, output_dt=0.1,
-                                               events=(event,)))
+    result = simulate(
+        plant,
+        space_state(omega=(0.0, 0.01, 0.0), velocity=(0.0, 100.0, 0.0)),
+        OpenLoop(0.0),
+        RunConfig(t_end=2.0, dt=0.01, output_dt=0.1, events=(event,)),
+    )
     assert result.status == "ok"
     after = result["t"] > 1.0 + 1e-9
     np.testing.assert_allclose(result["mass"][after], 43000.0)

@@ -21,7 +21,8 @@ from ..conftest import ROOT, SHIPPED_VEHICLES
 def test_committed_urdf_is_up_to_date(name):
     committed = (URDF_DIR / f"{name}.urdf").read_text()
     assert committed == layout_to_urdf(load_vehicle(name)), (
-        f"urdf/{name}.urdf is out of date with vehicles/{name}.toml: run 'r2m2 build {name}'")
+        f"urdf/{name}.urdf is out of date with vehicles/{name}.toml: run 'r2m2 build {name}'"
+    )
 
 
 @pytest.mark.parametrize("name", SHIPPED_VEHICLES)
@@ -73,8 +74,12 @@ def test_rcs_frames_point_outward_and_fins_follow_paper_convention():
 
 def test_cli_build_writes_urdf_and_table(tmp_path):
     out = tmp_path / "b.urdf"
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "build", "benchmark", "--out",
-                          str(out)], capture_output=True, text=True, cwd=ROOT)
+    run = subprocess.run(
+        [sys.executable, "-m", "r2m2_pin.cli", "build", "benchmark", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert run.returncode == 0, run.stderr
     assert out.read_text() == (URDF_DIR / "benchmark.urdf").read_text()
     assert "140470.0" in run.stdout and "nv = 20" in run.stdout

@@ -15,9 +15,18 @@ import pytest
 from ..conftest import ROOT
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
 
 if CHROMIUM is None:
     if os.environ.get("CI"):
@@ -35,8 +44,17 @@ RUNS = {  # scenario and overrides giving a short flight of each shipped vehicle
 
 def _simulate(name, out):
     scenario, sets = RUNS[name]
-    cmd = [sys.executable, "-m", "r2m2_pin.cli", "simulate", scenario, "--out", str(out),
-           "--quiet", "--no-plots"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "r2m2_pin.cli",
+        "simulate",
+        scenario,
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-plots",
+    ]
     for s in sets:
         cmd += ["--set", s]
     run = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
@@ -54,15 +72,28 @@ def _browser(url: str, times=(2500, 2500)):
         page = browser.new_page(viewport={"width": 640, "height": 480})
         page.on("pageerror", lambda e: errors.append(str(e)))
         # resource failures are judged by their response below (a missing favicon is fine)
-        page.on("console", lambda m: errors.append(m.text) if m.type == "error" and
-                not m.text.startswith("Failed to load resource") else None)
-        page.on("response", lambda r: errors.append(f"HTTP {r.status} {r.url}") if
-                r.status >= 400 and not r.url.endswith("favicon.ico") else None)
+        page.on(
+            "console",
+            lambda m: (
+                errors.append(m.text)
+                if m.type == "error" and not m.text.startswith("Failed to load resource")
+                else None
+            ),
+        )
+        page.on(
+            "response",
+            lambda r: (
+                errors.append(f"HTTP {r.status} {r.url}")
+                if r.status >= 400 and not r.url.endswith("favicon.ico")
+                else None
+            ),
+        )
         page.goto(url)
         for wait in times:
             page.wait_for_timeout(wait)
-            shots.append(np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"),
-                                    dtype=int))
+            shots.append(
+                np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=int)
+            )
         browser.close()
     return errors, shots
 
@@ -70,7 +101,7 @@ def _browser(url: str, times=(2500, 2500)):
 def _vehicle_pixels(img: np.ndarray) -> int:
     """Whitish-grey pixels (the vehicle's shell) in the central third: the sky is blue."""
     h, w, _ = img.shape
-    c = img[h // 6: 5 * h // 6, w // 4: 3 * w // 4]
+    c = img[h // 6 : 5 * h // 6, w // 4 : 3 * w // 4]
     r, g, b = c[..., 0], c[..., 1], c[..., 2]
     return int(np.sum((r > 150) & (g > 150) & (np.abs(r - b) < 45) & (np.abs(r - g) < 30)))
 
@@ -80,8 +111,12 @@ def benchmark_html(tmp_path_factory):
     out = tmp_path_factory.mktemp("anim")
     _simulate("benchmark", out)
     html = out / "flight.html"
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "animate", str(out), "--html",
-                          str(html)], cwd=ROOT, capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "r2m2_pin.cli", "animate", str(out), "--html", str(html)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     return html
 
@@ -89,7 +124,7 @@ def benchmark_html(tmp_path_factory):
 def test_exported_html_is_self_contained(benchmark_html):
     text = benchmark_html.read_text()
     assert "MeshCat.Viewer" in text and "http://" not in text.split("<script>", 2)[-1][:2000]
-    assert "src=\"http" not in text and "src='http" not in text
+    assert 'src="http' not in text and "src='http" not in text
 
 
 def test_html_loads_draws_the_vehicle_and_plays(benchmark_html):

@@ -26,15 +26,22 @@ def small_raw() -> dict:
     def t(kind, grid, f):
         return {"angle": kind, "angle_deg": grid, "values": [[f(m, a) for a in grid] for m in mach]}
 
-    return {"header": {"name": "small", "reference_area": 2.0, "reference_length": 1.5,
-                       "moment_reference": [1.0, 0.0, 0.0], "mach": mach},
-            "cx": t("alpha_tot", tot, lambda m, a: 0.3 + 0.1 * m + 0.01 * a),
-            "cy": t("beta", beta, lambda m, a: 0.05 * a),
-            "cz": t("alpha", ang, lambda m, a: 0.04 * a * (1 + m)),
-            "cl": t("alpha_tot", tot, lambda m, a: 0.0),
-            "cm": t("alpha", ang, lambda m, a: -0.02 * a),
-            "cn": t("beta", beta, lambda m, a: 0.02 * a),
-            "damping": {"cmq": [-1.0, -2.0, -3.0]}}
+    return {
+        "header": {
+            "name": "small",
+            "reference_area": 2.0,
+            "reference_length": 1.5,
+            "moment_reference": [1.0, 0.0, 0.0],
+            "mach": mach,
+        },
+        "cx": t("alpha_tot", tot, lambda m, a: 0.3 + 0.1 * m + 0.01 * a),
+        "cy": t("beta", beta, lambda m, a: 0.05 * a),
+        "cz": t("alpha", ang, lambda m, a: 0.04 * a * (1 + m)),
+        "cl": t("alpha_tot", tot, lambda m, a: 0.0),
+        "cm": t("alpha", ang, lambda m, a: -0.02 * a),
+        "cn": t("beta", beta, lambda m, a: 0.02 * a),
+        "damping": {"cmq": [-1.0, -2.0, -3.0]},
+    }
 
 
 def test_exact_on_grid_points_and_linear_between():
@@ -63,20 +70,26 @@ def test_clamps_outside_with_a_flag():
     assert db.lookup(1.0, 0.0, math.radians(-12.0), 0.0).clamped
 
 
-@pytest.mark.parametrize("mutate, field, words", [
-    (lambda r: r["cz"]["values"][1].pop(), "cz.values[1]", "ragged"),
-    (lambda r: r["cz"]["values"].pop(), "cz.values", "one per Mach"),
-    (lambda r: r["header"]["mach"].__setitem__(1, 0.0), "header.mach[1]", "increase"),
-    (lambda r: r["cx"]["angle_deg"].__setitem__(2, 5.0), "cx.angle_deg[2]", "increase"),
-    (lambda r: r["cm"]["values"][0].__setitem__(0, float("nan")), "cm.values[0][0]", "finite"),
-    (lambda r: r.pop("cn"), "cn", "missing"),
-    (lambda r: r["header"].pop("reference_area"), "header.reference_area", "positive"),
-    (lambda r: r["cz"].__setitem__("angle", "beta"), "cz.angle", "alpha"),
-    (lambda r: r["header"].__setitem__("moment_reference", "nose"), "header.moment_reference",
-     "com"),
-    (lambda r: r["damping"].__setitem__("cmq", [1.0, 2.0]), "damping.cmq", "values"),
-    (lambda r: r.__setitem__("cq", {}), "cq", "unknown"),
-])
+@pytest.mark.parametrize(
+    "mutate, field, words",
+    [
+        (lambda r: r["cz"]["values"][1].pop(), "cz.values[1]", "ragged"),
+        (lambda r: r["cz"]["values"].pop(), "cz.values", "one per Mach"),
+        (lambda r: r["header"]["mach"].__setitem__(1, 0.0), "header.mach[1]", "increase"),
+        (lambda r: r["cx"]["angle_deg"].__setitem__(2, 5.0), "cx.angle_deg[2]", "increase"),
+        (lambda r: r["cm"]["values"][0].__setitem__(0, float("nan")), "cm.values[0][0]", "finite"),
+        (lambda r: r.pop("cn"), "cn", "missing"),
+        (lambda r: r["header"].pop("reference_area"), "header.reference_area", "positive"),
+        (lambda r: r["cz"].__setitem__("angle", "beta"), "cz.angle", "alpha"),
+        (
+            lambda r: r["header"].__setitem__("moment_reference", "nose"),
+            "header.moment_reference",
+            "com",
+        ),
+        (lambda r: r["damping"].__setitem__("cmq", [1.0, 2.0]), "damping.cmq", "values"),
+        (lambda r: r.__setitem__("cq", {}), "cq", "unknown"),
+    ],
+)
 def test_bad_tables_name_the_field(mutate, field, words):
     raw = small_raw()
     mutate(raw)

@@ -30,31 +30,73 @@ def test_shipped_benchmark_is_valid(benchmark_raw):
     [
         (lambda r: r["engines"][0].update(isp_s=-5.0), "engines[0].isp_s", -5.0, "greater than 0"),
         (lambda r: r["engines"][0].pop("isp_s"), "engines[0].isp_s", None, "missing"),
-        (lambda r: r["engines"][0].update(isp=282.0), "engines[0].isp", 282.0, "did you mean isp_s"),
-        (lambda r: r["stages"][0].update(dry_mass=0.0), "stages[0].dry_mass", 0.0, "greater than 0"),
+        (
+            lambda r: r["engines"][0].update(isp=282.0),
+            "engines[0].isp",
+            282.0,
+            "did you mean isp_s",
+        ),
+        (
+            lambda r: r["stages"][0].update(dry_mass=0.0),
+            "stages[0].dry_mass",
+            0.0,
+            "greater than 0",
+        ),
         (lambda r: r["payload"].update(mass=-1.0), "payload.mass", -1.0, "greater than 0"),
-        (lambda r: r["stages"][0].update(inertia=[1.0, -2.0, 3.0]), "stages[0].inertia",
-         [1.0, -2.0, 3.0], "positive definite"),
-        (lambda r: r["stages"][0].update(inertia=[100.0, 10.0, 10.0]), "stages[0].inertia",
-         [100.0, 10.0, 10.0], "triangle inequality"),
+        (
+            lambda r: r["stages"][0].update(inertia=[1.0, -2.0, 3.0]),
+            "stages[0].inertia",
+            [1.0, -2.0, 3.0],
+            "positive definite",
+        ),
+        (
+            lambda r: r["stages"][0].update(inertia=[100.0, 10.0, 10.0]),
+            "stages[0].inertia",
+            [100.0, 10.0, 10.0],
+            "triangle inequality",
+        ),
         (lambda r: r["tanks"][0].update(burn="sideways"), "tanks[0].burn", "sideways", "uniform"),
-        (lambda r: r["engines"][0].update(feeds=["fuel", "lox"]), "engines[0].feeds[1]", "lox",
-         "no such tank"),
-        (lambda r: r["tanks"][1].update(residual_mass=70000.0), "tanks[1].residual_mass", 70000.0,
-         "smaller than the load"),
+        (
+            lambda r: r["engines"][0].update(feeds=["fuel", "lox"]),
+            "engines[0].feeds[1]",
+            "lox",
+            "no such tank",
+        ),
+        (
+            lambda r: r["tanks"][1].update(residual_mass=70000.0),
+            "tanks[1].residual_mass",
+            70000.0,
+            "smaller than the load",
+        ),
         (lambda r: r["tanks"][0].update(radius=1.9), "tanks[0].radius", 1.9, "does not fit"),
-        (lambda r: r["tanks"][0].update(initial_mass=40000.0), "tanks[0].initial_mass", 40000.0,
-         "more than the tank holds"),
-        (lambda r: r["engines"][0].update(thrust_max=5.0), "engines[0].thrust_max_kN", 561.15,
-         "given twice"),
-        (lambda r: r["engines"][0].update(gimbal_max_deg="five"), "engines[0].gimbal_max_deg",
-         "five", "number"),
+        (
+            lambda r: r["tanks"][0].update(initial_mass=40000.0),
+            "tanks[0].initial_mass",
+            40000.0,
+            "more than the tank holds",
+        ),
+        (
+            lambda r: r["engines"][0].update(thrust_max=5.0),
+            "engines[0].thrust_max_kN",
+            561.15,
+            "given twice",
+        ),
+        (
+            lambda r: r["engines"][0].update(gimbal_max_deg="five"),
+            "engines[0].gimbal_max_deg",
+            "five",
+            "number",
+        ),
         (lambda r: r["engines"][0].pop("of_ratio"), "engines[0].of_ratio", None, "liquid"),
         (lambda r: r["fins"][0].update(stage="stage9"), "fins[0].stage", "stage9", "no such stage"),
         (lambda r: r["tanks"][1].update(name="fuel"), "tanks[1].name", "fuel", "already used"),
         (lambda r: r["engines"][0].update(count=3), "engines[0].count", 3, "5 engines"),
-        (lambda r: r["stages"][0].update(length=float("nan")), "stages[0].length", float("nan"),
-         "finite"),
+        (
+            lambda r: r["stages"][0].update(length=float("nan")),
+            "stages[0].length",
+            float("nan"),
+            "finite",
+        ),
     ],
 )
 def test_bad_field_is_named(benchmark_raw, mutate, field, value, words):
@@ -81,10 +123,13 @@ def test_aero_table_must_exist(benchmark_raw, tmp_path):
 
 def test_cli_reports_one_line_without_traceback(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text('name = "x"\n[[stages]]\nname = "s"\nlength = 1.0\nradius = 1.0\n'
-                   'dry_mass = -3.0\ncom = [0.5, 0, 0]\ninertia = [1.0, 1.0, 1.0]\n')
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)],
-                         capture_output=True, text=True)
+    bad.write_text(
+        'name = "x"\n[[stages]]\nname = "s"\nlength = 1.0\nradius = 1.0\n'
+        "dry_mass = -3.0\ncom = [0.5, 0, 0]\ninertia = [1.0, 1.0, 1.0]\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)], capture_output=True, text=True
+    )
     assert run.returncode == 2
     assert "Traceback" not in run.stderr
     lines = run.stderr.strip().splitlines()
@@ -92,14 +137,18 @@ def test_cli_reports_one_line_without_traceback(tmp_path):
 
 
 def test_cli_unknown_name_lists_shipped():
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "build", "no_such_vehicle"],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "r2m2_pin.cli", "build", "no_such_vehicle"],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 2 and "benchmark" in run.stderr and "Traceback" not in run.stderr
 
 
 def test_cli_invalid_toml(tmp_path):
     bad = tmp_path / "broken.toml"
     bad.write_text("name = \n")
-    run = subprocess.run([sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)], capture_output=True, text=True
+    )
     assert run.returncode == 2 and "not valid TOML" in run.stderr

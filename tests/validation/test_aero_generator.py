@@ -20,9 +20,13 @@ from r2m2_pin.aero.generator import (
 from ..conftest import VEHICLES
 
 SLENDER = BodyGeometry(0.0, 30.0, 1.0, 3.0)  # l/d = 16.5
-RECIPES = [("benchmark", "ascent", None), ("benchmark", "descent", "stage1"),
-           ("ring9_booster", "ascent", None), ("ring9_booster", "descent", None),
-           ("strapon", "ascent", None)]
+RECIPES = [
+    ("benchmark", "ascent", None),
+    ("benchmark", "descent", "stage1"),
+    ("ring9_booster", "ascent", None),
+    ("ring9_booster", "descent", None),
+    ("strapon", "ascent", None),
+]
 
 
 @pytest.mark.parametrize("mach", [0.3, 0.9, 2.0, 6.0])
@@ -103,10 +107,16 @@ def test_centre_of_pressure_moves_aft_with_incidence():
 def test_shipped_tables_are_the_generator_output(vehicle, regime, stage):
     layout = load_vehicle(vehicle)
     name = f"{layout.name} {regime}" + (f" ({stage})" if stage else "")
-    db = generate_database(body_geometry(layout, regime, stage), regime, name,
-                           layout.aero.reference_area, layout.aero.reference_length)
+    db = generate_database(
+        body_geometry(layout, regime, stage),
+        regime,
+        name,
+        layout.aero.reference_area,
+        layout.aero.reference_length,
+    )
     shipped = (VEHICLES / "aero" / f"{vehicle}_{regime}.toml").read_text()
     assert shipped == database_to_toml(db), (
         f"vehicles/aero/{vehicle}_{regime}.toml is stale: r2m2 aero {vehicle} --regime {regime}"
-        + (f" --stage {stage}" if stage else ""))
+        + (f" --stage {stage}" if stage else "")
+    )
     assert np.isfinite(db.damping["cmq"][0])

@@ -34,8 +34,15 @@ TABLE_I = {
     86000: (186.87, 3.7338e-1, 6.958e-6),
 }
 # Layer bases (geopotential m: pressure Pa), Table 4 of the standard.
-LAYER_P = {11000: 22632.06, 20000: 5474.889, 32000: 868.0187, 47000: 110.9063,
-           51000: 66.93887, 71000: 3.956420, 84852: 0.3733836}
+LAYER_P = {
+    11000: 22632.06,
+    20000: 5474.889,
+    32000: 868.0187,
+    47000: 110.9063,
+    51000: 66.93887,
+    71000: 3.956420,
+    84852: 0.3733836,
+}
 
 
 @pytest.mark.parametrize("z", sorted(TABLE_I))
@@ -62,8 +69,13 @@ def test_against_independent_implementation():
     for z in np.arange(-1000.0, 80000.0, 10.0):
         ref = ATMOSPHERE_1976(float(z))
         s = coesa1976(float(z))
-        for mine, theirs in ((s.temperature, ref.T), (s.pressure, ref.P), (s.density, ref.rho),
-                             (s.speed_of_sound, ref.v_sonic), (s.viscosity, ref.mu)):
+        for mine, theirs in (
+            (s.temperature, ref.T),
+            (s.pressure, ref.P),
+            (s.density, ref.rho),
+            (s.speed_of_sound, ref.v_sonic),
+            (s.viscosity, ref.mu),
+        ):
             worst = max(worst, abs(mine / theirs - 1.0))
     assert worst < 1e-9, worst
 

@@ -15,7 +15,7 @@ from r2m2_pin.environment import EARTH
 from r2m2_pin.integrator import naive_rk4_step, rkmk4_step
 from r2m2_pin.simulation import OpenLoop, RunConfig, initial_configuration, simulate
 
-from ..helpers import SPACE, space_plant, space_state
+from ..helpers import space_plant, space_state
 
 
 def _held(plant):
@@ -35,8 +35,9 @@ def test_integration_order_on_the_manifold(stepper, order):
     """Tumbling, translating brick (torque free): error against a dt/64 RKMK4 reference, over
     dt = 0.08, 0.04, 0.02. RKMK4 must show order 4 (+-0.3), naive RK4 order 2 in q."""
     plant = space_plant(load_vehicle("brick"))
-    q0, v0, x0 = initial_configuration(plant, space_state(omega=(2.0, 5.0, -1.0),
-                                                          velocity=(10.0, 0.0, 0.0)))
+    q0, v0, x0 = initial_configuration(
+        plant, space_state(omega=(2.0, 5.0, -1.0), velocity=(10.0, 0.0, 0.0))
+    )
     f = _rhs_of(plant)
     T = 0.64
 
@@ -47,8 +48,10 @@ def test_integration_order_on_the_manifold(stepper, order):
         return q, v
 
     q_ref, _ = solve(0.08 / 64, rkmk4_step)
-    errors = [np.linalg.norm(pin.difference(plant.model, solve(dt, stepper)[0], q_ref))
-              for dt in (0.08, 0.04, 0.02)]
+    errors = [
+        np.linalg.norm(pin.difference(plant.model, solve(dt, stepper)[0], q_ref))
+        for dt in (0.08, 0.04, 0.02)
+    ]
     measured = np.log2(errors[0] / errors[1]), np.log2(errors[1] / errors[2])
     assert np.mean(measured) == pytest.approx(order, abs=0.3), measured
 
@@ -67,8 +70,16 @@ def _pitch_database(x_cp: float, cz_slope: float, cmq: float) -> AeroDatabase:
         "cy": Table2D("beta", tuple(beta), (tuple(cz_slope * np.sin(beta)),) * 2),
         "cn": Table2D("beta", tuple(beta), (tuple(-x_cp * cz_slope * np.sin(beta)),) * 2),
     }
-    return AeroDatabase("pitch test", "test", 1.0, 1.0, (0.0, 0.0, 0.0), (0.0, 5.0), tables,
-                        {"cmq": (cmq,), "cnr": (cmq,)})
+    return AeroDatabase(
+        "pitch test",
+        "test",
+        1.0,
+        1.0,
+        (0.0, 0.0, 0.0),
+        (0.0, 5.0),
+        tables,
+        {"cmq": (cmq,), "cnr": (cmq,)},
+    )
 
 
 def _airstream_run(x_cp: float, t_end: float, cmq: float = 0.0):
@@ -79,15 +90,19 @@ def _airstream_run(x_cp: float, t_end: float, cmq: float = 0.0):
     a0 = math.radians(5.0)
     from r2m2_pin.environment import initial_state
 
-    state = initial_state(planet, 0.0, 0.0, 0.0, 5000.0, (250.0, 0.0, 0.0),
-                          (0.0, -a0, 0.0), (0.0, 0.0, 0.0), "I")
-    return simulate(plant, state, OpenLoop(0.0),
-                    RunConfig(t_end=t_end, dt=0.005, controller_dt=0.005, output_dt=0.05,
-                              ground_altitude=None))
+    state = initial_state(
+        planet, 0.0, 0.0, 0.0, 5000.0, (250.0, 0.0, 0.0), (0.0, -a0, 0.0), (0.0, 0.0, 0.0), "I"
+    )
+    return simulate(
+        plant,
+        state,
+        OpenLoop(0.0),
+        RunConfig(t_end=t_end, dt=0.005, controller_dt=0.005, output_dt=0.05, ground_altitude=None),
+    )
 
 
 def test_statically_stable_body_weathercocks_and_unstable_diverges():
-    stable = _airstream_run(x_cp=-0.8, t_end=8.0, cmq=-20.0)   # centre of pressure aft of CoM
+    stable = _airstream_run(x_cp=-0.8, t_end=8.0, cmq=-20.0)  # centre of pressure aft of CoM
     alpha = stable["alpha"]
     assert abs(alpha[0]) == pytest.approx(math.radians(5.0), rel=1e-3)
     assert np.max(np.abs(alpha[-20:])) < 0.05 * abs(alpha[0]), "damped back to alpha = 0"
@@ -103,12 +118,22 @@ def test_force_at_the_com_gives_no_angular_acceleration():
     layout = load_vehicle("benchmark")
     plant = Plant(layout, PlantOptions(planet=planet, aero=None))
     com_x = plant.vm.centroidal(plant.vm.neutral()).com_A[0]
-    plant = Plant(layout, PlantOptions(planet=planet, aero=_pitch_database(com_x, 2.0, 0.0),
-                                       fins_aero=False))
+    plant = Plant(
+        layout, PlantOptions(planet=planet, aero=_pitch_database(com_x, 2.0, 0.0), fins_aero=False)
+    )
     from r2m2_pin.environment import initial_state
 
-    state = initial_state(planet, 0.0, 0.0, 0.0, 3000.0, (300.0, 0.0, 0.0),
-                          (0.0, math.radians(-10.0), 0.0), (0.0, 0.0, 0.0), "I")
+    state = initial_state(
+        planet,
+        0.0,
+        0.0,
+        0.0,
+        3000.0,
+        (300.0, 0.0, 0.0),
+        (0.0, math.radians(-10.0), 0.0),
+        (0.0, 0.0, 0.0),
+        "I",
+    )
     q, v, x = initial_configuration(plant, state)
     d = Detail()
     a, _ = plant.rhs(0.0, q, v, x, _held(plant), detail=d)
@@ -129,14 +154,21 @@ def test_moving_gimbals_conserve_total_momentum_and_report_hinge_torque():
     plant = space_plant(load_vehicle("benchmark"))
     gimbal = np.zeros(10)
     gimbal[0::2] = math.radians(4.0)  # all pitch gimbals to +4 deg
-    result = simulate(plant, space_state(), OpenLoop(0.0, gimbal=gimbal.tolist()),
-                      RunConfig(t_end=1.0, dt=0.002, controller_dt=0.002, output_dt=0.01))
+    result = simulate(
+        plant,
+        space_state(),
+        OpenLoop(0.0, gimbal=gimbal.tolist()),
+        RunConfig(t_end=1.0, dt=0.002, controller_dt=0.002, output_dt=0.01),
+    )
     assert result["tvc"][-1, 0] == pytest.approx(math.radians(4.0), abs=1e-4)
     # RK4 conserves the momentum map to its truncation error: relative 1e-7 of the engines'
     # own angular momentum (5 x (I_yy + m d^2) x peak gimbal rate ~ 1e2 kg m^2/s).
     engine = load_vehicle("benchmark").engines[0]
-    scale = 5 * (engine.inertia_C_E[1, 1] + engine.mass * engine.com_offset**2) * np.abs(
-        np.diff(result["tvc"][:, 0]) / 0.01).max()
+    scale = (
+        5
+        * (engine.inertia_C_E[1, 1] + engine.mass * engine.com_offset**2)
+        * np.abs(np.diff(result["tvc"][:, 0]) / 0.01).max()
+    )
     np.testing.assert_allclose(result["h_G_I"], 0.0, atol=1e-7 * scale)
     assert abs(result["omega_B"][:, 1]).max() > 1e-5, "the base reacts to the swinging engines"
     assert abs(result["hinge_torque"][:, 0]).max() > 10.0
@@ -149,8 +181,9 @@ def test_liftoff_when_thrust_exceeds_weight():
 
     layout = load_vehicle("benchmark")
     plant = Plant(layout, PlantOptions(aero=None))
-    site = initial_state(EARTH, 0.0, math.radians(5.24), math.radians(-52.78), 0.0,
-                         euler_NB=(0.0, math.pi / 2, 0.0))
+    site = initial_state(
+        EARTH, 0.0, math.radians(5.24), math.radians(-52.78), 0.0, euler_NB=(0.0, math.pi / 2, 0.0)
+    )
     result = simulate(plant, site, OpenLoop(0.4), RunConfig(t_end=70.0, dt=0.02, on_pad=True))
     lift = [e for e in result.events if e["event"] == "liftoff"]
     assert len(lift) == 1
@@ -159,8 +192,10 @@ def test_liftoff_when_thrust_exceeds_weight():
     r = np.linalg.norm(result["r_I"][0])
     from r2m2_pin.environment.gravity import gravity
 
-    g = np.linalg.norm(gravity(EARTH, result["r_I"][0])) - EARTH.omega**2 * r * math.cos(
-        math.radians(5.24)) ** 2
+    g = (
+        np.linalg.norm(gravity(EARTH, result["r_I"][0]))
+        - EARTH.omega**2 * r * math.cos(math.radians(5.24)) ** 2
+    )
     expected = (result["mass"][0] - thrust / g) / mdot
     assert lift[0]["time"] == pytest.approx(expected, abs=0.05)
     before = result["t"] < lift[0]["time"] - 1
@@ -178,8 +213,9 @@ def test_nan_stops_the_run_with_a_message_and_keeps_the_data():
                 cmd.gimbal[:] = np.nan
             return cmd
 
-    result = simulate(plant, space_state(), Broken(1.0),
-                      RunConfig(t_end=5.0, dt=0.02, output_dt=0.02))
+    result = simulate(
+        plant, space_state(), Broken(1.0), RunConfig(t_end=5.0, dt=0.02, output_dt=0.02)
+    )
     assert result.status == "diverged"
     assert "not finite" in result.message and "t = 0.5" in result.message
     assert result["t"][-1] == pytest.approx(0.5, abs=0.03) and len(result["t"]) > 20

@@ -14,8 +14,8 @@ import pytest
 
 from r2m2_pin.environment import (
     EARTH,
-    LaunchSite,
     R_EN,
+    LaunchSite,
     R_to_euler321,
     euler321_to_R,
     geodetic_to_pcpf,
@@ -25,15 +25,26 @@ from r2m2_pin.environment import (
 )
 
 rng = np.random.default_rng(11)
-POINTS = [(float(la), float(lo), float(h)) for la, lo, h in zip(
-    rng.uniform(-math.pi / 2, math.pi / 2, 300), rng.uniform(-math.pi, math.pi, 300),
-    rng.uniform(-1000.0, 2.0e6, 300))]
-POINTS += [(math.pi / 2, 0.3, 0.0), (-math.pi / 2, -2.0, 5000.0), (0.0, 0.0, 0.0),
-           (math.pi / 2 - 1e-12, 1.0, 1.0e5), (1e-12, math.pi, -200.0)]
+POINTS = [
+    (float(la), float(lo), float(h))
+    for la, lo, h in zip(
+        rng.uniform(-math.pi / 2, math.pi / 2, 300),
+        rng.uniform(-math.pi, math.pi, 300),
+        rng.uniform(-1000.0, 2.0e6, 300),
+    )
+]
+POINTS += [
+    (math.pi / 2, 0.3, 0.0),
+    (-math.pi / 2, -2.0, 5000.0),
+    (0.0, 0.0, 0.0),
+    (math.pi / 2 - 1e-12, 1.0, 1.0e5),
+    (1e-12, math.pi, -200.0),
+]
 
 
-@pytest.mark.parametrize("planet", [EARTH, EARTH.with_options(shape="sphere")],
-                         ids=["ellipsoid", "sphere"])
+@pytest.mark.parametrize(
+    "planet", [EARTH, EARTH.with_options(shape="sphere")], ids=["ellipsoid", "sphere"]
+)
 def test_geodetic_round_trip(planet):
     worst_m, worst_rad = 0.0, 0.0
     for lat, lon, h in POINTS:
@@ -60,8 +71,7 @@ def test_geodetic_against_pymap3d():
 def test_known_points():
     a, b = EARTH.radius_equatorial, EARTH.radius_polar
     np.testing.assert_allclose(geodetic_to_pcpf(EARTH, 0.0, 0.0, 0.0), [a, 0, 0], atol=1e-9)
-    np.testing.assert_allclose(geodetic_to_pcpf(EARTH, math.pi / 2, 0.0, 0.0), [0, 0, b],
-                               atol=1e-9)
+    np.testing.assert_allclose(geodetic_to_pcpf(EARTH, math.pi / 2, 0.0, 0.0), [0, 0, b], atol=1e-9)
     assert b == pytest.approx(6356752.314245, abs=1e-6)  # WGS-84 semi-minor axis
     lat, lon, h = pcpf_to_geodetic(EARTH, (0.0, 0.0, b + 1000.0))
     assert lat == pytest.approx(math.pi / 2) and h == pytest.approx(1000.0, abs=1e-6)
@@ -111,8 +121,14 @@ def test_no_rotation_switch():
 
 def test_state_round_trip_through_inertial():
     t = 1234.5
-    args = dict(lat=math.radians(5.24), lon=math.radians(-52.78), alt=12000.0,
-                v_rel_N=(30.0, -250.0, -400.0), euler_NB=(0.4, 1.1, -0.3), omega_B=(0.01, -0.02, 0.03))
+    args = dict(
+        lat=math.radians(5.24),
+        lon=math.radians(-52.78),
+        alt=12000.0,
+        v_rel_N=(30.0, -250.0, -400.0),
+        euler_NB=(0.4, 1.1, -0.3),
+        omega_B=(0.01, -0.02, 0.03),
+    )
     s = initial_state(EARTH, t, **args)
     rel = planet_relative(EARTH, t, s.r_I, s.v_I, s.R_IB, s.omega_BI_B)
     assert rel.lat == pytest.approx(args["lat"], abs=1e-12)
@@ -145,5 +161,4 @@ def test_launch_site_frame():
 
 def test_geodetic_conversion_near_centre_is_not_silently_wrong():
     lat, lon, h = pcpf_to_geodetic(EARTH, (6.0e6, 0.0, 1.0e6))
-    np.testing.assert_allclose(geodetic_to_pcpf(EARTH, lat, lon, h), [6.0e6, 0.0, 1.0e6],
-                               atol=1e-6)
+    np.testing.assert_allclose(geodetic_to_pcpf(EARTH, lat, lon, h), [6.0e6, 0.0, 1.0e6], atol=1e-6)

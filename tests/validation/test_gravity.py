@@ -3,12 +3,16 @@ gravity-gradient torque against an explicit sum over point masses."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from r2m2_pin.environment import EARTH, geodetic_to_pcpf, gravity, gravity_gradient_torque, potential
+from r2m2_pin.environment import (
+    EARTH,
+    geodetic_to_pcpf,
+    gravity,
+    gravity_gradient_torque,
+    potential,
+)
 
 rng = np.random.default_rng(5)
 
@@ -19,13 +23,16 @@ def test_acceleration_is_gradient_of_potential(terms):
     rounding of V (~6e7 m^2/s^2, 1e-16 relative) over 200 m ~ 3e-11 relative. Require < 1e-9."""
     planet = EARTH.with_options(gravity_terms=terms)
     for _ in range(50):
-        r = geodetic_to_pcpf(EARTH, rng.uniform(-1.5, 1.5), rng.uniform(-3, 3),
-                             rng.uniform(0, 1.0e6))
+        r = geodetic_to_pcpf(
+            EARTH, rng.uniform(-1.5, 1.5), rng.uniform(-3, 3), rng.uniform(0, 1.0e6)
+        )
         h = 200.0
 
         def d(e):
-            return (8 * (potential(planet, r + h * e) - potential(planet, r - h * e))
-                    - (potential(planet, r + 2 * h * e) - potential(planet, r - 2 * h * e))) / (12 * h)
+            return (
+                8 * (potential(planet, r + h * e) - potential(planet, r - h * e))
+                - (potential(planet, r + 2 * h * e) - potential(planet, r - 2 * h * e))
+            ) / (12 * h)
 
         grad = np.array([d(e) for e in np.eye(3)])
         g = gravity(planet, r)
@@ -43,7 +50,8 @@ def test_surface_gravity_equator_and_pole():
     g_pole = gravity(EARTH, [0, 0, b])
     assert np.linalg.norm(g_pole) == pytest.approx(9.8321849378, rel=3e-5)
     assert gravity(EARTH.with_options(gravity_terms="point"), [a, 0, 0])[0] == pytest.approx(
-        -EARTH.gm / a**2, rel=1e-15)
+        -EARTH.gm / a**2, rel=1e-15
+    )
 
 
 def test_j3_makes_north_south_asymmetry():
@@ -58,7 +66,8 @@ def test_j3_makes_north_south_asymmetry():
     np.testing.assert_allclose(g3_s, g3_n * [-1, -1, 1], rtol=1e-9)
     assert 1e-6 < np.linalg.norm(g3_n) / np.linalg.norm(gravity(EARTH, r_n)) < 1e-5
     assert np.linalg.norm(gravity(EARTH, r_n)) != pytest.approx(
-        np.linalg.norm(gravity(EARTH, r_s)), rel=1e-8)
+        np.linalg.norm(gravity(EARTH, r_s)), rel=1e-8
+    )
 
 
 def test_j3_radial_term_exact():
@@ -68,7 +77,8 @@ def test_j3_radial_term_exact():
     expected = -EARTH.gm / r**2 * (1 - 3 * EARTH.j2 * ar**2 - 4 * EARTH.j3 * ar**3)
     assert gravity(EARTH, [0, 0, r])[2] == pytest.approx(expected, rel=1e-14)
     assert gravity(EARTH, [0, 0, -r])[2] == pytest.approx(
-        EARTH.gm / r**2 * (1 - 3 * EARTH.j2 * ar**2 + 4 * EARTH.j3 * ar**3), rel=1e-14)
+        EARTH.gm / r**2 * (1 - 3 * EARTH.j2 * ar**2 + 4 * EARTH.j3 * ar**3), rel=1e-14
+    )
 
 
 def test_gravity_gradient_torque_against_point_masses():

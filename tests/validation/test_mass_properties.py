@@ -32,9 +32,11 @@ def rot_z(a):
 def test_centroidal_equals_sum_of_parts(name, level):
     layout = load_vehicle(name)
     vm = VehicleModel(layout)
-    masses = {"full": [t.initial_mass for t in layout.tanks],
-              "half": [0.5 * (t.initial_mass + t.residual_mass) for t in layout.tanks],
-              "empty": [t.residual_mass for t in layout.tanks]}[level]
+    masses = {
+        "full": [t.initial_mass for t in layout.tanks],
+        "half": [0.5 * (t.initial_mass + t.residual_mass) for t in layout.tanks],
+        "empty": [t.residual_mass for t in layout.tanks],
+    }[level]
     vm.set_tank_masses(masses)
     c = vm.centroidal(vm.neutral())
     ref = combine(part_properties(layout, masses))
@@ -64,13 +66,22 @@ def test_deflected_engines_and_fins_match_rotated_parts():
     parts = [p for p in part_properties(layout) if p.kind not in ("engine", "fin")]
     for eng, (pitch, yaw) in zip(layout.engines, angles):
         R = rot_y(pitch) @ rot_z(yaw)
-        parts.append(PartProps(eng.name, "engine", eng.mass,
-                               eng.pivot_A + R @ np.array([eng.com_offset, 0, 0]),
-                               R @ eng.inertia_C_E @ R.T))
+        parts.append(
+            PartProps(
+                eng.name,
+                "engine",
+                eng.mass,
+                eng.pivot_A + R @ np.array([eng.com_offset, 0, 0]),
+                R @ eng.inertia_C_E @ R.T,
+            )
+        )
     for fin, delta in zip(layout.fins, fin_angles):
         R = fin.R_A_F @ rot_y(delta)
-        parts.append(PartProps(fin.name, "fin", fin.mass, fin.hinge_A + R @ fin.com_F,
-                               R @ fin.inertia_C_F @ R.T))
+        parts.append(
+            PartProps(
+                fin.name, "fin", fin.mass, fin.hinge_A + R @ fin.com_F, R @ fin.inertia_C_F @ R.T
+            )
+        )
     ref = combine(parts)
     c = vm.centroidal(q)
     np.testing.assert_allclose(c.com_A, ref.com_A, atol=1e-12 * 20)
@@ -128,5 +139,6 @@ def test_models_do_not_share_state():
     a, b = VehicleModel(layout), VehicleModel(layout)
     a.set_tank_masses([t.residual_mass for t in layout.tanks])
     assert b.centroidal(b.neutral()).mass == pytest.approx(
-        combine(part_properties(layout)).mass, rel=1e-12)
+        combine(part_properties(layout)).mass, rel=1e-12
+    )
     assert a.centroidal(a.neutral()).mass < b.centroidal(b.neutral()).mass

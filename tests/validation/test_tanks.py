@@ -91,7 +91,8 @@ def test_centripetal_is_shrinking_solid_cylinder(fraction):
 @pytest.mark.parametrize("burn", BURN_TYPES)
 @pytest.mark.parametrize("fraction", [0.8, 0.35])
 def test_derivatives_match_finite_difference(burn, fraction):
-    """dI/dt = dI/dm * mdot: check dI/dm by a central difference (step 1e-5 of capacity: truncation ~1e-10, rounding ~1e-10)."""
+    """dI/dt = dI/dm * mdot: check dI/dm by a central difference (step 1e-5 of capacity:
+    truncation ~1e-10, rounding ~1e-10)."""
     g = TankGeometry(burn, R, L, RHO)
     m, h = fraction * g.capacity, 1e-5 * g.capacity
     up, down, s = tank_state(g, m + h), tank_state(g, m - h), tank_state(g, m)

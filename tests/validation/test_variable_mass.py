@@ -27,8 +27,12 @@ R, L = 0.5, 4.0
 def test_uniform_burn_keeps_spin_and_transverse_rate_follows_power_law():
     layout = layout_from(cylinder_spec("uniform", R, L))
     plant = space_plant(layout)
-    result = simulate(plant, space_state(omega=(1.0, 0.1, 0.0)), OpenLoop(1.0),
-                      RunConfig(t_end=200.0, dt=0.02, output_dt=1.0))
+    result = simulate(
+        plant,
+        space_state(omega=(1.0, 0.1, 0.0)),
+        OpenLoop(1.0),
+        RunConfig(t_end=200.0, dt=0.02, output_dt=1.0),
+    )
     assert result.status == "ok", result.message
     w = result["omega_B"]
     m = result["mass"]
@@ -39,17 +43,24 @@ def test_uniform_burn_keeps_spin_and_transverse_rate_follows_power_law():
     assert m[-1] < 0.3 * m[0]
     assert rel(transverse, expected) < 1e-6
     # Without the variable-mass couples the rigid-body equations keep |w_t| at 0.1 (wrong).
-    bare = simulate(space_plant(layout, inertia_rate=False, jet_damping=False),
-                    space_state(omega=(1.0, 0.1, 0.0)), OpenLoop(1.0),
-                    RunConfig(t_end=200.0, dt=0.02, output_dt=1.0))
+    bare = simulate(
+        space_plant(layout, inertia_rate=False, jet_damping=False),
+        space_state(omega=(1.0, 0.1, 0.0)),
+        OpenLoop(1.0),
+        RunConfig(t_end=200.0, dt=0.02, output_dt=1.0),
+    )
     assert np.hypot(*bare["omega_B"][-1, 1:]) == pytest.approx(0.1, rel=1e-6)
     assert transverse[-1] < 0.2 * 0.1
 
 
 def test_centrifugal_burn_spin_closed_form():
     layout = layout_from(cylinder_spec("centrifugal", R, L, initial_fraction=0.9))
-    result = simulate(space_plant(layout), space_state(omega=(2.0, 0.0, 0.0)), OpenLoop(1.0),
-                      RunConfig(t_end=200.0, dt=0.02, output_dt=1.0))
+    result = simulate(
+        space_plant(layout),
+        space_state(omega=(2.0, 0.0, 0.0)),
+        OpenLoop(1.0),
+        RunConfig(t_end=200.0, dt=0.02, output_dt=1.0),
+    )
     rho_pi_l = 1000.0 * math.pi * L
     m = result["propellant"][:, 0]
     r2 = R**2 - m / rho_pi_l
@@ -62,8 +73,12 @@ def test_angular_momentum_changes_only_by_the_exit_flux():
     """Benchmark vehicle, vacuum, no gravity, five engines, nutating: h_G(t) - h_G(0) equals the
     integral of the jet-damping flux R_IB M_jet_B (Simpson over 10 ms samples, ~1e-8)."""
     plant = space_plant(load_vehicle("benchmark"))
-    result = simulate(plant, space_state(omega=(0.05, 0.02, -0.03)), OpenLoop(1.0),
-                      RunConfig(t_end=20.0, dt=0.01, output_dt=0.01))
+    result = simulate(
+        plant,
+        space_state(omega=(0.05, 0.02, -0.03)),
+        OpenLoop(1.0),
+        RunConfig(t_end=20.0, dt=0.01, output_dt=0.01),
+    )
     from scipy.integrate import simpson
 
     t = result["t"]
@@ -88,8 +103,9 @@ def test_tsiolkovsky(vehicle):
         layout = load_vehicle("benchmark")
         isp = 282.0
     plant = space_plant(layout)
-    result = simulate(plant, space_state(), OpenLoop(1.0),
-                      RunConfig(t_end=400.0, dt=0.02, output_dt=1.0))
+    result = simulate(
+        plant, space_state(), OpenLoop(1.0), RunConfig(t_end=400.0, dt=0.02, output_dt=1.0)
+    )
     assert any(e["event"] == "depletion" for e in result.events)
     m0, m1 = result["mass"][0], result["mass"][-1]
     dv = np.linalg.norm(result["v_I"][-1] - result["v_I"][0])

@@ -30,8 +30,9 @@ def test_profile_interpolates_linearly_and_holds_ends():
 
 
 def test_scale_and_direction_rotation():
-    w = WindProfile((0.0, 1.0), (10.0, 10.0), (0.0, 0.0), (1.0, 1.0), scale=2.0,
-                    direction_rotation=math.pi / 2)
+    w = WindProfile(
+        (0.0, 1.0), (10.0, 10.0), (0.0, 0.0), (1.0, 1.0), scale=2.0, direction_rotation=math.pi / 2
+    )
     n, e, d = w(0.5)
     assert (n, e, d) == pytest.approx((0.0, 20.0, 2.0), abs=1e-12)  # north wind turned to east
 
@@ -72,8 +73,9 @@ def test_dryden_field_statistics_and_reproducibility():
     """Sample variance and autocorrelation against the analytic Dryden forms. With 60 km of field
     and L = 266/533 m there are ~100-200 independent lengths: sampling error ~10 % (1-sigma
     ~7 %), so the tolerances are 20 %."""
-    turb = DrydenTurbulence(sigma_horizontal=3.0, sigma_vertical=2.0, altitude_max=60000.0,
-                            taper=1.0, seed=42)
+    turb = DrydenTurbulence(
+        sigma_horizontal=3.0, sigma_vertical=2.0, altitude_max=60000.0, taper=1.0, seed=42
+    )
     alts = np.arange(100.0, 59000.0, 5.0)
     field = np.array([turb(a) for a in alts])
     assert np.std(field[:, 0]) == pytest.approx(3.0, rel=0.2)
@@ -86,11 +88,13 @@ def test_dryden_field_statistics_and_reproducibility():
     v = field[:, 0] - field[:, 0].mean()
     rho = np.mean(v[:-lag] * v[lag:]) / np.var(v)
     assert rho == pytest.approx(0.5 * math.exp(-1.0), abs=0.12)
-    again = DrydenTurbulence(sigma_horizontal=3.0, sigma_vertical=2.0, altitude_max=60000.0,
-                             taper=1.0, seed=42)
+    again = DrydenTurbulence(
+        sigma_horizontal=3.0, sigma_vertical=2.0, altitude_max=60000.0, taper=1.0, seed=42
+    )
     assert again(12345.6) == turb(12345.6)
-    other = DrydenTurbulence(sigma_horizontal=3.0, sigma_vertical=2.0, altitude_max=60000.0,
-                             taper=1.0, seed=43)
+    other = DrydenTurbulence(
+        sigma_horizontal=3.0, sigma_vertical=2.0, altitude_max=60000.0, taper=1.0, seed=43
+    )
     assert other(12345.6) != turb(12345.6)
     assert turb(70000.0) == (0.0, 0.0, 0.0)
 
@@ -100,8 +104,10 @@ def test_air_moves_with_the_planet():
     wind w_N seen from it gives -w."""
     s = initial_state(EARTH, 50.0, 0.3, -0.9, 200.0)
     assert np.linalg.norm(s.v_I) > 400.0
-    np.testing.assert_allclose(air_relative_velocity_I(s.r_I, s.v_I, EARTH.omega, np.zeros(3)),
-                               0.0, atol=1e-9)
+    np.testing.assert_allclose(
+        air_relative_velocity_I(s.r_I, s.v_I, EARTH.omega, np.zeros(3)), 0.0, atol=1e-9
+    )
     wind_I = np.array([3.0, -4.0, 1.0])
-    np.testing.assert_allclose(air_relative_velocity_I(s.r_I, s.v_I, EARTH.omega, wind_I),
-                               -wind_I, atol=1e-9)
+    np.testing.assert_allclose(
+        air_relative_velocity_I(s.r_I, s.v_I, EARTH.omega, wind_I), -wind_I, atol=1e-9
+    )
