@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from .dynamics import Commands, Plant
-from .environment.frames import R_EN, R_to_euler321
+from .environment.frames import R_EN, R_to_euler321, euler321_to_R
 from .errors import SpecError
 
 # ---------------------------------------------------------------------------- frames
@@ -55,23 +55,8 @@ def attitude_G(R_GB: np.ndarray) -> tuple[float, float, float]:
 
 
 def R_GB_from(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll) (closed form of :func:`euler321_to_R`)."""
-    tilt = math.pi / 2 - pitch
-    cr, sr, ct, st, cy, sy = (
-        math.cos(roll),
-        math.sin(roll),
-        math.cos(tilt),
-        math.sin(tilt),
-        math.cos(yaw),
-        math.sin(yaw),
-    )
-    return np.array(
-        [
-            [cy * ct, cy * st * sr - sy * cr, cy * st * cr + sy * sr],
-            [sy * ct, sy * st * sr + cy * cr, sy * st * cr - cy * sr],
-            [-st, ct * sr, ct * cr],
-        ]
-    )
+    """R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll): pitch is the elevation above the horizontal."""
+    return euler321_to_R(yaw, math.pi / 2 - pitch, roll)
 
 
 # ---------------------------------------------------------------------------- guidance

@@ -301,14 +301,12 @@ def simulate(
                 held_in = run.plant.hold(cmd, run.failures)
         # ---------------------------------------------------------- time events
         while pending and pending[0].time <= t + 1e-12:
-            event = pending.pop(0)
-            outcome = _apply_time_event(run, event, plant_factory)
-            events_log.append(
-                dict(time=t, event=event.action, target=event.target, value=event.value, **outcome)
-            )
-            if event.action == "end" or (event.action == "separate" and not event.continue_run):
-                status, message = "ok", f"{event.action} at t = {t:.6g} s"
-                finished = True
+            if _time_event(run, pending.pop(0), t, events_log, plant_factory):
+                status, message, finished = (
+                    "ok",
+                    f"{events_log[-1]['event']} at t = {t:.6g} s",
+                    True,
+                )
             cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
             held_in = run.plant.hold(cmd, run.failures)
             before = None
@@ -495,6 +493,13 @@ def _check(plant: Plant, q, v, x) -> str | None:
     if np.any(x[plant.state_layout.tanks] < -1e-6):
         return "a tank mass went negative"
     return None
+
+
+def _time_event(run: _Run, event: TimeEvent, t: float, log: list, plant_factory) -> bool:
+    """Apply a time event, log it; True if it ends the run."""
+    outcome = _apply_time_event(run, event, plant_factory)
+    log.append(dict(time=t, event=event.action, target=event.target, value=event.value, **outcome))
+    return event.action == "end" or (event.action == "separate" and not event.continue_run)
 
 
 def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
@@ -789,13 +794,8 @@ def simulate_adaptive(
             )
             continue
         while pending and pending[0].time <= t + 1e-12:
-            event = pending.pop(0)
-            outcome = _apply_time_event(run, event, None)
-            events_log.append(
-                dict(time=t, event=event.action, target=event.target, value=event.value, **outcome)
-            )
-            if event.action == "end" or (event.action == "separate" and not event.continue_run):
-                status, message = "ok", f"{event.action} at t = {t:.6g} s"
+            if _time_event(run, pending.pop(0), t, events_log, None):
+                status, message = "ok", f"{events_log[-1]['event']} at t = {t:.6g} s"
                 t = config.t_end
     recorder.record(run, min(t, config.t_end), cmd, held_in, controller)
     wall = _time.perf_counter() - wall0

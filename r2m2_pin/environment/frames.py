@@ -128,8 +128,17 @@ class LaunchSite:
 
 # --------------------------------------------------------------------------- attitude
 def euler321_to_R(yaw: float, pitch: float, roll: float) -> np.ndarray:
-    """R_NB = Rz(yaw) Ry(pitch) Rx(roll), angles rad."""
-    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+    """R_NB = Rz(yaw) Ry(pitch) Rx(roll), angles rad (closed form; the URDF rpy convention)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def R_to_euler321(R: np.ndarray) -> tuple[float, float, float]:

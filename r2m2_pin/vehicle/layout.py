@@ -402,21 +402,9 @@ def build_layout(
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Rz(yaw) Ry(pitch) Rx(roll), the URDF rpy convention."""
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(roll),
-        math.sin(roll),
-        math.cos(pitch),
-        math.sin(pitch),
-        math.cos(yaw),
-        math.sin(yaw),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
+    from ..environment.frames import euler321_to_R
+
+    return euler321_to_R(yaw, pitch, roll)
 
 
 def with_mounting_errors(layout: VehicleLayout, errors) -> VehicleLayout:
