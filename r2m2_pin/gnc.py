@@ -9,7 +9,7 @@ pitch programmes are written; yaw and roll are zero on the nominal trajectory.
 
 * Guidance: open-loop tables against time (throttle, pitch, yaw, roll), linearly interpolated.
 * Navigation: perfect, or a strapdown gyro (white noise + constant bias, seeded) integrated from the
-  true initial attitude.
+  true initial attitude (accelerometers are not modelled: the attitude estimate needs none).
 * Control: PD with dynamic inversion, M = I_hat (kp e - kd w_err) + w x I_hat w, with I_hat scaled
   linearly with mass between the full and empty inertia (paper Fig. 21), at the controller rate.
 * Allocation: TVC first (equal deflection on all gimballed engines for pitch and yaw, or a

@@ -49,6 +49,7 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "propellant": ("kg", "propellant mass per tank"),
     "F_aero_B": ("N", "body aerodynamic force, body axes (paper eq. 6a)"),
     "v_air_B": ("m/s", "air-relative CoM velocity, body axes (u, v, w)"),
+    "aero_clamped": ("-", "1 where the aerodynamic table lookup was clamped at a table edge"),
     "M_aero_B": ("N m", "body aerodynamic moment about the CoM, body axes (eq. 6b, damping)"),
     "fin_force": ("N", "fin normal force along each fin's z-axis (paper eq. 15)"),
     "F_thrust_B": ("N", "total thrust force, body axes"),

@@ -181,8 +181,6 @@ class NavigationSpec(_Spec):
     type: Literal["perfect", "imu"] = "perfect"
     gyro_noise: NonNeg = 0.0  # rad/s/sqrt(Hz)
     gyro_bias: NonNeg = 0.0  # rad/s (1-sigma, drawn once)
-    accel_noise: NonNeg = 0.0
-    accel_bias: NonNeg = 0.0
     seed: int = 0
 
 

@@ -114,3 +114,18 @@ def test_weighted_tvc_delivers_roll_equal_tvc_leaves_it_to_the_rcs():
     achieved = B @ g_e
     np.testing.assert_allclose(achieved[1:], demand[1:], rtol=1e-9)
     assert abs(achieved[0]) < 1e-6 * abs(demand[0]) and rcs_e.any() and not rcs_w.any()
+
+
+def test_aero_clamping_is_recorded_not_silent():
+    """Flying beyond the table's Mach range (10) clamps the lookup, and the result says so."""
+    table = {
+        "aero.drag_coefficient": None,
+        "aero.table": "aero/benchmark_ascent.toml",
+        "end.time": 0.5,
+    }
+    slow = run_scenario("tumbling-brick", overrides=table)
+    fast = run_scenario("tumbling-brick", overrides={**table, "initial.velocity_N": [3600, 0, 0]})
+    assert slow.summary["aero_clamped_samples"] == 0 and slow["mach"].max() < 10
+    assert fast["mach"].min() > 10
+    assert fast.summary["aero_clamped_samples"] == len(fast["t"])
+    assert np.all(fast["aero_clamped"] == 1.0)
