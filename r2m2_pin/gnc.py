@@ -26,6 +26,7 @@ allocator=...)`` - see the signatures of :class:`ProfileGuidance`, :class:`PdInv
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,7 +69,16 @@ class Profile:
     value: tuple[float, ...]
 
     def __call__(self, t: float) -> float:
-        return float(np.interp(t, self.time, self.value))
+        times, values = self.time, self.value
+        if t <= times[0]:
+            return values[0]
+        if t >= times[-1]:
+            return values[-1]
+        k = bisect_right(times, t) - 1
+        t0, t1 = times[k], times[k + 1]
+        if t1 == t0:
+            return values[k + 1]
+        return values[k] + (t - t0) / (t1 - t0) * (values[k + 1] - values[k])
 
 
 @dataclass

@@ -398,7 +398,12 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up) -> dict
     if run.held and up is not None:
         values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x, held_in, up)
     elif config.ground_altitude is not None:
-        values[("ground", 0)] = _base_altitude(plant, t, q) - config.ground_altitude
+        # climbing (radial velocity > 0) cannot cross the ground downwards: skip the geodesy
+        values[("ground", 0)] = (
+            math.inf
+            if _climbing(run, q, v)
+            else _base_altitude(plant, t, q) - config.ground_altitude
+        )
     return values
 
 
@@ -448,7 +453,10 @@ def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
     state = end_state
     side = 0
     for _ in range(60):
-        trial = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
+        if ghi != glo and math.isfinite(glo) and math.isfinite(ghi):
+            trial = hi - ghi * (hi - lo) / (ghi - glo)
+        else:  # bisection (e.g. the ground value was skipped while climbing)
+            trial = 0.5 * (lo + hi)
         trial = min(max(trial, lo + 1e-12), hi)
         s = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, trial)
         g = _event_values(run, config, t + trial, *s, held_in, up).get(key, 0.0)
