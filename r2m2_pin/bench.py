@@ -55,13 +55,29 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     fext = plant.fext
     a = np.zeros(plant.nv)
     masses = x[tanks].tolist()
-    states = [tank_state(tk.geometry, m) for tk, m in zip(plant.layout.tanks, masses)]
     out = {"rhs_total": _time(lambda: plant.rhs(t, q, v, x, held))}
 
+    params = np.zeros(10)
+    params[:] = vm.inertia_dry.toDynamicParameters()
+    gravity = np.array([0.0, 0.0, -9.8])
+    base_wrench = np.zeros(6)
+    fin_joints = plant.fin_joints
+    engine_joints = [j for j in plant.engine_yaw_joint if j is not None]
+
     def pinocchio_calls():
-        vm.set_tank_states(states)
+        """Every call the RHS makes into Pinocchio, with the same arguments, and nothing else."""
+        model.inertias[BASE_JOINT] = pin.Inertia.FromDynamicParameters(params)
         pin.forwardKinematics(model, data, ql, v)
         pin.centerOfMass(model, data, pin.KinematicLevel.VELOCITY, False)
+        data.com[0].tolist()
+        data.vcom[0].tolist()
+        model.gravity.linear = gravity
+        for k, j in enumerate(fin_joints):
+            data.v[j].vector.tolist()
+            fext[j] = plant.fin_unit[k] * 1.0
+        for j in engine_joints:
+            fext[j] = plant.unit_thrust * 1.0
+        fext[BASE_JOINT] = pin.Force(base_wrench)
         tau = pin.rnea(model, data, ql, v, a, fext)
         pin.crba(model, data, ql)
         return data.Ycrb[BASE_JOINT].inverse() @ tau[:6]

@@ -108,6 +108,7 @@ class HeldInputs:
     engine_on: np.ndarray
     rcs_any: bool
     rcs_ok: np.ndarray
+    engine_on_list: list
 
 
 @dataclass(frozen=True)
@@ -241,7 +242,7 @@ class Plant:
                 )
             )
         self.g0_isp = [G0 * e.isp for e in engines]
-        self.feed_rows = [row.tolist() for row in self.prop.feed]
+        self.feeders = [[(e, s) for e, s in enumerate(row.tolist()) if s] for row in self.prop.feed]
         self.zeros_e = [0.0] * ne
         self.fin_geom = [
             (
@@ -266,6 +267,8 @@ class Plant:
             (iq, iv, w2 / c, c, rm)
             for (iq, iv), w2, c, rm in zip(self.joint_index, self.wn2, self.c_damp, self.rate_max)
         ]
+        dyn = options.engine_dynamics
+        self._first_order = 1.0 / dyn.time_constant if dyn.kind == "first_order" else None
         self.tank_rates = TankRates(layout)
         self._sl_tanks = self.state_layout.tanks
         self._x_size = self.state_layout.size
@@ -313,6 +316,7 @@ class Plant:
             failures.engine_on.astype(float),
             bool(rcs_open.any()),
             (~failures.rcs_stuck).astype(float),
+            failures.engine_on.tolist(),
         )
 
     # ------------------------------------------------------------------ right-hand side
@@ -438,7 +442,13 @@ class Plant:
         # ---------------------------------------------------------- propulsion
         prop = self.prop
         es = sl.engine
-        if prop.n_states:
+        if self._first_order is not None:  # one state per engine: tau x_dot = u - x, F = x
+            inv_tau = self._first_order
+            xe = x[es].tolist()
+            on = held_in.engine_on_list
+            thrust_vac = [max(s, 0.0) if ok else 0.0 for s, ok in zip(xe, on)]
+            xe_dot = [(u - s) * inv_tau for u, s in zip(held_in.thrust_list, xe)]
+        elif prop.n_states:
             xe = x[es]
             thrust_vac_a = (
                 np.maximum(prop.C @ xe + prop.D @ held_in.thrust_cmd, 0.0) * held_in.engine_on
@@ -493,8 +503,11 @@ class Plant:
         if any_thrust:
             # No clipping at the residual here: the depletion event stops the engines at the
             # exact time (clipping inside a step would bias the event location).
-            for tnk, row in enumerate(self.feed_rows):
-                tank_dot[tnk] = -sum(r * m for r, m in zip(row, mdot))
+            for tnk, feeders in enumerate(self.feeders):
+                flow = 0.0
+                for e, share in feeders:
+                    flow += share * mdot[e]
+                tank_dot[tnk] = -flow
             if opts.jet_damping or opts.coriolis:
                 jxx = jyy = jzz = jxy = jxz = jyz = 0.0
                 sx = sy = sz = 0.0
@@ -558,7 +571,7 @@ class Plant:
                     mass,
                     (mass * cbx, mass * cby, mass * cbz),
                     tank_states,
-                ).tolist()
+                )
                 m_idot = (
                     -(i00 * wbx + i01 * wby + i02 * wbz),
                     -(i01 * wbx + i11 * wby + i12 * wbz),

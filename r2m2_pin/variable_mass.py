@@ -42,8 +42,9 @@ class TankRates:
         self.origins = [tuple(float(c) for c in t.origin_A) for t in layout.tanks]
 
 
-def inertia_rate(rates: TankRates, masses, mdots, mass: float, h, states=None) -> np.ndarray:
-    """dI_C/dt (kg m^2/s, body axes) of the whole vehicle due to propellant flow.
+def inertia_rate(rates: TankRates, masses, mdots, mass: float, h, states=None) -> tuple:
+    """dI_C/dt (kg m^2/s, body axes, 3 x 3 nested tuples) of the whole vehicle due to
+    propellant flow.
 
     ``masses``/``mdots`` per tank (kg, kg/s, mdot <= 0 when draining), ``mass`` total mass (kg),
     ``h`` = mass x CoM position in the body frame (kg m), ``states`` the tanks' TankState
@@ -85,12 +86,10 @@ def inertia_rate(rates: TankRates, masses, mdots, mass: float, h, states=None) -
     cyy = e + corr(hy, hy, dhy, dhy)
     czz = e + corr(hz, hz, dhz, dhz)
     cxy, cxz, cyz = corr(hx, hy, dhx, dhy), corr(hx, hz, dhx, dhz), corr(hy, hz, dhy, dhz)
-    return np.array(
-        [
-            [dixx - cxx, dixy - cxy, dixz - cxz],
-            [dixy - cxy, diyy - cyy, diyz - cyz],
-            [dixz - cxz, diyz - cyz, dizz - czz],
-        ]
+    return (
+        (dixx - cxx, dixy - cxy, dixz - cxz),
+        (dixy - cxy, diyy - cyy, diyz - cyz),
+        (dixz - cxz, diyz - cyz, dizz - czz),
     )
 
 

@@ -176,9 +176,14 @@ def test_separation_continues_with_the_upper_part():
 def test_ground_event_after_climbing_then_falling():
     """A sphere thrown up at 100 m/s from 1 km (no air, point-mass gravity, non-rotating
     sphere): the impact is found after the apex, at the time of a 1-D ODE to 1e-7 relative."""
-    over = {**SPHERE_PLANET, "aero.drag_coefficient": None, "atmosphere.model": "vacuum",
-            "initial.altitude": 1000.0, "initial.velocity_N": [0.0, 0.0, -100.0],
-            "end.ground_altitude": 0.0}
+    over = {
+        **SPHERE_PLANET,
+        "aero.drag_coefficient": None,
+        "atmosphere.model": "vacuum",
+        "initial.altitude": 1000.0,
+        "initial.velocity_N": [0.0, 0.0, -100.0],
+        "end.ground_altitude": 0.0,
+    }
     result = run_scenario("dropped-sphere", overrides=over)
     assert result.status == "impact"
     mu, a = 3.986004418e14, 6378137.0
@@ -188,6 +193,7 @@ def test_ground_event_after_climbing_then_falling():
 
     hit = lambda t, y: y[0]  # noqa: E731
     hit.terminal, hit.direction = True, -1
-    ref = solve_ivp(f, (0, 100), [1000.0, 100.0], method="DOP853", rtol=1e-12, atol=1e-9,
-                    events=hit)
+    ref = solve_ivp(
+        f, (0, 100), [1000.0, 100.0], method="DOP853", rtol=1e-12, atol=1e-9, events=hit
+    )
     assert result.summary["t_final"] == pytest.approx(ref.t_events[0][0], rel=1e-7)
