@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from .actuators import ActuatorBank, ServoParams
 from .aero.database import AeroDatabase
-from .aero.loads import ZERO_LOADS, aero_state, body_loads
+from .aero.loads import ZERO_LOADS, aero_state, body_loads, fin_load
 from .environment.atmosphere import VACUUM, coesa1976
 from .environment.frames import pcpf_to_geodetic
 from .environment.gravity import gravity_gradient_torque, gravity_xyz
@@ -214,6 +214,8 @@ class Plant:
             for f in fins
         ]
         self.fin_cp = [tuple(float(c) for c in f.cp_F) for f in fins]
+        self.fin_area = [f.area for f in fins]
+        self.fin_cn = [f.cn_max for f in fins]
         self.fin_R0 = [f.R_A_F for f in fins]
 
         # RCS: base-frame unit wrenches (force -z_T at the thruster position).
@@ -418,7 +420,7 @@ class Plant:
             for k, j in enumerate(self.fin_joints):
                 if rho_f == 0.0:
                     fext[j] = self.zero_force
-                    fin_forces.append(0.0)
+                    fin_forces.append(None)
                     continue
                 lx, ly, lz, ax_, ay_, az_ = data.v[j].vector.tolist()
                 px, py, pz, cn_area, R0 = self.fin_geom[k]
@@ -430,14 +432,11 @@ class Plant:
                 vx = lx + ay_ * pz - az_ * py - (cd * a0 - sd * a2)
                 vy = ly + az_ * px - ax_ * pz - a1
                 vz = lz + ax_ * py - ay_ * px - (sd * a0 + cd * a2)
-                speed2 = vx * vx + vy * vy + vz * vz
-                lift = (
-                    -0.5 * rho_f * speed2 * cn_area * math.sin(math.atan2(vz, vx))
-                    if speed2 > 0.0
-                    else 0.0
+                load = fin_load(
+                    (vx, vy, vz), rho_f, self.fin_area[k], self.fin_cn[k], self.fin_cp[k]
                 )
-                fin_forces.append(lift)
-                fext[j] = self.fin_unit[k] * lift
+                fin_forces.append(load)
+                fext[j] = self.fin_unit[k] * load.force_z
 
         # ---------------------------------------------------------- propulsion
         prop = self.prop
@@ -642,7 +641,9 @@ class Plant:
                 thrust=np.array(thrust),
                 thrust_vac=np.array(thrust_vac),
                 mdot=np.array(mdot),
-                fin_force=np.array(fin_forces),
+                fin_force=np.array([f.force_z if f else 0.0 for f in fin_forces]),
+                fin_hinge=np.array([f.hinge_moment if f else 0.0 for f in fin_forces]),
+                fin_alpha=np.array([f.alpha if f else 0.0 for f in fin_forces]),
                 hinge=hinge,
                 m_jet=m_jet,
                 m_idot=m_idot,

@@ -52,6 +52,8 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "aero_clamped": ("-", "1 where the aerodynamic table lookup was clamped at a table edge"),
     "M_aero_B": ("N m", "body aerodynamic moment about the CoM, body axes (eq. 6b, damping)"),
     "fin_force": ("N", "fin normal force along each fin's z-axis (paper eq. 15)"),
+    "fin_hinge_moment": ("N m", "aerodynamic moment of each fin's normal force about its hinge"),
+    "fin_alpha": ("rad", "local angle of attack of each fin, atan2(w_F, u_F) (paper eq. 14b)"),
     "F_thrust_B": ("N", "total thrust force, body axes"),
     "M_jet_B": ("N m", "jet-damping couple, body axes (paper eq. 10c)"),
     "M_Idot_B": ("N m", "inertia-rate couple -dI/dt w, body axes (paper eq. 10b)"),

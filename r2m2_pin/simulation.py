@@ -635,6 +635,8 @@ class _Recorder:
             "v_air_B": np.array((aero.u, aero.v, aero.w)) if aero else np.zeros(3),
             "aero_clamped": float(loads.clamped),
             "fin_force": val["fin_force"],
+            "fin_hinge_moment": val["fin_hinge"],
+            "fin_alpha": val["fin_alpha"],
             "F_thrust_B": _thrust_vector_B(plant, run.q, val["thrust"]),
             "M_jet_B": np.zeros(3) if val["m_jet"] is None else np.array(val["m_jet"]),
             "M_Idot_B": np.zeros(3) if val["m_idot"] is None else np.array(val["m_idot"]),
