@@ -152,3 +152,37 @@ def test_cli_invalid_toml(tmp_path):
         [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)], capture_output=True, text=True
     )
     assert run.returncode == 2 and "not valid TOML" in run.stderr
+
+
+def test_cli_folder_commands_refuse_wrong_folders(tmp_path):
+    for command in (["animate", str(tmp_path)], ["montecarlo-report", str(tmp_path)]):
+        run = subprocess.run(
+            [sys.executable, "-m", "r2m2_pin.cli", *command], capture_output=True, text=True
+        )
+        assert run.returncode == 2 and "Traceback" not in run.stderr
+        assert str(tmp_path) in run.stderr and "folder" in run.stderr
+
+
+def test_cli_campaign_unknown_dispersion_path(tmp_path):
+    bad = tmp_path / "c.toml"
+    bad.write_text(
+        'name = "c"\nscenario = "dropped-sphere"\nruns = 2\nseed = 1\n'
+        '[[dispersions]]\npath = "vehicle.stages.shell.dry_mas"\n'
+        'distribution = "normal"\nsigma = 1.0\n'
+    )
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "r2m2_pin.cli",
+            "montecarlo",
+            str(bad),
+            "--out",
+            str(tmp_path / "o"),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert "dispersions[0].path" in run.stderr and "dry_mas" in run.stderr
