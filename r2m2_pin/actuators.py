@@ -6,10 +6,12 @@ a rate loop so that the rate limit is exact and not stiff,
     rate_cmd = clip(wn / (2 zeta) (clip(theta_cmd, +-theta_max) - theta), +-rate_max),
     a = 2 zeta wn (rate_cmd - theta_dot),
 which is exactly a = wn^2 (theta_cmd - theta) - 2 zeta wn theta_dot while the rate is not
-limited. The angle limit acts on the command; with zeta >= 0.7 the step overshoot stays below
-5 % of the step. The multibody dynamics then solve for the base (r2m2_pin.dynamics): the vehicle
-feels the moving masses ("tail wags dog") and the hinge torque each actuator needs is an output.
-A jammed joint has its rate set to zero at the jam time and zero acceleration afterwards.
+limited. This module holds the parameters; the law is evaluated in the plant's right-hand side
+(r2m2_pin.dynamics.Plant.rhs), once per joint, as plain floats. The angle limit acts on the
+command; with zeta >= 0.7 the step overshoot stays below 5 % of the step. The multibody
+dynamics then solve for the base: the vehicle feels the moving masses ("tail wags dog") and the
+hinge torque each actuator needs is an output. A jammed joint has its rate set to zero at the
+jam time and zero acceleration afterwards.
 """
 
 from __future__ import annotations
@@ -55,11 +57,3 @@ class ActuatorBank:
             np.r_[gimbal_rate, fin_rate].astype(float),
             np.zeros(ng + nf, bool),
         )
-
-    def acceleration(self, command: np.ndarray, angle: np.ndarray, rate: np.ndarray) -> np.ndarray:
-        """Joint accelerations (rad/s^2) for commands, angles (rad) and rates (rad/s)."""
-        target = np.clip(command, -self.angle_max, self.angle_max)
-        rate_cmd = np.clip(
-            self.wn2 / self.two_zeta_wn * (target - angle), -self.rate_max, self.rate_max
-        )
-        return np.where(self.jammed, 0.0, self.two_zeta_wn * (rate_cmd - rate))

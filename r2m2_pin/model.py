@@ -76,14 +76,6 @@ def dry_base_inertia(layout: VehicleLayout) -> pin.Inertia:
     return total
 
 
-def tank_inertia(layout: VehicleLayout, index: int, mass: float) -> pin.Inertia:
-    """Spatial inertia of ``mass`` kg of propellant in tank ``index``, in A (tank axis = x_A)."""
-    tank = layout.tanks[index]
-    s = tank_state(tank.geometry, mass)
-    com = tank.origin_A + np.array([s.com_x, 0.0, 0.0])
-    return pin.Inertia(s.mass, com, np.diag([s.i_axial, s.i_transverse, s.i_transverse]))
-
-
 class VehicleModel:
     """One run's Pinocchio model and data of a vehicle (see the module docstring).
 
@@ -185,11 +177,6 @@ class VehicleModel:
             inertia_G_W=inertia_w,
             inertia_G_A=R_WA.T @ inertia_w @ R_WA,
         )
-
-
-def load_vehicle_model(layout: VehicleLayout) -> VehicleModel:
-    """A fresh, unshared :class:`VehicleModel` for one run."""
-    return VehicleModel(layout)
 
 
 def com_and_velocity(vm: VehicleModel, q: np.ndarray, v: np.ndarray):

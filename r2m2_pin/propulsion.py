@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from .environment.planet import G0
 from .vehicle.layout import VehicleLayout
 
 
@@ -131,11 +130,6 @@ def commanded_thrust(
     """F_cmd = xi delta F_max per engine (N); throttle clipped to [min_throttle, 1], 0 = off."""
     delta = np.where(throttle > 0.0, np.clip(throttle, prop.min_throttle, 1.0), 0.0)
     return delta * derating * prop.thrust_max * active
-
-
-def mass_flow(prop: PropulsionModel, thrust_vac: np.ndarray) -> np.ndarray:
-    """Propellant mass flow leaving each engine, kg/s (>= 0), eq. 11."""
-    return thrust_vac / (G0 * prop.isp)
 
 
 def applied_thrust(prop: PropulsionModel, thrust_vac: np.ndarray, pressure: float) -> np.ndarray:

@@ -28,8 +28,6 @@ transverse rate proportional to (m/m0)^(2 L^2 / (3 R^2 + L^2)) (see tests/valida
 
 from __future__ import annotations
 
-import numpy as np
-
 from .vehicle.layout import VehicleLayout
 from .vehicle.tanks import tank_state
 
@@ -90,23 +88,4 @@ def inertia_rate(rates: TankRates, masses, mdots, mass: float, h, states=None) -
         (dixx - cxx, dixy - cxy, dixz - cxz),
         (dixy - cxy, diyy - cyy, diyz - cyz),
         (dixz - cxz, diyz - cyz, dizz - czz),
-    )
-
-
-def jet_damping_matrix(
-    mdot: np.ndarray, r_exit: np.ndarray, axis: np.ndarray, exit_radius: np.ndarray
-) -> np.ndarray:
-    """sum_e mdot_e J_e (kg m^2/s): ``mdot`` (ne,) >= 0, ``r_exit`` (ne, 3) exit centres relative
-    to the CoM, ``axis`` (ne, 3) unit nozzle axes, ``exit_radius`` (ne,) m; body axes."""
-    quarter = mdot * exit_radius**2 * 0.25
-    scalar = float(mdot @ np.einsum("ij,ij->i", r_exit, r_exit) + quarter.sum())
-    return scalar * np.eye(3) - (r_exit.T * mdot) @ r_exit + (axis.T * quarter) @ axis
-
-
-def coriolis_force(mdot: np.ndarray, r_exit: np.ndarray, omega) -> np.ndarray:
-    """F_C2 = -2 sum_e mdot_e omega x r_e (N, body axes), paper eq. 10a."""
-    s = mdot @ r_exit
-    w = omega
-    return -2.0 * np.array(
-        [w[1] * s[2] - w[2] * s[1], w[2] * s[0] - w[0] * s[2], w[0] * s[1] - w[1] * s[0]]
     )

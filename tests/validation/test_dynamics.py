@@ -220,3 +220,32 @@ def test_nan_stops_the_run_with_a_message_and_keeps_the_data():
     assert "not finite" in result.message and "t = 0.5" in result.message
     assert result["t"][-1] == pytest.approx(0.5, abs=0.03) and len(result["t"]) > 20
     assert np.all(np.isfinite(result["r_I"]))
+
+
+def test_gimbal_servo_respects_rate_and_angle_limits():
+    """A 10 deg command on a 5 deg, 20 deg/s gimbal: the rate saturates at 20 deg/s, the angle
+    settles at the 5 deg stop (overshoot < 5 %), and a small step follows the PT-2 response."""
+    plant = space_plant(load_vehicle("benchmark"))
+    gimbal = np.zeros(10)
+    gimbal[0] = math.radians(10.0)
+    gimbal[1] = math.radians(0.1)  # small yaw step: unsaturated
+    result = simulate(
+        plant,
+        space_state(),
+        OpenLoop(0.0, gimbal=gimbal.tolist()),
+        RunConfig(t_end=1.5, dt=0.001, controller_dt=0.001, output_dt=0.001),
+    )
+    t, pitch, yaw = result["t"], result["tvc"][:, 0], result["tvc"][:, 1]
+    rate = np.diff(pitch) / np.diff(t)
+    assert rate.max() == pytest.approx(math.radians(20.0), rel=2e-3)
+    assert pitch.max() < math.radians(5.0) * 1.05
+    assert pitch[-1] == pytest.approx(math.radians(5.0), rel=1e-3)
+    # PT-2 (wn 40 rad/s, zeta 0.8) step response at t = 0.1 s
+    wn, zeta, step = 40.0, 0.8, math.radians(0.1)
+    wd = wn * math.sqrt(1 - zeta**2)
+    k = np.searchsorted(t, 0.1)
+    tt = t[k]
+    response = 1 - math.exp(-zeta * wn * tt) * (
+        math.cos(wd * tt) + zeta / math.sqrt(1 - zeta**2) * math.sin(wd * tt)
+    )
+    assert yaw[k] == pytest.approx(step * response, rel=1e-3)

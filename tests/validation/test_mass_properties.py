@@ -142,3 +142,18 @@ def test_models_do_not_share_state():
         combine(part_properties(layout)).mass, rel=1e-12
     )
     assert a.centroidal(a.neutral()).mass < b.centroidal(b.neutral()).mass
+
+
+def test_hot_path_com_query_equals_the_centroidal_record():
+    from r2m2_pin.model import com_and_velocity
+
+    vm = VehicleModel(load_vehicle("benchmark"))
+    q = vm.neutral()
+    q[vm.gimbal_q] = 0.03
+    v = np.zeros(vm.model.nv)
+    v[:6] = [10.0, 1.0, -2.0, 0.1, 0.2, -0.1]
+    v[vm.gimbal_v] = 0.2
+    com, vcom = com_and_velocity(vm, q, v)
+    c = vm.centroidal(q, v)
+    np.testing.assert_allclose(com, c.com_W, atol=1e-12)
+    np.testing.assert_allclose(vcom, c.vcom_W, atol=1e-12)
