@@ -214,8 +214,6 @@ class Plant:
             for f in fins
         ]
         self.fin_cp = [tuple(float(c) for c in f.cp_F) for f in fins]
-        self.fin_area = [f.area for f in fins]
-        self.fin_cn = [f.cn_max for f in fins]
         self.fin_R0 = [f.R_A_F for f in fins]
 
         # RCS: base-frame unit wrenches (force -z_T at the thruster position).
@@ -257,6 +255,12 @@ class Plant:
             for f in fins
         ]
         self.fin_qi = [int(i) for i in self.fin_q]
+        self.fin_table = [
+            (j, qi, cp, geom[4], f.area, f.cn_max, unit)
+            for j, qi, cp, geom, f, unit in zip(
+                self.fin_joints, self.fin_qi, self.fin_cp, self.fin_geom, fins, self.fin_unit
+            )
+        ]
         self.joint_index = list(zip(self.joint_q.tolist(), self.joint_v.tolist()))
         bank = self.actuators
         self.wn2 = bank.wn2.tolist()
@@ -417,26 +421,26 @@ class Plant:
             uby = r01 * ux + r11 * uy + r21 * uz
             ubz = r02 * ux + r12 * uy + r22 * uz
             rho_f = rho if opts.fins_aero else 0.0
-            for k, j in enumerate(self.fin_joints):
+            dv = data.v
+            for j, qi, cp, R0, area, cn, unit in self.fin_table:
                 if rho_f == 0.0:
                     fext[j] = self.zero_force
                     fin_forces.append(None)
                     continue
-                lx, ly, lz, ax_, ay_, az_ = data.v[j].vector.tolist()
-                px, py, pz, cn_area, R0 = self.fin_geom[k]
-                d = qs[self.fin_qi[k]]
+                lx, ly, lz, ax_, ay_, az_ = dv[j].vector.tolist()
+                px, py, pz = cp
+                d = qs[qi]
                 cd, sd = math.cos(d), math.sin(d)
                 a0 = R0[0] * ubx + R0[3] * uby + R0[6] * ubz
-                a1 = R0[1] * ubx + R0[4] * uby + R0[7] * ubz
                 a2 = R0[2] * ubx + R0[5] * uby + R0[8] * ubz
-                vx = lx + ay_ * pz - az_ * py - (cd * a0 - sd * a2)
-                vy = ly + az_ * px - ax_ * pz - a1
-                vz = lz + ax_ * py - ay_ * px - (sd * a0 + cd * a2)
-                load = fin_load(
-                    (vx, vy, vz), rho_f, self.fin_area[k], self.fin_cn[k], self.fin_cp[k]
+                velocity = (
+                    lx + ay_ * pz - az_ * py - (cd * a0 - sd * a2),
+                    ly + az_ * px - ax_ * pz - (R0[1] * ubx + R0[4] * uby + R0[7] * ubz),
+                    lz + ax_ * py - ay_ * px - (sd * a0 + cd * a2),
                 )
+                load = fin_load(velocity, rho_f, area, cn, cp)
                 fin_forces.append(load)
-                fext[j] = self.fin_unit[k] * load.force_z
+                fext[j] = unit * load.force_z
 
         # ---------------------------------------------------------- propulsion
         prop = self.prop
