@@ -43,7 +43,6 @@ from .propulsion import (
     EngineDynamics,
     applied_thrust,
     build_propulsion,
-    commanded_thrust,
 )
 from .variable_mass import TankRates, inertia_rate
 from .vehicle.layout import VehicleLayout
@@ -268,7 +267,8 @@ class Plant:
         self.c_stiff = (10.0 * bank.two_zeta_wn).tolist()
         self.rate_max = bank.rate_max.tolist()
         self.angle_max = bank.angle_max.tolist()
-        self._targets_buf = np.zeros(len(self.joint_index))
+        self._thrust_max = self.prop.thrust_max.tolist()
+        self._angle_max = self.actuators.angle_max.tolist()
         self.joint_table = [
             (iq, iv, w2 / c, c, rm)
             for (iq, iv), w2, c, rm in zip(self.joint_index, self.wn2, self.c_damp, self.rate_max)
@@ -300,29 +300,46 @@ class Plant:
 
     def hold(self, cmd: Commands, failures: Failures) -> HeldInputs:
         """Inputs constant over a controller period (zero-order hold), prepared once: commanded
-        thrust per engine, clipped joint targets, RCS wrench of the open valves."""
+        thrust per engine (F = xi delta F_max, delta clipped to [min_throttle, 1], 0 = off),
+        clipped joint targets, RCS wrench of the open valves. Plain floats: it runs at the
+        controller rate."""
         prop = self.prop
-        thrust_cmd = commanded_thrust(
-            prop, np.asarray(cmd.throttle, float), failures.derating, failures.engine_on
-        )
-        self._targets_buf[: len(self.gimbal_q)] = cmd.gimbal
-        self._targets_buf[len(self.gimbal_q) :] = cmd.fins
-        targets = np.clip(self._targets_buf, -self.actuators.angle_max, self.actuators.angle_max)
+        low = prop.min_throttle
+        on = failures.engine_on.tolist()
+        thrust = [
+            (min(max(d, low), 1.0) * xi * fmax if d > 0.0 and ok else 0.0)
+            for d, xi, fmax, ok in zip(
+                np.asarray(cmd.throttle, float).tolist(),
+                failures.derating.tolist(),
+                self._thrust_max,
+                on,
+            )
+        ]
+        limits = self._angle_max
+        targets = [
+            min(max(c, -m), m)
+            for c, m in zip(
+                list(np.asarray(cmd.gimbal, float).tolist())
+                + list(np.asarray(cmd.fins, float).tolist()),
+                limits,
+            )
+        ]
         rcs_open = np.asarray(cmd.rcs, bool) & ~failures.rcs_stuck
+        any_rcs = bool(rcs_open.any())
         wrench = (
-            tuple((rcs_open.astype(float) @ self.rcs_wrench).tolist()) if self.nr else (0.0,) * 6
+            tuple((rcs_open.astype(float) @ self.rcs_wrench).tolist()) if any_rcs else (0.0,) * 6
         )
         return HeldInputs(
-            thrust_cmd,
-            thrust_cmd.tolist(),
-            targets.tolist(),
+            np.array(thrust),
+            thrust,
+            targets,
             self.actuators.jammed.tolist(),
             rcs_open.astype(float),
             wrench,
             failures.engine_on.astype(float),
-            bool(rcs_open.any()),
+            any_rcs,
             (~failures.rcs_stuck).astype(float),
-            failures.engine_on.tolist(),
+            on,
         )
 
     # ------------------------------------------------------------------ right-hand side

@@ -124,14 +124,6 @@ def build_propulsion(
     )
 
 
-def commanded_thrust(
-    prop: PropulsionModel, throttle: np.ndarray, derating: np.ndarray, active: np.ndarray
-) -> np.ndarray:
-    """F_cmd = xi delta F_max per engine (N); throttle clipped to [min_throttle, 1], 0 = off."""
-    delta = np.where(throttle > 0.0, np.clip(throttle, prop.min_throttle, 1.0), 0.0)
-    return delta * derating * prop.thrust_max * active
-
-
 def applied_thrust(prop: PropulsionModel, thrust_vac: np.ndarray, pressure: float) -> np.ndarray:
     """Force on the vehicle: F_vac - p_a A_e when the pressure correction is on (never < 0)."""
     if not prop.pressure_correction:
