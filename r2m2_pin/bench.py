@@ -110,16 +110,25 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     return out
 
 
-def real_time_factor(prepared_factory: Callable[[], Prepared]) -> dict[str, float]:
-    """Fly the scenario once (fresh build) and report wall time and real-time factor."""
-    prepared = prepared_factory()
-    t0 = time.perf_counter()
-    result = prepared.run()
-    wall = time.perf_counter() - t0
+def real_time_factor(prepared_factory: Callable[[], Prepared], flights: int = 3) -> dict:
+    """Fly the scenario ``flights`` times (fresh builds) and report the median wall time and
+    real-time factor, with the range (wall times vary with the host)."""
+    walls = []
+    for _ in range(max(flights, 1)):
+        prepared = prepared_factory()
+        t0 = time.perf_counter()
+        result = prepared.run()
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
     return {
         "flight_time_s": result.summary["t_final"],
         "wall_time_s": wall,
         "real_time_factor": result.summary["t_final"] / wall,
+        "real_time_factor_range": (
+            result.summary["t_final"] / max(walls),
+            result.summary["t_final"] / min(walls),
+        ),
+        "flights": len(walls),
         "rhs_evaluations": result.summary["rhs_evaluations"],
         "us_per_rhs_in_flight": wall / max(result.summary["rhs_evaluations"], 1) * 1e6,
         "status": result.status,

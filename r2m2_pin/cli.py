@@ -155,10 +155,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     for key, value in parts.items():
         unit = "x" if key.startswith("ratio") else "us"
         print(f"  {key:<26}{value:9.2f} {unit}")
-    flight = real_time_factor(lambda: prepare(args.scenario, overrides))
+    flight = real_time_factor(lambda: prepare(args.scenario, overrides), args.flights)
+    low, high = flight["real_time_factor_range"]
     print(
         f"flight: {flight['flight_time_s']:.1f} s simulated in {flight['wall_time_s']:.2f} s "
-        f"wall (dt = {flight['dt']} s): real-time factor {flight['real_time_factor']:.1f}, "
+        f"wall (dt = {flight['dt']} s, median of {flight['flights']}): real-time factor "
+        f"{flight['real_time_factor']:.1f} (range {low:.1f}-{high:.1f}), "
         f"{flight['rhs_evaluations']} RHS evaluations, "
         f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
         f"events, controller and outputs"
@@ -372,6 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default="benchmark-ascent")
     p.add_argument("--set", action="append", metavar="PATH=VALUE")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
+    p.add_argument("--flights", type=int, default=3, help="flights for the real-time factor")
     p.add_argument(
         "--convergence",
         action="store_true",

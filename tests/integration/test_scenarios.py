@@ -197,3 +197,41 @@ def test_ground_event_after_climbing_then_falling():
         f, (0, 100), [1000.0, 100.0], method="DOP853", rtol=1e-12, atol=1e-9, events=hit
     )
     assert result.summary["t_final"] == pytest.approx(ref.t_events[0][0], rel=1e-7)
+
+
+def test_bench_command_reports_breakdown_rtf_and_convergence():
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "r2m2_pin.cli",
+            "bench",
+            "benchmark-ascent",
+            "--set",
+            "end.time=2",
+            "--set",
+            "events=[]",
+            "--flights",
+            "1",
+            "--convergence",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = run.stdout
+    for words in (
+        "rhs_total",
+        "pinocchio",
+        "ratio_total_to_pinocchio",
+        "real-time factor",
+        "convergence",
+        "dt 0.0100 s",
+    ):
+        assert words in out, words
+    report = json.loads(out[out.index("{") :])
+    assert report["rhs_us"]["rhs_total"] > report["rhs_us"]["pinocchio"] > 0
+    assert len(report["convergence"]) == 3 and report["convergence"][-1]["d_position_m"] == 0.0
