@@ -61,8 +61,9 @@ def _simulate(name, out):
     assert run.returncode == 0, run.stderr[-2000:]
 
 
-def _browser(url: str, times=(2500, 2500)):
-    """Errors and screenshots (as arrays) at the given waits, ms."""
+def _browser(url: str, times=(2500, 2500), min_pixels: int = 50):
+    """Errors and screenshots (as arrays) at the given waits (ms) after the first frame that
+    shows the vehicle (software WebGL can take seconds on a loaded machine: up to 30 s)."""
     from PIL import Image
     from playwright.sync_api import sync_playwright
 
@@ -89,11 +90,18 @@ def _browser(url: str, times=(2500, 2500)):
             ),
         )
         page.goto(url)
+        page.wait_for_selector("canvas", timeout=30_000)
+
+        def shot():
+            return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=int)
+
+        for _ in range(60):  # until the scene is drawn
+            if _vehicle_pixels(shot()) > min_pixels:
+                break
+            page.wait_for_timeout(500)
         for wait in times:
             page.wait_for_timeout(wait)
-            shots.append(
-                np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=int)
-            )
+            shots.append(shot())
         browser.close()
     return errors, shots
 
