@@ -242,6 +242,13 @@ def animate(
                 tf.translation_matrix([x, -0.004 * bar, -1.2 * size])
             )
     viz.viewer = vis
+    if serve:  # a browser that connects later starts from the first frame, not the raw scene
+        k = frames[0]
+        q[:3] = pos[k]
+        q[3:7] = pin.Quaternion(rot[k]).coeffs()
+        q[7:] = joints(tvc[k] if tvc.size else np.zeros(0), fins[k] if fins.size else np.zeros(0))
+        viz.display(q)
+        vis[f"{root}/world"].set_transform(tf.translation_matrix(-trail[k]))
     vis.set_animation(anim, play=True, repetitions=1000)
     if html is not None:
         Path(html).write_text(vis.static_html())
