@@ -214,10 +214,15 @@ def animate(
     anim = meshcat.animation.Animation(default_framerate=fps)
     q = pin.neutral(model)
     tvc, fins = result["tvc"], result["fins"]
-    for frame, k in enumerate(frames):
+
+    def configure(k: int) -> None:
+        """Pinocchio configuration of sample k in the display frame (fills q in place)."""
         q[:3] = pos[k]
         q[3:7] = pin.Quaternion(rot[k]).coeffs()
         q[7:] = joints(tvc[k] if tvc.size else np.zeros(0), fins[k] if fins.size else np.zeros(0))
+
+    for frame, k in enumerate(frames):
+        configure(k)
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         com = trail[k]
@@ -244,9 +249,7 @@ def animate(
     viz.viewer = vis
     if serve:  # a browser that connects later starts from the first frame, not the raw scene
         k = frames[0]
-        q[:3] = pos[k]
-        q[3:7] = pin.Quaternion(rot[k]).coeffs()
-        q[7:] = joints(tvc[k] if tvc.size else np.zeros(0), fins[k] if fins.size else np.zeros(0))
+        configure(k)
         viz.display(q)
         vis[f"{root}/world"].set_transform(tf.translation_matrix(-trail[k]))
     vis.set_animation(anim, play=True, repetitions=1000)
