@@ -1,5 +1,6 @@
 """``r2m2 bench``: cost of one right-hand-side evaluation, broken down, and a scenario's
-real-time factor. Timings are medians of repeated runs on this machine (one core)."""
+real-time factor. Timings are medians of repeated runs on this machine (one core). The domain
+shares inside the compiled kernels are timed in compiled loops, so they carry no call overhead."""
 
 from __future__ import annotations
 
@@ -10,14 +11,18 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from .aero.loads import aero_state, body_loads
+from .aero.loads import aero_state, body_loads_of, fin_load
+from .dynamics import Failures
 from .environment.atmosphere import coesa1976
-from .environment.frames import pcpf_to_geodetic
+from .environment.frames import geodetic_xyz
 from .environment.gravity import gravity_xyz
-from .model import BASE_JOINT
+from .forces import ForceTables, applied_forces
+from .jit import kernel
+from .model import BASE_JOINT, base_parameters
+from .propulsion import engine_thrust
 from .run import Prepared
 from .simulation import initial_configuration, navigation
-from .vehicle.tanks import tank_state
+from .variable_mass import exhaust_terms, inertia_rate
 
 
 def _time(fn: Callable[[], object], repeat: int = 7, number: int = 2000) -> float:
@@ -31,8 +36,88 @@ def _time(fn: Callable[[], object], repeat: int = 7, number: int = 2000) -> floa
     return statistics.median(samples)
 
 
+@kernel
+def _loop_environment(n: int, tables: ForceTables, r) -> float:
+    """Geodesy, atmosphere and gravity at r (PCI, m), n times (compiled: no call overhead)."""
+    env = tables.env
+    acc = 0.0
+    for i in range(n):
+        x = r[0] + 1e-3 * i
+        lat, lon, alt = geodetic_xyz(env[1], env[4], x, r[1], r[2])
+        atm = coesa1976(alt)
+        gx, gy, gz = gravity_xyz(env[0], env[1], env[2], env[3], x, r[1], r[2])
+        acc += lat + atm.density + gx
+    return acc
+
+
+@kernel
+def _loop_aero(n: int, tables: ForceTables, v_air_B, com_B, omega_B) -> float:
+    """Body loads (flight condition + lookup + eq. 6) and every fin's load, n times."""
+    acc = 0.0
+    for i in range(n):
+        u = v_air_B[0] + 1e-3 * i
+        state = aero_state(u, v_air_B[1], v_air_B[2], 0.4, 300.0)
+        loads = body_loads_of(tables.aero, state, com_B, omega_B, 1.0, 1.0)
+        acc += loads.F_B[0]
+        for k in range(tables.fins.shape[0]):
+            row = tables.fins[k]
+            acc += fin_load((u, 2.0, -3.0), 0.4, row[13], row[14], (row[1], row[2], row[3])).force_z
+    return acc
+
+
+@kernel
+def _loop_propulsion(n: int, tables: ForceTables, xe, thrust_cmd, on, out, xe_dot) -> float:
+    """Engine dynamics of all engines, n times."""
+    acc = 0.0
+    for _ in range(n):
+        engine_thrust(tables.A, tables.B, tables.C, tables.D, xe, thrust_cmd, on, out, xe_dot)
+        acc += out[0]
+    return acc
+
+
+@kernel
+def _loop_variable_mass(n: int, tables: ForceTables, mdot, q, states, tank_dot, mass, com_B):
+    """Exhaust terms (jet damping, Coriolis) and the inertia rate, n times."""
+    acc = 0.0
+    h = (mass * com_B[0], mass * com_B[1], mass * com_B[2])
+    for _ in range(n):
+        m_jet, f_cor = exhaust_terms(tables.exhaust, mdot, q, com_B, (0.01, -0.02, 0.005))
+        acc += m_jet[0] + f_cor[1] + inertia_rate(tables.tanks, states, tank_dot, mass, h)[0]
+    return acc
+
+
+@kernel
+def _loop_tanks(n: int, params_dry, tanks, masses, params, states) -> float:
+    """Tank models and the base's dynamic parameters, n times."""
+    acc = 0.0
+    for _ in range(n):
+        base_parameters(params_dry, tanks, masses, params, states)
+        acc += params[0]
+    return acc
+
+
+def _time_inside(loop: Callable[[int], float], n: int = 20000, repeat: int = 7) -> float:
+    """Median microseconds per iteration of a compiled loop."""
+    loop(10)  # compile or load
+    samples = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        loop(n)
+        samples.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(samples)
+
+
 def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
-    """Microseconds per call of the full RHS and of its parts, at a mid-flight-like state."""
+    """Microseconds per call of the full RHS and of its parts, at a mid-flight-like state.
+
+    ``pinocchio``: every Pinocchio call the RHS makes (inertia update, kinematics, CoM, reads of
+    joint velocities, gravity and external-force assignments, RNEA, CRBA, the base solve),
+    alone. ``force_kernel`` and ``mass_kernel``: the two compiled kernels called from Python.
+    Inside them, each domain's share timed in a compiled loop: ``environment`` (geodesy,
+    atmosphere, gravity), ``aero`` (body and fins), ``propulsion`` (engine dynamics),
+    ``variable_mass`` (jet damping, Coriolis, inertia rate), ``tank_models``. ``python`` is the
+    rest: the RHS's own Python lines.
+    """
     plant = prepared.plant
     q, v, x = initial_configuration(plant, prepared.initial)
     # A representative state: moving, rotating, deflected, tanks half full.
@@ -45,23 +130,24 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     x[tanks] = [0.5 * (tk.initial_mass + tk.residual_mass) for tk in plant.layout.tanks]
     nav = navigation(plant, 0.0, q, v, x)
     cmd = prepared.controller(0.0, nav, plant)
-    from .dynamics import Failures
-
     failures = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))
     held = plant.hold(cmd, failures)
+    # Engines burning at their commanded thrust (engine dynamics at steady state).
+    prop = plant.prop
+    if prop.n_states:
+        x[plant.state_layout.engine] = np.linalg.solve(prop.A, -prop.B @ held.thrust_cmd)
     model, data, vm = plant.model, plant.data, plant.vm
     ql = plant.q_local
     ql[3:] = q[3:]
     fext = plant.fext
     a = np.zeros(plant.nv)
-    masses = x[tanks].tolist()
     out = {"rhs_total": _time(lambda: plant.rhs(t, q, v, x, held))}
 
-    params = np.zeros(10)
-    params[:] = vm.inertia_dry.toDynamicParameters()
+    params = vm.params.copy()
     gravity = np.array([0.0, 0.0, -9.8])
     base_wrench = np.zeros(6)
-    fin_joints = plant.fin_joints
+    fin_v = np.zeros((plant.nf, 6))
+    fins = list(zip(plant.fin_joints, plant.fin_unit))
     engine_joints = [j for j in plant.engine_yaw_joint if j is not None]
 
     def pinocchio_calls():
@@ -69,43 +155,87 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
         model.inertias[BASE_JOINT] = pin.Inertia.FromDynamicParameters(params)
         pin.forwardKinematics(model, data, ql, v)
         pin.centerOfMass(model, data, pin.KinematicLevel.VELOCITY, False)
-        data.com[0].tolist()
-        data.vcom[0].tolist()
+        float(data.mass[0])
+        data.com[0]
+        data.vcom[0]
+        for k, (j, _) in enumerate(fins):
+            fin_v[k] = data.v[j].vector
         model.gravity.linear = gravity
-        for k, j in enumerate(fin_joints):
-            data.v[j].vector.tolist()
-            fext[j] = plant.fin_unit[k] * 1.0
         for j in engine_joints:
             fext[j] = plant.unit_thrust * 1.0
+        for j, unit in fins:
+            fext[j] = unit * 1.0
         fext[BASE_JOINT] = pin.Force(base_wrench)
         tau = pin.rnea(model, data, ql, v, a, fext)
         pin.crba(model, data, ql)
         return data.Ycrb[BASE_JOINT].inverse() @ tau[:6]
 
     out["pinocchio"] = _time(pinocchio_calls)
-    planet = plant.options.planet
-    r = q[:3].tolist()
-    wind = plant.options.wind
 
-    def environment():
-        lat, lon, alt = pcpf_to_geodetic(planet, r)
-        coesa1976(alt)
-        gravity_xyz(*plant._gravity_args, *r)
-        if wind is not None:
-            wind(alt, t)
+    # The kernels as the RHS calls them (the RHS above left Pinocchio's data at this state).
+    tb = plant.tables
+    com_W, vcom_W = data.com[0].copy(), data.vcom[0].copy()
+    mass = float(data.mass[0])
+    xdot = np.zeros(plant.state_layout.size)
+    sc, eng, fo = plant._sc, plant._engines_out, plant._fins_out
+    wind = np.zeros(3)
 
-    out["environment"] = _time(environment)
-    if plant.options.aero is not None:
-        db = plant.options.aero
+    def force_kernel():
+        applied_forces(
+            tb,
+            t,
+            q,
+            v,
+            x,
+            mass,
+            com_W,
+            vcom_W,
+            fin_v,
+            wind,
+            held.thrust_cmd,
+            held.engine_on,
+            held.targets,
+            held.jammed,
+            held.rcs_open,
+            held.rcs_ok,
+            held.rcs_wrench,
+            vm.tank_states,
+            sc,
+            eng,
+            fo,
+            a,
+            xdot,
+        )
 
-        def aero():
-            s = aero_state(300.0, 2.0, -3.0, 0.4, 300.0)
-            body_loads(db, s, (8.0, 0.0, 0.0), (0.01, -0.02, 0.005))
-
-        out["aero_body"] = _time(aero)
-    out["tank_models"] = _time(
-        lambda: [tank_state(tk.geometry, m) for tk, m in zip(plant.layout.tanks, masses)]
+    out["force_kernel"] = _time(force_kernel)
+    masses = x[tanks].copy()
+    scratch_params, scratch_states = np.empty(10), vm.tank_states.copy()
+    out["mass_kernel"] = _time(
+        lambda: base_parameters(vm.params_dry, tb.tanks, masses, scratch_params, scratch_states)
     )
+    r_I = q[:3] + com_W
+    com_B = tuple(float(c) for c in sc[37:40])
+    out["environment"] = _time_inside(lambda n: _loop_environment(n, tb, r_I))
+    if plant.options.aero is not None:
+        out["aero"] = _time_inside(
+            lambda n: _loop_aero(n, tb, (300.0, 2.0, -3.0), com_B, (0.01, -0.02, 0.005))
+        )
+    ns = prop.n_states
+    xe = x[plant.state_layout.engine].copy()
+    out["propulsion"] = _time_inside(
+        lambda n: _loop_propulsion(
+            n, tb, xe, held.thrust_cmd, held.engine_on, np.zeros(plant.ne), np.zeros(ns)
+        )
+    )
+    mdot = eng[2].copy()
+    tank_dot = xdot[: plant.nt].copy()
+    out["variable_mass"] = _time_inside(
+        lambda n: _loop_variable_mass(n, tb, mdot, q, vm.tank_states, tank_dot, mass, com_B)
+    )
+    out["tank_models"] = _time_inside(
+        lambda n: _loop_tanks(n, vm.params_dry, tb.tanks, masses, scratch_params, scratch_states)
+    )
+    out["python"] = out["rhs_total"] - out["pinocchio"] - out["force_kernel"] - out["mass_kernel"]
     out["ratio_total_to_pinocchio"] = out["rhs_total"] / out["pinocchio"]
     return out
 

@@ -31,22 +31,30 @@ import numpy as np
 import pinocchio as pin
 
 from .actuators import ActuatorBank, ServoParams
-from .aero.database import AeroDatabase
-from .aero.loads import ZERO_LOADS, aero_state, body_loads, fin_load
-from .environment.atmosphere import VACUUM, coesa1976
-from .environment.frames import pcpf_to_geodetic
-from .environment.gravity import gravity_gradient_torque, gravity_xyz
+from .aero.database import AeroDatabase, AeroTables
+from .aero.loads import ZERO_LOADS, AeroState, BodyLoads
+from .environment.atmosphere import ATMOSPHERES, AtmosphereState
+from .environment.frames import geodetic_xyz
+from .environment.gravity import gravity_gradient_torque
 from .environment.planet import EARTH, G0, Planet
 from .environment.wind import Wind
+from .forces import ENV_FIELDS, N_SCALARS, ForceTables, applied_forces, fin_table
 from .model import BASE_JOINT, VehicleModel
-from .propulsion import (
-    EngineDynamics,
-    applied_thrust,
-    build_propulsion,
-)
-from .variable_mass import TankRates, inertia_rate
+from .propulsion import EngineDynamics, build_propulsion
+from .variable_mass import exhaust_table
 from .vehicle.layout import VehicleLayout
-from .vehicle.tanks import tank_state
+
+# Placeholder body database for vehicles without one (the kernel never reads it).
+NO_AERO = AeroTables(
+    np.zeros(6),
+    np.zeros(1),
+    np.zeros(6, np.int64),
+    np.ones(6, np.int64),
+    np.zeros((6, 1)),
+    np.zeros((6, 1, 1)),
+    np.zeros(3, np.int64),
+    np.zeros((3, 1)),
+)
 
 
 @dataclass(frozen=True)
@@ -96,14 +104,17 @@ class Failures:
 
 @dataclass(frozen=True)
 class HeldInputs:
-    """What stays constant between controller samples and events (see :meth:`Plant.hold`)."""
+    """What stays constant between controller samples and events (see :meth:`Plant.hold`):
+    commanded thrust per engine (N, array and list), joint targets (rad), jams (1 = jammed),
+    RCS valves commanded open (0/1), the base wrench of the open thrusters (N, N m), engines on
+    (0/1), whether any RCS valve is open, thrusters not stuck (0/1), engines on (list)."""
 
     thrust_cmd: np.ndarray
     thrust_list: list
-    targets: list
-    jammed: list
+    targets: np.ndarray
+    jammed: np.ndarray
     rcs_open: np.ndarray
-    rcs_wrench: tuple
+    rcs_wrench: np.ndarray
     engine_on: np.ndarray
     rcs_any: bool
     rcs_ok: np.ndarray
@@ -185,35 +196,24 @@ class Plant:
         # Engines: joints for thrust, geometry for variable-mass effects.
         self.engine_yaw_joint = [j[1] if j is not None else None for j in self.vm.engine_joints]
         self.unit_thrust = pin.Force(np.array([1.0, 0.0, 0.0]), np.zeros(3))
-        fixed = [k for k, e in enumerate(engines) if not e.gimballed]
-        self.fixed_engines = fixed
-        self.fixed_wrench = np.array(
-            [
-                np.r_[
-                    engines[k].R_mount[:, 0], np.cross(engines[k].pivot_A, engines[k].R_mount[:, 0])
-                ]
-                for k in fixed
-            ]
-        ).reshape(-1, 6)
-        self.pivot = np.array([e.pivot_A for e in engines]).reshape(-1, 3)
-        self.exit_offset = np.array([e.exit_offset for e in engines], float)
-        self.exit_radius = np.array([e.exit_radius for e in engines], float)
         self.gimbal_pitch_q = np.zeros(ne, int)
         self.gimbal_yaw_q = np.zeros(ne, int)
         for k, joints in enumerate(self.vm.engine_joints):
             if joints is not None:
                 self.gimbal_pitch_q[k] = model.idx_qs[joints[0]]
                 self.gimbal_yaw_q[k] = model.idx_qs[joints[1]]
-        self.has_gimbal = np.array([e.gimballed for e in engines], bool)
+        fixed_wrench = np.zeros((ne, 6))
+        for k, e in enumerate(engines):
+            if not e.gimballed:  # merged into the base: unit thrust at the pivot along R_mount x
+                axis = e.R_mount[:, 0]
+                fixed_wrench[k] = np.r_[axis, np.cross(e.pivot_A, axis)]
 
-        # Fins: unit forces at the centre of pressure (fin hinge frame), geometry.
+        # Fins: unit forces at the centre of pressure (fin hinge frame).
         self.fin_joints = self.vm.fin_joints
         self.fin_unit = [
             pin.Force(np.array([0.0, 0.0, 1.0]), np.array([f.cp_F[1], -f.cp_F[0], 0.0]))
             for f in fins
         ]
-        self.fin_cp = [tuple(float(c) for c in f.cp_F) for f in fins]
-        self.fin_R0 = [f.R_A_F for f in fins]
 
         # RCS: base-frame unit wrenches (force -z_T at the thruster position).
         w = []
@@ -222,74 +222,67 @@ class Plant:
             w.append(np.r_[force, np.cross(t.position_A, force)] * t.thrust_max)
         self.rcs_wrench = np.array(w).reshape(-1, 6)
 
-        # Hot-path tables as plain floats (see rhs).
-        self.engine_geom = []
-        for k, e in enumerate(engines):
-            pitch_q = int(self.gimbal_pitch_q[k]) if e.gimballed else -1
-            yaw_q = int(self.gimbal_yaw_q[k]) if e.gimballed else -1
-            mount = None if np.allclose(e.R_mount, np.eye(3)) else tuple(e.R_mount.ravel().tolist())
-            self.engine_geom.append(
-                (
-                    float(e.pivot_A[0]),
-                    float(e.pivot_A[1]),
-                    float(e.pivot_A[2]),
-                    float(e.exit_offset),
-                    0.25 * e.exit_radius**2,
-                    pitch_q,
-                    yaw_q,
-                    mount,
-                )
-            )
-        self.g0_isp = [G0 * e.isp for e in engines]
-        self.feeders = [[(e, s) for e, s in enumerate(row.tolist()) if s] for row in self.prop.feed]
-        self.zeros_e = [0.0] * ne
-        self.fin_geom = [
-            (
-                float(f.cp_F[0]),
-                float(f.cp_F[1]),
-                float(f.cp_F[2]),
-                f.cn_max * f.area,
-                tuple(float(c) for c in f.R_A_F.ravel()),
-            )
-            for f in fins
-        ]
-        self.fin_qi = [int(i) for i in self.fin_q]
-        self.fin_table = [
-            (j, qi, cp, geom[4], f.area, f.cn_max, unit)
-            for j, qi, cp, geom, f, unit in zip(
-                self.fin_joints, self.fin_qi, self.fin_cp, self.fin_geom, fins, self.fin_unit
-            )
-        ]
-        self.joint_index = list(zip(self.joint_q.tolist(), self.joint_v.tolist()))
-        bank = self.actuators
-        self.wn2 = bank.wn2.tolist()
-        self.c_damp = bank.two_zeta_wn.tolist()
-        self.c_stiff = (10.0 * bank.two_zeta_wn).tolist()
-        self.rate_max = bank.rate_max.tolist()
-        self.angle_max = bank.angle_max.tolist()
-        self._thrust_max = self.prop.thrust_max.tolist()
-        self._angle_max = self.actuators.angle_max.tolist()
-        self.joint_table = [
-            (iq, iv, w2 / c, c, rm)
-            for (iq, iv), w2, c, rm in zip(self.joint_index, self.wn2, self.c_damp, self.rate_max)
-        ]
-        dyn = options.engine_dynamics
-        self._first_order = 1.0 / dyn.time_constant if dyn.kind == "first_order" else None
-        self.tank_rates = TankRates(layout)
-        self._sl_tanks = self.state_layout.tanks
-        self._x_size = self.state_layout.size
+        # Constant tables of the compiled force kernel (r2m2_pin.forces).
+        planet = options.planet
+        j2 = planet.j2 if planet.gravity_terms in ("j2", "j2j3") else 0.0
+        j3 = planet.j3 if planet.gravity_terms == "j2j3" else 0.0
+        env = dict(
+            gm=planet.gm,
+            radius_equatorial=planet.radius_equatorial,
+            j2=j2,
+            j3=j3,
+            e2=planet.e2,
+            rate=planet.rate,
+            rotation_angle0=planet.rotation_angle0,
+            coesa=options.atmosphere == "coesa1976",
+            aero=options.aero is not None,
+            fins_aero=options.fins_aero,
+            cx_scale=options.cx_scale,
+            cn_scale=options.cn_scale,
+            jet_damping=options.jet_damping,
+            coriolis=options.coriolis,
+            inertia_rate=options.inertia_rate,
+            valve_time_constant=options.rcs_valve_time_constant if valves else 0.0,
+            pressure_correction=options.pressure_correction,
+        )
+        prop = self.prop
+        self.tables = ForceTables(
+            env=np.array([float(env[k]) for k in ENV_FIELDS]),
+            aero=options.aero.packed if options.aero is not None else NO_AERO,
+            fins=fin_table(fins, self.fin_q),
+            exhaust=exhaust_table(layout, self.gimbal_pitch_q, self.gimbal_yaw_q),
+            fixed_wrench=fixed_wrench,
+            g0_isp=G0 * prop.isp,
+            exit_area=prop.exit_area.astype(float),
+            feed=np.ascontiguousarray(prop.feed, float),
+            tanks=self.vm.tank_table,
+            joints=self.actuators.table(self.joint_q, self.joint_v),
+            A=np.ascontiguousarray(prop.A, float),
+            B=np.ascontiguousarray(prop.B, float),
+            C=np.ascontiguousarray(prop.C, float),
+            D=np.ascontiguousarray(prop.D, float),
+            rcs_wrench=self.rcs_wrench,
+        )
+        self.atmosphere = ATMOSPHERES[options.atmosphere]  # (outputs; the kernel has its own)
+        self.gravity_args = (planet.gm, planet.radius_equatorial, j2, j3)
+        self._gimbal_thrust = [(k, j) for k, j in enumerate(self.engine_yaw_joint) if j is not None]
+        self._fins = list(zip(self.fin_joints, self.fin_unit))
         self._thrust_set = [None] * ne
         self.residual = [t.residual_mass for t in layout.tanks]
         self.fext = pin.StdVec_Force()
         self.fext.extend([pin.Force.Zero() for _ in range(model.njoints)])
-        self.zero_force = pin.Force.Zero()
         self.q_local = pin.neutral(model)
         self.a_full = np.zeros(self.nv)
-        self.atmosphere = coesa1976 if options.atmosphere == "coesa1976" else (lambda z: VACUUM)
-        planet = options.planet
-        j2 = planet.j2 if planet.gravity_terms in ("j2", "j2j3") else 0.0
-        j3 = planet.j3 if planet.gravity_terms == "j2j3" else 0.0
-        self._gravity_args = (planet.gm, planet.radius_equatorial, j2, j3)
+        self._thrust_max = prop.thrust_max.tolist()
+        self._angle_max = self.actuators.angle_max.tolist()
+        self._x_size = self.state_layout.size
+        # scratch outputs of the kernel
+        self._sc = np.zeros(N_SCALARS)
+        self._engines_out = np.zeros((3, ne))
+        self._fins_out = np.zeros((4, nf))
+        self._fin_v = np.zeros((nf, 6))
+        self._no_wind = np.zeros(3)
+        self._wind = np.zeros(3)
 
     # ------------------------------------------------------------------ helpers
     def initial_x(self) -> np.ndarray:
@@ -301,10 +294,8 @@ class Plant:
     def hold(self, cmd: Commands, failures: Failures) -> HeldInputs:
         """Inputs constant over a controller period (zero-order hold), prepared once: commanded
         thrust per engine (F = xi delta F_max, delta clipped to [min_throttle, 1], 0 = off),
-        clipped joint targets, RCS wrench of the open valves. Plain floats: it runs at the
-        controller rate."""
-        prop = self.prop
-        low = prop.min_throttle
+        clipped joint targets, the jams, RCS wrench of the open valves."""
+        low = self.prop.min_throttle
         on = failures.engine_on.tolist()
         thrust = [
             (min(max(d, low), 1.0) * xi * fmax if d > 0.0 and ok else 0.0)
@@ -315,27 +306,18 @@ class Plant:
                 on,
             )
         ]
-        limits = self._angle_max
-        targets = [
-            min(max(c, -m), m)
-            for c, m in zip(
-                list(np.asarray(cmd.gimbal, float).tolist())
-                + list(np.asarray(cmd.fins, float).tolist()),
-                limits,
-            )
-        ]
+        commands = np.r_[np.asarray(cmd.gimbal, float), np.asarray(cmd.fins, float)]
+        limits = self.actuators.angle_max
         rcs_open = np.asarray(cmd.rcs, bool) & ~failures.rcs_stuck
         any_rcs = bool(rcs_open.any())
-        wrench = (
-            tuple((rcs_open.astype(float) @ self.rcs_wrench).tolist()) if any_rcs else (0.0,) * 6
-        )
+        wrench = rcs_open.astype(float) @ self.rcs_wrench if any_rcs else np.zeros(6)
         return HeldInputs(
-            np.array(thrust),
+            np.array(thrust, float),
             thrust,
-            targets,
-            self.actuators.jammed.tolist(),
+            np.clip(commands, -limits, limits).astype(float),
+            self.actuators.jammed.astype(float),
             rcs_open.astype(float),
-            wrench,
+            np.asarray(wrench, float).reshape(6),
             failures.engine_on.astype(float),
             any_rcs,
             (~failures.rcs_stuck).astype(float),
@@ -353,329 +335,141 @@ class Plant:
         held: bool = False,
         detail: Detail | None = None,
     ):
-        """(a, xdot): joint-space acceleration (nv,) and extra-state derivative."""
-        model, data, opts, sl = self.model, self.data, self.options, self.state_layout
-        planet = opts.planet
-        masses = x[self._sl_tanks].tolist()
-        tank_states = [tank_state(g, m) for g, m in zip(self.tank_rates.geometries, masses)]
-        self.vm.set_tank_states(tank_states)
+        """(a, xdot): joint-space acceleration (nv,) and extra-state derivative at time t (s).
+
+        ``held`` keeps the base still (on the pad); ``detail`` collects every intermediate
+        quantity for outputs."""
+        model, data, opts, vm = self.model, self.data, self.options, self.vm
+        vm.set_tank_masses(x[: self.nt])
         ql = self.q_local
         ql[3:] = q[3:]
         pin.forwardKinematics(model, data, ql, v)
         pin.centerOfMass(model, data, pin.KinematicLevel.VELOCITY, False)
         mass = float(data.mass[0])
-        cwx, cwy, cwz = data.com[0].tolist()
-        vcx, vcy, vcz = data.vcom[0].tolist()
-        qs = q.tolist()
-        vs = v.tolist()
-        rx, ry, rz = qs[0] + cwx, qs[1] + cwy, qs[2] + cwz  # CoM in PCI
-        qx, qy, qz, qw = qs[3], qs[4], qs[5], qs[6]
-        r00 = 1 - 2 * (qy * qy + qz * qz)
-        r01 = 2 * (qx * qy - qz * qw)
-        r02 = 2 * (qx * qz + qy * qw)
-        r10 = 2 * (qx * qy + qz * qw)
-        r11 = 1 - 2 * (qx * qx + qz * qz)
-        r12 = 2 * (qy * qz - qx * qw)
-        r20 = 2 * (qx * qz - qy * qw)
-        r21 = 2 * (qy * qz + qx * qw)
-        r22 = 1 - 2 * (qx * qx + qy * qy)
-        cbx = r00 * cwx + r10 * cwy + r20 * cwz  # CoM in body axes
-        cby = r01 * cwx + r11 * cwy + r21 * cwz
-        cbz = r02 * cwx + r12 * cwy + r22 * cwz
-
-        # ---------------------------------------------------------- environment at the CoM
-        w_e = planet.rate
-        theta = planet.rotation_angle0 + w_e * t
-        ct, st = math.cos(theta), math.sin(theta)
-        lat, lon, alt = pcpf_to_geodetic(planet, (ct * rx + st * ry, -st * rx + ct * ry, rz))
-        atm = self.atmosphere(alt)
-        gx, gy, gz = gravity_xyz(*self._gravity_args, rx, ry, rz)
-        model.gravity.linear = np.array((gx, gy, gz))
-        ux, uy, uz = -w_e * ry, w_e * rx, 0.0  # the air moves with the planet ...
-        if opts.wind is not None:  # ... plus the wind, N -> E -> I
-            wn, we, wd = opts.wind(alt, t)
-            if wn != 0.0 or we != 0.0 or wd != 0.0:
-                sp, cp_, sl_, cl = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
-                ex = -sp * cl * wn - sl_ * we - cp_ * cl * wd
-                ey = -sp * sl_ * wn + cl * we - cp_ * sl_ * wd
-                ux += ct * ex - st * ey
-                uy += st * ex + ct * ey
-                uz += cp_ * wn - sp * wd
-        vax, vay, vaz = vcx - ux, vcy - uy, vcz - uz
-        wbx, wby, wbz = vs[3], vs[4], vs[5]
-
-        # ---------------------------------------------------------- base wrench (floats)
-        fx = fy = fz = mx = my = mz = 0.0
-        loads = ZERO_LOADS
-        state = None
-        rho = atm.density
-        if opts.aero is not None and rho > 0.0:
-            state = aero_state(
-                r00 * vax + r10 * vay + r20 * vaz,
-                r01 * vax + r11 * vay + r21 * vaz,
-                r02 * vax + r12 * vay + r22 * vaz,
-                rho,
-                atm.speed_of_sound,
-            )
-            loads = body_loads(
-                opts.aero,
-                state,
-                (cbx, cby, cbz),
-                (wbx - r20 * w_e, wby - r21 * w_e, wbz - r22 * w_e),
-                opts.cx_scale,
-                opts.cn_scale,
-            )
-            fx, fy, fz = loads.F_B
-            mx, my, mz = loads.M_O_B
-
+        com_W, vcom_W = data.com[0], data.vcom[0]
+        fin_v = self._fin_v
+        dv = data.v
+        for k, (j, _) in enumerate(self._fins):
+            fin_v[k] = dv[j].vector
+        wind_N = self._no_wind
+        if opts.wind is not None:
+            theta = opts.planet.rotation_angle0 + opts.planet.rate * t
+            ct, st = math.cos(theta), math.sin(theta)
+            rx, ry, rz = q[0] + com_W[0], q[1] + com_W[1], q[2] + com_W[2]
+            alt = geodetic_xyz(
+                opts.planet.radius_equatorial,
+                opts.planet.e2,
+                ct * rx + st * ry,
+                -st * rx + ct * ry,
+                rz,
+            )[2]
+            wind_N = self._wind
+            wind_N[:] = opts.wind(alt, t)
+        sc, eng, fins_out, a = self._sc, self._engines_out, self._fins_out, self.a_full
+        xdot = np.zeros(self._x_size)
+        applied_forces(
+            self.tables,
+            t,
+            q,
+            v,
+            x,
+            mass,
+            com_W,
+            vcom_W,
+            fin_v,
+            wind_N,
+            held_in.thrust_cmd,
+            held_in.engine_on,
+            held_in.targets,
+            held_in.jammed,
+            held_in.rcs_open,
+            held_in.rcs_ok,
+            held_in.rcs_wrench,
+            vm.tank_states,
+            sc,
+            eng,
+            fins_out,
+            a,
+            xdot,
+        )
+        model.gravity.linear = sc[6:9]
         fext = self.fext
-        fin_forces = []
-        if self.nf:
-            # Moving air in body axes; each fin's air-relative velocity is Pinocchio's joint
-            # velocity (base motion + the fin's own rate) minus the air, in fin axes. The air
-            # velocity is taken at the CoM (omega_E x (r_fin - r_com) < 1e-3 m/s is neglected).
-            ubx = r00 * ux + r10 * uy + r20 * uz
-            uby = r01 * ux + r11 * uy + r21 * uz
-            ubz = r02 * ux + r12 * uy + r22 * uz
-            rho_f = rho if opts.fins_aero else 0.0
-            dv = data.v
-            for j, qi, cp, R0, area, cn, unit in self.fin_table:
-                if rho_f == 0.0:
-                    fext[j] = self.zero_force
-                    fin_forces.append(None)
-                    continue
-                lx, ly, lz, ax_, ay_, az_ = dv[j].vector.tolist()
-                px, py, pz = cp
-                d = qs[qi]
-                cd, sd = math.cos(d), math.sin(d)
-                a0 = R0[0] * ubx + R0[3] * uby + R0[6] * ubz
-                a2 = R0[2] * ubx + R0[5] * uby + R0[8] * ubz
-                velocity = (
-                    lx + ay_ * pz - az_ * py - (cd * a0 - sd * a2),
-                    ly + az_ * px - ax_ * pz - (R0[1] * ubx + R0[4] * uby + R0[7] * ubz),
-                    lz + ax_ * py - ay_ * px - (sd * a0 + cd * a2),
-                )
-                load = fin_load(velocity, rho_f, area, cn, cp)
-                fin_forces.append(load)
-                fext[j] = unit * load.force_z
-
-        # ---------------------------------------------------------- propulsion
-        prop = self.prop
-        es = sl.engine
-        if self._first_order is not None:  # one state per engine: tau x_dot = u - x, F = x
-            inv_tau = self._first_order
-            xe = x[es].tolist()
-            on = held_in.engine_on_list
-            thrust_vac = [max(s, 0.0) if ok else 0.0 for s, ok in zip(xe, on)]
-            xe_dot = [(u - s) * inv_tau for u, s in zip(held_in.thrust_list, xe)]
-        elif prop.n_states:
-            xe = x[es]
-            thrust_vac_a = (
-                np.maximum(prop.C @ xe + prop.D @ held_in.thrust_cmd, 0.0) * held_in.engine_on
-            )
-            xe_dot = prop.A @ xe + prop.B @ held_in.thrust_cmd
-            thrust_vac = thrust_vac_a.tolist()
-        else:
-            thrust_vac = held_in.thrust_list
-            xe_dot = None
-        if prop.pressure_correction:
-            thrust = applied_thrust(prop, np.asarray(thrust_vac), atm.pressure).tolist()
-        else:
-            thrust = thrust_vac
-        any_thrust = False
         last = self._thrust_set
-        for k, j in enumerate(self.engine_yaw_joint):
+        thrust = eng[0].tolist()
+        for k, j in self._gimbal_thrust:  # fext persists between calls: set it when it changes
             f = thrust[k]
-            if f != 0.0:
-                any_thrust = True
-            if j is not None:
-                if last[k] != f:  # fext persists between calls: set it only when it changes
-                    fext[j] = self.unit_thrust * f
-                    last[k] = f
-            elif f != 0.0:  # fixed engine merged into the base: thrust at the pivot
-                w = self.fixed_wrench[self.fixed_engines.index(k)]
-                fx += f * w[0]
-                fy += f * w[1]
-                fz += f * w[2]
-                mx += f * w[3]
-                my += f * w[4]
-                mz += f * w[5]
-
-        w = None
-        if sl.n_valves:  # first-order valves: thrust follows the valve state
-            s_open = x[sl.valves] * held_in.rcs_ok
-            if s_open.any():
-                w = (s_open @ self.rcs_wrench).tolist()
-        elif held_in.rcs_any:
-            w = held_in.rcs_wrench
-        if w is not None:
-            fx += w[0]
-            fy += w[1]
-            fz += w[2]
-            mx += w[3]
-            my += w[4]
-            mz += w[5]
-
-        # ---------------------------------------------------------- variable-mass effects
-        mdot = [f / g for f, g in zip(thrust_vac, self.g0_isp)] if any_thrust else self.zeros_e
-        m_jet = m_idot = f_cor = None
-        tank_dot = [0.0] * self.nt
-        if any_thrust:
-            # No clipping at the residual here: the depletion event stops the engines at the
-            # exact time (clipping inside a step would bias the event location).
-            for tnk, feeders in enumerate(self.feeders):
-                flow = 0.0
-                for e, share in feeders:
-                    flow += share * mdot[e]
-                tank_dot[tnk] = -flow
-            if opts.jet_damping or opts.coriolis:
-                jxx = jyy = jzz = jxy = jxz = jyz = 0.0
-                sx = sy = sz = 0.0
-                for k, geom in enumerate(self.engine_geom):
-                    md = mdot[k]
-                    if md == 0.0:
-                        continue
-                    px_, py_, pz_, off, r2q, iq_p, iq_y, mount = geom
-                    if iq_p >= 0:
-                        p, yv = qs[iq_p], qs[iq_y]
-                        cp_, sp_, cy_, sy_ = math.cos(p), math.sin(p), math.cos(yv), math.sin(yv)
-                        nx, ny, nz = cp_ * cy_, sy_, -sp_ * cy_
-                    else:
-                        nx, ny, nz = 1.0, 0.0, 0.0
-                    if mount is not None:  # mounting error: nozzle axis in A = R_mount n
-                        m0, m1, m2, m3, m4, m5, m6, m7, m8 = mount
-                        nx, ny, nz = (
-                            m0 * nx + m1 * ny + m2 * nz,
-                            m3 * nx + m4 * ny + m5 * nz,
-                            m6 * nx + m7 * ny + m8 * nz,
-                        )
-                    ex_ = px_ + off * nx - cbx
-                    ey_ = py_ + off * ny - cby
-                    ez_ = pz_ + off * nz - cbz
-                    sx += md * ex_
-                    sy += md * ey_
-                    sz += md * ez_
-                    # J_e = (|r|^2 + R^2/4) E - r r^T + (R^2/4) n n^T
-                    rr = ex_ * ex_ + ey_ * ey_ + ez_ * ez_ + r2q
-                    jxx += md * (rr - ex_ * ex_ + r2q * nx * nx)
-                    jyy += md * (rr - ey_ * ey_ + r2q * ny * ny)
-                    jzz += md * (rr - ez_ * ez_ + r2q * nz * nz)
-                    jxy += md * (-ex_ * ey_ + r2q * nx * ny)
-                    jxz += md * (-ex_ * ez_ + r2q * nx * nz)
-                    jyz += md * (-ey_ * ez_ + r2q * ny * nz)
-                if opts.jet_damping:
-                    m_jet = (
-                        -(jxx * wbx + jxy * wby + jxz * wbz),
-                        -(jxy * wbx + jyy * wby + jyz * wbz),
-                        -(jxz * wbx + jyz * wby + jzz * wbz),
-                    )
-                    mx += m_jet[0]
-                    my += m_jet[1]
-                    mz += m_jet[2]
-                if opts.coriolis:  # F_C2 = -2 omega x sum mdot r_e, at the CoM
-                    c0 = -2.0 * (wby * sz - wbz * sy)
-                    c1 = -2.0 * (wbz * sx - wbx * sz)
-                    c2 = -2.0 * (wbx * sy - wby * sx)
-                    f_cor = (c0, c1, c2)
-                    fx += c0
-                    fy += c1
-                    fz += c2
-                    mx += cby * c2 - cbz * c1
-                    my += cbz * c0 - cbx * c2
-                    mz += cbx * c1 - cby * c0
-            if opts.inertia_rate:
-                (i00, i01, i02), (_, i11, i12), (_, _, i22) = inertia_rate(
-                    self.tank_rates,
-                    masses,
-                    tank_dot,
-                    mass,
-                    (mass * cbx, mass * cby, mass * cbz),
-                    tank_states,
-                )
-                m_idot = (
-                    -(i00 * wbx + i01 * wby + i02 * wbz),
-                    -(i01 * wbx + i11 * wby + i12 * wbz),
-                    -(i02 * wbx + i12 * wby + i22 * wbz),
-                )
-                mx += m_idot[0]
-                my += m_idot[1]
-                mz += m_idot[2]
+            if last[k] != f:
+                fext[j] = self.unit_thrust * f
+                last[k] = f
+        if self.nf:
+            forces = fins_out[0].tolist()
+            for (j, unit), f in zip(self._fins, forces):
+                fext[j] = unit * f
         m_gg = None
         if opts.gravity_gradient:
             pin.crba(model, data, ql)
+            R_IB = sc[46:55].reshape(3, 3)
             inertia_b = data.Ycrb[BASE_JOINT].inertia
-            R_IB = np.array(((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)))
             m_gg = R_IB.T @ gravity_gradient_torque(
-                planet.gm, (rx, ry, rz), R_IB @ inertia_b @ R_IB.T
+                opts.planet.gm, sc[40:43], R_IB @ inertia_b @ R_IB.T
             )
-            mx += m_gg[0]
-            my += m_gg[1]
-            mz += m_gg[2]
-        fext[BASE_JOINT] = pin.Force(np.array((fx, fy, fz, mx, my, mz)))
+            sc[3:6] += m_gg
+        fext[BASE_JOINT] = pin.Force(sc[:6])
 
-        # ---------------------------------------------------------- accelerations
-        acc = []
-        for (iq, iv, rate_gain, damp, rate_max), target, jam in zip(
-            self.joint_table, held_in.targets, held_in.jammed
-        ):
-            if jam:
-                acc.append(0.0)
-                continue
-            # PT-2 as a rate loop: the rate command saturates at the rate limit (not stiff)
-            rate_cmd = rate_gain * (target - qs[iq])
-            if rate_cmd > rate_max:
-                rate_cmd = rate_max
-            elif rate_cmd < -rate_max:
-                rate_cmd = -rate_max
-            acc.append(damp * (rate_cmd - vs[iv]))
-        a = self.a_full
-        a[:6] = 0.0
-        a[self.joint_v] = acc
         if not held:
             tau = pin.rnea(model, data, ql, v, a, fext)
             pin.crba(model, data, ql)
             a[:6] = -(data.Ycrb[BASE_JOINT].inverse() @ tau[:6])
         a_out = a.copy()
-
-        xdot = np.empty(self._x_size)
-        xdot[self._sl_tanks] = tank_dot
-        if xe_dot is not None:
-            xdot[es] = xe_dot
-        if sl.n_valves:
-            xdot[sl.valves] = (held_in.rcs_open - x[sl.valves]) / opts.rcs_valve_time_constant
-
         if detail is not None:
-            hinge = pin.rnea(model, data, ql, v, a_out, fext)[6:]
-            pin.ccrba(model, data, ql, v)
-            R_IB = np.array(((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)))
-            detail.values.update(
-                mass=mass,
-                com_B=np.array((cbx, cby, cbz)),
-                com_I=np.array((rx, ry, rz)),
-                vcom_I=np.array((vcx, vcy, vcz)),
-                lat=lat,
-                lon=lon,
-                alt=alt,
-                atmosphere=atm,
-                aero=state,
-                loads=loads,
-                thrust=np.array(thrust),
-                thrust_vac=np.array(thrust_vac),
-                mdot=np.array(mdot),
-                fin_force=np.array([f.force_z if f else 0.0 for f in fin_forces]),
-                fin_hinge=np.array([f.hinge_moment if f else 0.0 for f in fin_forces]),
-                fin_alpha=np.array([f.alpha if f else 0.0 for f in fin_forces]),
-                hinge=hinge,
-                m_jet=m_jet,
-                m_idot=m_idot,
-                f_coriolis=f_cor,
-                m_gg=m_gg,
-                gravity_I=np.array((gx, gy, gz)),
-                R_IB=R_IB,
-                base_wrench=np.array((fx, fy, fz, mx, my, mz)),
-                a=a_out,
-                tank_dot=np.array(tank_dot),
-                inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
-                h_G=data.hg.vector.copy(),
-            )
+            self._detail(detail, v, sc, eng, fins_out, a_out, xdot, m_gg, mass)
         return a_out, xdot
+
+    def _detail(self, detail: Detail, v, sc, eng, fins_out, a_out, xdot, m_gg, mass) -> None:
+        """Fill ``detail`` from the kernel outputs (Pinocchio is still set up by :meth:`rhs`)."""
+        model, data, ql = self.model, self.data, self.q_local
+        hinge = pin.rnea(model, data, ql, v, a_out, self.fext)[6:]
+        pin.ccrba(model, data, ql, v)
+        R_IB = sc[46:55].reshape(3, 3).copy()
+        aero = AeroState(*sc[17:26].tolist()) if sc[26] else None
+        loads = (
+            BodyLoads(
+                tuple(sc[27:30].tolist()),
+                tuple(sc[30:33].tolist()),
+                tuple(sc[33:36].tolist()),
+                bool(sc[36]),
+            )
+            if aero is not None
+            else ZERO_LOADS
+        )
+        loaded = fins_out[3] != 0.0
+        detail.values.update(
+            mass=mass,
+            com_B=sc[37:40].copy(),
+            com_I=sc[40:43].copy(),
+            vcom_I=sc[43:46].copy(),
+            lat=float(sc[9]),
+            lon=float(sc[10]),
+            alt=float(sc[11]),
+            atmosphere=AtmosphereState(*sc[12:17].tolist()),
+            aero=aero,
+            loads=loads,
+            thrust=eng[0].copy(),
+            thrust_vac=eng[1].copy(),
+            mdot=eng[2].copy(),
+            fin_force=np.where(loaded, fins_out[0], 0.0),
+            fin_hinge=np.where(loaded, fins_out[1], 0.0),
+            fin_alpha=np.where(loaded, fins_out[2], 0.0),
+            hinge=hinge,
+            m_jet=tuple(sc[55:58].tolist()) if sc[58] else None,
+            m_idot=tuple(sc[59:62].tolist()) if sc[62] else None,
+            f_coriolis=tuple(sc[63:66].tolist()) if sc[66] else None,
+            m_gg=m_gg,
+            gravity_I=sc[6:9].copy(),
+            R_IB=R_IB,
+            base_wrench=sc[:6].copy(),
+            a=a_out,
+            tank_dot=xdot[: self.nt].copy(),
+            inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
+            h_G=data.hg.vector.copy(),
+        )

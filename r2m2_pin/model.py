@@ -30,8 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .jit import kernel
 from .vehicle.layout import VehicleLayout
-from .vehicle.tanks import tank_state
+from .vehicle.tanks import tank_state_of
 from .vehicle.urdf import ROOT_LINK, layout_to_urdf
 
 BASE_JOINT = 1
@@ -110,9 +111,10 @@ class VehicleModel:
         self.thruster_frames = [m.getFrameId(t.name) for t in layout.thrusters]
         self.root_frame = m.getFrameId(ROOT_LINK)
         self.inertia_dry = dry_base_inertia(layout)
-        self._params_dry = tuple(float(x) for x in self.inertia_dry.toDynamicParameters())
-        self._params = np.empty(10)
-        self._tank_origins = [tuple(float(x) for x in t.origin_A) for t in layout.tanks]
+        self.params_dry = np.array(self.inertia_dry.toDynamicParameters(), float)
+        self.params = np.empty(10)
+        self.tank_table = tank_table(layout)
+        self.tank_states = np.zeros((len(layout.tanks), 7))
         self.tank_masses = np.array([t.initial_mass for t in layout.tanks], float)
         self.set_tank_masses(self.tank_masses)
 
@@ -121,32 +123,15 @@ class VehicleModel:
         """Set the propellant mass of every tank (kg, layout order) and update the base inertia.
 
         Dynamic parameters (m, m c, I about the frame origin) are linear in the parts, so the
-        tanks are summed as plain floats and Pinocchio builds one inertia (a few microseconds).
+        tanks are summed in a compiled kernel (:func:`base_parameters`) and Pinocchio builds one
+        inertia. The tanks' :class:`~r2m2_pin.vehicle.tanks.TankState` rows are kept in
+        ``tank_states`` for the variable-mass terms.
         """
-        self.set_tank_states(
-            [tank_state(t.geometry, float(m)) for t, m in zip(self.layout.tanks, masses)]
+        self.tank_masses[:] = masses
+        base_parameters(
+            self.params_dry, self.tank_table, self.tank_masses, self.params, self.tank_states
         )
-
-    def set_tank_states(self, states) -> None:
-        """Same as :meth:`set_tank_masses` from already evaluated :class:`TankState` records."""
-        m0, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz = self._params_dry
-        for (ox, oy, oz), st in zip(self._tank_origins, states):
-            m, com_x, i_ax, i_tr = st[:4]
-            cx = ox + com_x
-            m0 += m
-            mx += m * cx
-            my += m * oy
-            mz += m * oz
-            ixx += i_ax + m * (oy * oy + oz * oz)  # second moments about the frame origin
-            ixy -= m * cx * oy
-            iyy += i_tr + m * (cx * cx + oz * oz)
-            ixz -= m * cx * oz
-            iyz -= m * oy * oz
-            izz += i_tr + m * (cx * cx + oy * oy)
-        params = self._params
-        params[:] = (m0, mx, my, mz, ixx, ixy, iyy, ixz, iyz, izz)
-        self.model.inertias[BASE_JOINT] = pin.Inertia.FromDynamicParameters(params)
-        self.tank_masses[:] = [st[0] for st in states]
+        self.model.inertias[BASE_JOINT] = pin.Inertia.FromDynamicParameters(self.params)
 
     def neutral(self) -> np.ndarray:
         """Configuration with the base at the origin, attitude identity and all joints at zero."""
@@ -177,6 +162,52 @@ class VehicleModel:
             inertia_G_W=inertia_w,
             inertia_G_A=R_WA.T @ inertia_w @ R_WA,
         )
+
+
+def tank_table(layout: VehicleLayout) -> np.ndarray:
+    """(n_tanks, 8) kernel table per tank: origin in A (m, 3), burn code, radius, length (m),
+    propellant density (kg/m^3), capacity (kg)."""
+    rows = [
+        (*(float(c) for c in t.origin_A), g.burn_code, g.radius, g.length, g.density, g.capacity)
+        for t, g in ((t, t.geometry) for t in layout.tanks)
+    ]
+    return np.array(rows, float).reshape(-1, 8)
+
+
+@kernel
+def base_parameters(params_dry, tanks, masses, params, states) -> None:
+    """Dynamic parameters of the base body, dry + propellant, into ``params`` (10,): mass (kg),
+    first moments (kg m), second moments about the base origin (kg m^2, Pinocchio's order xx xy
+    yy xz yz zz); each tank's TankState into the rows of ``states`` (n_tanks, 7).
+
+    ``params_dry`` (10,) dry parameters, ``tanks`` the :func:`tank_table`, ``masses`` (kg).
+    A tank's propellant axis is the tank's x-axis, parallel to A's, at the origin row of
+    ``tanks``; its inertia is diagonal in A (axial about x, transverse about y and z).
+    """
+    m0, mx, my, mz = params_dry[0], params_dry[1], params_dry[2], params_dry[3]
+    ixx, ixy, iyy = params_dry[4], params_dry[5], params_dry[6]
+    ixz, iyz, izz = params_dry[7], params_dry[8], params_dry[9]
+    for k in range(tanks.shape[0]):
+        row = tanks[k]
+        st = tank_state_of(int(row[3]), row[4], row[5], row[6], row[7], masses[k])
+        ox, oy, oz = row[0], row[1], row[2]
+        m = st.mass
+        cx = ox + st.com_x
+        m0 += m
+        mx += m * cx
+        my += m * oy
+        mz += m * oz
+        ixx += st.i_axial + m * (oy * oy + oz * oz)  # second moments about the frame origin
+        ixy -= m * cx * oy
+        iyy += st.i_transverse + m * (cx * cx + oz * oz)
+        ixz -= m * cx * oz
+        iyz -= m * oy * oz
+        izz += st.i_transverse + m * (cx * cx + oy * oy)
+        for i in range(7):
+            states[k, i] = st[i]
+    params[0], params[1], params[2], params[3] = m0, mx, my, mz
+    params[4], params[5], params[6] = ixx, ixy, iyy
+    params[7], params[8], params[9] = ixz, iyz, izz
 
 
 def com_and_velocity(vm: VehicleModel, q: np.ndarray, v: np.ndarray):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from .jit import kernel
 from .vehicle.layout import VehicleLayout
 
 
@@ -129,3 +130,30 @@ def applied_thrust(prop: PropulsionModel, thrust_vac: np.ndarray, pressure: floa
     if not prop.pressure_correction:
         return thrust_vac
     return np.where(thrust_vac > 0.0, np.maximum(thrust_vac - pressure * prop.exit_area, 0.0), 0.0)
+
+
+@kernel
+def engine_thrust(A, B, C, D, xe, thrust_cmd, engine_on, thrust_vac, xe_dot) -> None:
+    """Engine dynamics in state space (all engines, block diagonal): vacuum thrust
+    F = max(C xe + D u, 0) per engine that is on, into ``thrust_vac`` (N), and
+    xe_dot = A xe + B u into ``xe_dot``; ``u`` = ``thrust_cmd`` (N). With no states (kind "none")
+    the thrust is the command."""
+    ns, ne = A.shape[0], thrust_cmd.shape[0]
+    if ns == 0:
+        for e in range(ne):
+            thrust_vac[e] = thrust_cmd[e]
+        return
+    for e in range(ne):
+        f = 0.0
+        for i in range(ns):
+            f += C[e, i] * xe[i]
+        for j in range(ne):
+            f += D[e, j] * thrust_cmd[j]
+        thrust_vac[e] = max(f, 0.0) if engine_on[e] != 0.0 else 0.0
+    for i in range(ns):
+        d = 0.0
+        for j in range(ns):
+            d += A[i, j] * xe[j]
+        for j in range(ne):
+            d += B[i, j] * thrust_cmd[j]
+        xe_dot[i] = d

@@ -28,47 +28,140 @@ transverse rate proportional to (m/m0)^(2 L^2 / (3 R^2 + L^2)) (see tests/valida
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
+from .jit import kernel
 from .vehicle.layout import VehicleLayout
-from .vehicle.tanks import tank_state
+
+# Columns of the exhaust table (one row per engine, see :func:`exhaust_table`).
+EXHAUST_COLUMNS = (
+    "pivot_x pivot_y pivot_z exit_offset exit_r2_quarter pitch_q yaw_q has_mount "
+    "m00 m01 m02 m10 m11 m12 m20 m21 m22"
+).split()
 
 
-class TankRates:
-    """Per-tank constants for dI/dt: origins (x, y, z) in the body frame and geometries."""
+def exhaust_table(layout: VehicleLayout, pitch_q, yaw_q) -> np.ndarray:
+    """(n_engines, 17) table of nozzle-exit geometry: gimbal pivot in A (m), exit offset along the
+    nozzle axis from the pivot (m), R_e^2/4 (m^2), q indices of the pitch and yaw gimbal angles
+    (-1 if fixed), 1 if a mounting rotation R_mount (row-major, nozzle axis n_A = R_mount n) is
+    applied."""
+    rows = []
+    for k, e in enumerate(layout.engines):
+        mount = not np.allclose(e.R_mount, np.eye(3))
+        rows.append(
+            [
+                *(float(c) for c in e.pivot_A),
+                float(e.exit_offset),
+                0.25 * e.exit_radius**2,
+                float(pitch_q[k]) if e.gimballed else -1.0,
+                float(yaw_q[k]) if e.gimballed else -1.0,
+                1.0 if mount else 0.0,
+                *np.asarray(e.R_mount, float).ravel(),
+            ]
+        )
+    return np.array(rows, float).reshape(-1, len(EXHAUST_COLUMNS))
 
-    def __init__(self, layout: VehicleLayout):
-        self.geometries = [t.geometry for t in layout.tanks]
-        self.origins = [tuple(float(c) for c in t.origin_A) for t in layout.tanks]
+
+@kernel
+def nozzle_axis(row, q) -> tuple[float, float, float]:
+    """Unit nozzle axis in A of the engine of exhaust-table ``row`` at configuration ``q``: the
+    gimbal joints turn x by pitch about y, then yaw about the pitched z (revolute pair)."""
+    if row[5] >= 0.0:
+        p, y = q[int(row[5])], q[int(row[6])]
+        cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+        nx, ny, nz = cp * cy, sy, -sp * cy
+    else:
+        nx, ny, nz = 1.0, 0.0, 0.0
+    if row[7] != 0.0:  # mounting error: n_A = R_mount n
+        nx, ny, nz = (
+            row[8] * nx + row[9] * ny + row[10] * nz,
+            row[11] * nx + row[12] * ny + row[13] * nz,
+            row[14] * nx + row[15] * ny + row[16] * nz,
+        )
+    return nx, ny, nz
 
 
-def inertia_rate(rates: TankRates, masses, mdots, mass: float, h, states=None) -> tuple:
-    """dI_C/dt (kg m^2/s, body axes, 3 x 3 nested tuples) of the whole vehicle due to
-    propellant flow.
+@kernel
+def exhaust_terms(table, mdot, q, com_B, omega_B):
+    """Jet-damping couple M_jet = -sum mdot_e J_e w (N m) and Coriolis force
+    F_C2 = -2 w x sum mdot_e r_e (N, acting at the CoM), body axes (eq. 10a-10c above).
 
-    ``masses``/``mdots`` per tank (kg, kg/s, mdot <= 0 when draining), ``mass`` total mass (kg),
-    ``h`` = mass x CoM position in the body frame (kg m), ``states`` the tanks' TankState
-    records if already evaluated. Uses I_C = I_O - (|h|^2 E - h h^T)/m with I_O, h and m linear
-    in the tank contents.
+    ``table`` the :func:`exhaust_table`, ``mdot`` (n_engines,) kg/s >= 0, ``q`` configuration,
+    ``com_B`` CoM in A (m), ``omega_B`` body rate (rad/s). Returns (M_jet, F_C2) as 3-tuples.
+    """
+    cbx, cby, cbz = com_B
+    wbx, wby, wbz = omega_B
+    jxx = jyy = jzz = jxy = jxz = jyz = 0.0
+    sx = sy = sz = 0.0
+    for k in range(table.shape[0]):
+        md = mdot[k]
+        if md == 0.0:
+            continue
+        row = table[k]
+        nx, ny, nz = nozzle_axis(row, q)
+        off, r2q = row[3], row[4]
+        ex = row[0] + off * nx - cbx  # exit centre relative to the CoM
+        ey = row[1] + off * ny - cby
+        ez = row[2] + off * nz - cbz
+        sx += md * ex
+        sy += md * ey
+        sz += md * ez
+        # J_e = (|r|^2 + R^2/4) E - r r^T + (R^2/4) n n^T
+        rr = ex * ex + ey * ey + ez * ez + r2q
+        jxx += md * (rr - ex * ex + r2q * nx * nx)
+        jyy += md * (rr - ey * ey + r2q * ny * ny)
+        jzz += md * (rr - ez * ez + r2q * nz * nz)
+        jxy += md * (-ex * ey + r2q * nx * ny)
+        jxz += md * (-ex * ez + r2q * nx * nz)
+        jyz += md * (-ey * ez + r2q * ny * nz)
+    m_jet = (
+        -(jxx * wbx + jxy * wby + jxz * wbz),
+        -(jxy * wbx + jyy * wby + jyz * wbz),
+        -(jxz * wbx + jyz * wby + jzz * wbz),
+    )
+    f_cor = (
+        -2.0 * (wby * sz - wbz * sy),
+        -2.0 * (wbz * sx - wbx * sz),
+        -2.0 * (wbx * sy - wby * sx),
+    )
+    return m_jet, f_cor
+
+
+@kernel
+def inertia_rate(tanks, states, mdots, mass: float, h):
+    """dI_C/dt (kg m^2/s, body axes) of the whole vehicle due to propellant flow, as the six
+    entries (xx, yy, zz, xy, xz, yz).
+
+    ``tanks`` the model's tank table (origins in columns 0-2, see
+    :func:`r2m2_pin.model.tank_table`), ``states`` the tanks' TankState rows (n_tanks, 7),
+    ``mdots`` per tank (kg/s, <= 0 when draining), ``mass`` total mass (kg), ``h`` = mass x CoM
+    position in the body frame (kg m, 3-tuple). Uses I_C = I_O - (|h|^2 E - h h^T)/m with I_O, h
+    and m linear in the tank contents.
     """
     dixx = diyy = dizz = dixy = dixz = diyz = 0.0
     dm = dhx = dhy = dhz = 0.0
-    if states is None:
-        states = [tank_state(g, float(m)) for g, m in zip(rates.geometries, masses)]
-    for (ox, oy, oz), s, md in zip(rates.origins, states, mdots):
+    for k in range(tanks.shape[0]):
+        md = mdots[k]
         if md == 0.0:
             continue
-        cx = ox + s.com_x
-        dcx = s.dcom_x_dm * md
+        ox, oy, oz = tanks[k, 0], tanks[k, 1], tanks[k, 2]
+        s = states[k]
+        m_k, com_x, dcom_dm, dax_dm, dtr_dm = s[0], s[1], s[4], s[5], s[6]
+        cx = ox + com_x
+        dcx = dcom_dm * md
         dm += md
-        dhx += md * cx + s.mass * dcx
+        dhx += md * cx + m_k * dcx
         dhy += md * oy
         dhz += md * oz
         # d/dt [I_own + m (|c|^2 E - c c^T)], c = (cx, oy, oz), only cx moves inside the tank
-        d_own_ax, d_own_tr = s.di_axial_dm * md, s.di_transverse_dm * md
+        d_own_ax, d_own_tr = dax_dm * md, dtr_dm * md
         dixx += d_own_ax + md * (oy * oy + oz * oz)
-        diyy += d_own_tr + md * (cx * cx + oz * oz) + s.mass * 2.0 * cx * dcx
-        dizz += d_own_tr + md * (cx * cx + oy * oy) + s.mass * 2.0 * cx * dcx
-        dixy -= md * cx * oy + s.mass * dcx * oy
-        dixz -= md * cx * oz + s.mass * dcx * oz
+        diyy += d_own_tr + md * (cx * cx + oz * oz) + m_k * 2.0 * cx * dcx
+        dizz += d_own_tr + md * (cx * cx + oy * oy) + m_k * 2.0 * cx * dcx
+        dixy -= md * cx * oy + m_k * dcx * oy
+        dixz -= md * cx * oz + m_k * dcx * oz
         diyz -= md * oy * oz
     hx, hy, hz = h
     inv_m = 1.0 / mass
@@ -76,16 +169,11 @@ def inertia_rate(rates: TankRates, masses, mdots, mass: float, h, states=None) -
         2.0 * (hx * dhx + hy * dhy + hz * dhz) - dm * (hx * hx + hy * hy + hz * hz) * inv_m
     ) * inv_m
     b = dm * inv_m * inv_m
-
-    def corr(hi, hj, dhi, dhj):  # coefficient of the (i, j) entry of the h-terms, i != j
-        return -(dhi * hj + hi * dhj) * inv_m + b * hi * hj
-
-    cxx = e + corr(hx, hx, dhx, dhx)
-    cyy = e + corr(hy, hy, dhy, dhy)
-    czz = e + corr(hz, hz, dhz, dhz)
-    cxy, cxz, cyz = corr(hx, hy, dhx, dhy), corr(hx, hz, dhx, dhz), corr(hy, hz, dhy, dhz)
-    return (
-        (dixx - cxx, dixy - cxy, dixz - cxz),
-        (dixy - cxy, diyy - cyy, diyz - cyz),
-        (dixz - cxz, diyz - cyz, dizz - czz),
-    )
+    # coefficient of the (i, j) entry of the h-terms: -(dh_i h_j + h_i dh_j)/m + b h_i h_j
+    cxx = e - 2.0 * dhx * hx * inv_m + b * hx * hx
+    cyy = e - 2.0 * dhy * hy * inv_m + b * hy * hy
+    czz = e - 2.0 * dhz * hz * inv_m + b * hz * hz
+    cxy = -(dhx * hy + hx * dhy) * inv_m + b * hx * hy
+    cxz = -(dhx * hz + hx * dhz) * inv_m + b * hx * hz
+    cyz = -(dhy * hz + hy * dhz) * inv_m + b * hy * hz
+    return dixx - cxx, diyy - cyy, dizz - czz, dixy - cxy, dixz - cxz, diyz - cyz

@@ -4,8 +4,8 @@ Explorer, done in a browser).
 The scene is drawn in the launch-site frame (x east, y north, z up, origin at the pad), with the
 vehicle's own URDF visuals (Pinocchio's MeshcatVisualizer), a thrust plume per engine scaled with
 its thrust, RCS jets while they fire, the CoM marker, the air-relative velocity vector, the
-trajectory trail, a ground plane with the pad, and a time bar (a labelled timeline with a moving
-marker). The whole world is shifted so that the CoM stays at the camera target: the camera
+trajectory trail, the ground (the surface below the site, with the pad under a vehicle that lifted
+off from it), and a time bar (a labelled timeline with a moving marker). The whole world is shifted so that the CoM stays at the camera target: the camera
 follows the vehicle. Long flights are subsampled to at most ``max_frames`` frames played at
 ``fps``.
 
@@ -167,9 +167,13 @@ def animate(
     world["ground"].set_object(
         g.Box([2 * extent, 2 * extent, 0.2]), g.MeshLambertMaterial(color=0x5D7A4A)
     )
-    world["ground"].set_transform(tf.translation_matrix([0, 0, -0.1]))
-    world["pad"].set_object(g.Box([30.0, 30.0, 1.0]), g.MeshLambertMaterial(color=0x999999))
-    world["pad"].set_transform(tf.translation_matrix([0, 0, 0.5]))
+    # The ground is the planet's surface (altitude 0) below the site; the pad only under a
+    # vehicle that lifted off from it (a drop test starts in the air, above no pad).
+    site_alt = float(result.summary.get("site", {}).get("altitude", 0.0))
+    world["ground"].set_transform(tf.translation_matrix([0, 0, -site_alt - 0.1]))
+    if result.summary.get("t_liftoff") is not None:
+        world["pad"].set_object(g.Box([30.0, 30.0, 1.0]), g.MeshLambertMaterial(color=0x999999))
+        world["pad"].set_transform(tf.translation_matrix([0, 0, 0.5]))
     trail = pos + np.einsum("kij,kj->ki", rot, result["com_B"])
     world["trail"].set_object(
         g.Line(g.PointsGeometry(trail.T.astype(np.float32)), g.LineBasicMaterial(color=0xFFAA00))

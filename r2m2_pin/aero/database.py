@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 import tomllib
-from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -39,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import MISSING, SpecError
+from ..jit import kernel
 
 COEFFICIENTS = {
     "cx": "alpha_tot",
@@ -91,86 +91,140 @@ class AeroDatabase:
 
     # -------------------------------------------------------------- lookup
     def __post_init__(self):
-        # Per angle kind: the grid and rows of (coefficient pairs) for one bilinear pass.
-        pairs = {"alpha_tot": ("cx", "cl"), "beta": ("cy", "cn"), "alpha": ("cz", "cm")}
-        fast = []
-        for kind, (k1, k2) in pairs.items():
-            t1, t2 = self.tables[k1], self.tables[k2]
-            if t1.angles != t2.angles:
-                fast = None
-                break
-            rows = tuple(tuple(zip(r1, r2)) for r1, r2 in zip(t1.values, t2.values))
-            fast.append((kind, t1.angles, rows))
-        object.__setattr__(self, "_fast", tuple(fast) if fast is not None else None)
-        object.__setattr__(self, "_damping_rows", tuple(self.damping.get(k) for k in DAMPING))
+        object.__setattr__(self, "packed", pack_tables(self))
 
     def lookup(self, mach: float, alpha: float, beta: float, alpha_tot: float) -> Coefficients:
         """All coefficients at (mach, alpha, beta, alpha_tot), angles rad; bilinear, clamped."""
-        machs = self.mach
-        clamped = False
-        n = len(machs)
-        if n == 1:
-            i, wm = 0, 0.0
-        elif mach <= machs[0]:
-            i, wm, clamped = 0, 0.0, mach < machs[0]
-        elif mach >= machs[-1]:
-            i, wm, clamped = n - 2, 1.0, mach > machs[-1]
+        return lookup_tables(self.packed, float(mach), float(alpha), float(beta), float(alpha_tot))
+
+
+class AeroTables(NamedTuple):
+    """A database as arrays for the compiled kernels.
+
+    ``header`` (6,): reference area (m^2), reference length (m), 1 if a fixed moment reference
+    point is given (else moments are about the CoM), its coordinates in A (m). ``mach`` (n_mach,);
+    ``kinds`` (6,) angle of each coefficient cx cy cz cl cm cn (0 alpha, 1 beta, 2 alpha_tot);
+    ``n_angles`` (6,) grid lengths; ``angles`` (6, n_max) rad, zero-padded; ``values``
+    (6, n_mach, n_max); ``n_damping`` (3,) entries of clp cmq cnr (0 absent, 1 constant, n_mach
+    per Mach); ``damping`` (3, n_mach).
+    """
+
+    header: np.ndarray
+    mach: np.ndarray
+    kinds: np.ndarray
+    n_angles: np.ndarray
+    angles: np.ndarray
+    values: np.ndarray
+    n_damping: np.ndarray
+    damping: np.ndarray
+
+
+_KIND_CODE = {"alpha": 0, "beta": 1, "alpha_tot": 2}
+
+
+def pack_tables(db: AeroDatabase) -> AeroTables:
+    """The arrays of :class:`AeroTables` for ``db``."""
+    keys = tuple(COEFFICIENTS)
+    nm = len(db.mach)
+    n_max = max(len(db.tables[k].angles) for k in keys)
+    angles = np.zeros((6, n_max))
+    values = np.zeros((6, nm, n_max))
+    for c, key in enumerate(keys):
+        table = db.tables[key]
+        na = len(table.angles)
+        angles[c, :na] = table.angles
+        values[c, :, :na] = np.asarray(table.values, float).reshape(nm, na)
+    damping = np.zeros((3, nm))
+    n_damping = np.zeros(3, np.int64)
+    for c, key in enumerate(DAMPING):
+        row = db.damping.get(key)
+        if row is not None:
+            n_damping[c] = len(row)
+            damping[c, : len(row)] = row
+    ref = db.moment_reference
+    header = np.array(
+        [db.reference_area, db.reference_length, 0.0 if ref is None else 1.0, *(ref or (0.0,) * 3)]
+    )
+    return AeroTables(
+        header,
+        np.asarray(db.mach, float),
+        np.array([_KIND_CODE[db.tables[k].angle_kind] for k in keys], np.int64),
+        np.array([len(db.tables[k].angles) for k in keys], np.int64),
+        angles,
+        values,
+        n_damping,
+        damping,
+    )
+
+
+@kernel
+def locate(grid, n: int, x: float) -> tuple[int, float, bool]:
+    """(index, weight, clamped) of ``x`` in the first ``n`` entries of a strictly increasing
+    ``grid``; outside the grid, the edge with a clamped flag."""
+    if n == 1:
+        return 0, 0.0, x != grid[0]
+    if x <= grid[0]:
+        return 0, 0.0, x < grid[0]
+    if x >= grid[n - 1]:
+        return n - 2, 1.0, x > grid[n - 1]
+    lo, hi = 0, n - 1  # grid[lo] <= x < grid[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if grid[mid] <= x:
+            lo = mid
         else:
-            i = bisect_right(machs, mach) - 1
-            wm = (mach - machs[i]) / (machs[i + 1] - machs[i])
-        i1 = i + 1 if n > 1 else i
-        if self._fast is None:
-            return self._lookup_general(i, i1, wm, clamped, alpha, beta, alpha_tot)
-        values = {}
-        for kind, grid, rows in self._fast:
-            angle = alpha if kind == "alpha" else (beta if kind == "beta" else alpha_tot)
-            j, wa, clip = _locate(grid, angle)
-            clamped = clamped or clip
-            j1 = j + 1 if len(grid) > 1 else j
-            (a00, b00), (a01, b01) = rows[i][j], rows[i][j1]
-            (a10, b10), (a11, b11) = rows[i1][j], rows[i1][j1]
-            lo_a, hi_a = a00 + wa * (a01 - a00), a10 + wa * (a11 - a10)
-            lo_b, hi_b = b00 + wa * (b01 - b00), b10 + wa * (b11 - b10)
-            values[kind] = (lo_a + wm * (hi_a - lo_a), lo_b + wm * (hi_b - lo_b))
-        cx, cl = values["alpha_tot"]
-        cy, cn = values["beta"]
-        cz, cm = values["alpha"]
-        damp = [
-            0.0 if row is None else row[0] if len(row) == 1 else row[i] + wm * (row[i1] - row[i])
-            for row in self._damping_rows
-        ]
-        return Coefficients(cx, cy, cz, cl, cm, cn, damp[0], damp[1], damp[2], clamped)
-
-    def _lookup_general(self, i, i1, wm, clamped, alpha, beta, alpha_tot) -> Coefficients:
-        out = []
-        for key in ("cx", "cy", "cz", "cl", "cm", "cn"):
-            table = self.tables[key]
-            grid = table.angles
-            angle = {"alpha": alpha, "beta": beta, "alpha_tot": alpha_tot}[table.angle_kind]
-            j, wa, clip = _locate(grid, angle)
-            clamped = clamped or clip
-            j1 = j + 1 if len(grid) > 1 else j
-            r0, r1 = table.values[i], table.values[i1]
-            lo = r0[j] + wa * (r0[j1] - r0[j])
-            hi = r1[j] + wa * (r1[j1] - r1[j])
-            out.append(lo + wm * (hi - lo))
-        damp = [
-            0.0 if row is None else row[0] if len(row) == 1 else row[i] + wm * (row[i1] - row[i])
-            for row in self._damping_rows
-        ]
-        return Coefficients(*out, *damp, clamped)
+            hi = mid
+    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo]), False
 
 
-def _locate(grid: tuple[float, ...], angle: float) -> tuple[int, float, bool]:
-    """(index, weight, clamped) of ``angle`` in a strictly increasing grid."""
-    if len(grid) == 1:
-        return 0, 0.0, angle != grid[0]
-    if angle <= grid[0]:
-        return 0, 0.0, angle < grid[0]
-    if angle >= grid[-1]:
-        return len(grid) - 2, 1.0, angle > grid[-1]
-    j = bisect_right(grid, angle) - 1
-    return j, (angle - grid[j]) / (grid[j + 1] - grid[j]), False
+@kernel
+def _coefficient(tables: AeroTables, c: int, i: int, i1: int, wm: float, angle: float):
+    """Coefficient ``c`` (0..5 = cx cy cz cl cm cn) at Mach cell (i, i1, weight wm) and its angle;
+    (value, clamped)."""
+    na = tables.n_angles[c]
+    j, wa, clip = locate(tables.angles[c], na, angle)
+    j1 = j + 1 if na > 1 else j
+    r0, r1 = tables.values[c, i], tables.values[c, i1]
+    lo = r0[j] + wa * (r0[j1] - r0[j])
+    hi = r1[j] + wa * (r1[j1] - r1[j])
+    return lo + wm * (hi - lo), clip
+
+
+@kernel
+def _damping(tables: AeroTables, c: int, i: int, i1: int, wm: float) -> float:
+    n = tables.n_damping[c]
+    row = tables.damping[c]
+    return 0.0 if n == 0 else (row[0] if n == 1 else row[i] + wm * (row[i1] - row[i]))
+
+
+@kernel
+def lookup_tables(
+    tables: AeroTables, mach: float, alpha: float, beta: float, alpha_tot: float
+) -> Coefficients:
+    """Bilinear lookup of all coefficients at (mach, angles in rad), clamped at the edges."""
+    nm = tables.mach.shape[0]
+    i, wm, clamped = locate(tables.mach, nm, mach)
+    i1 = i + 1 if nm > 1 else i
+    angle_of = (alpha, beta, alpha_tot)
+    k = tables.kinds
+    cx, c0 = _coefficient(tables, 0, i, i1, wm, angle_of[k[0]])
+    cy, c1 = _coefficient(tables, 1, i, i1, wm, angle_of[k[1]])
+    cz, c2 = _coefficient(tables, 2, i, i1, wm, angle_of[k[2]])
+    cl, c3 = _coefficient(tables, 3, i, i1, wm, angle_of[k[3]])
+    cm, c4 = _coefficient(tables, 4, i, i1, wm, angle_of[k[4]])
+    cn, c5 = _coefficient(tables, 5, i, i1, wm, angle_of[k[5]])
+    return Coefficients(
+        cx,
+        cy,
+        cz,
+        cl,
+        cm,
+        cn,
+        _damping(tables, 0, i, i1, wm),
+        _damping(tables, 1, i, i1, wm),
+        _damping(tables, 2, i, i1, wm),
+        clamped or c0 or c1 or c2 or c3 or c4 or c5,
+    )
 
 
 # ------------------------------------------------------------------ file format

@@ -1,7 +1,8 @@
 """Aerodynamic states and loads: body (paper eq. 1-6) and fins (eq. 13-15).
 
-All inputs are floats or 3-sequences; outputs are tuples, so the per-step cost stays at a few
-microseconds. Body axes B = the assembly frame A (x up the vehicle axis).
+All inputs are floats or 3-sequences; outputs are named tuples. The functions are compiled
+kernels (:mod:`r2m2_pin.jit`) that the plant's right-hand side calls from compiled code. Body axes
+B = the assembly frame A (x up the vehicle axis).
 """
 
 from __future__ import annotations
@@ -9,7 +10,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .database import AeroDatabase
+from ..jit import kernel
+from .database import AeroDatabase, AeroTables, lookup_tables
 
 
 class AeroState(NamedTuple):
@@ -30,6 +32,7 @@ class AeroState(NamedTuple):
     w: float
 
 
+@kernel
 def aero_state(u: float, v: float, w: float, density: float, speed_of_sound: float) -> AeroState:
     """Flight condition from the air-relative CoM velocity (u, v, w) in body axes (m/s)."""
     speed = math.sqrt(u * u + v * v + w * w)
@@ -73,28 +76,51 @@ def body_loads(
     cx_scale: float = 1.0,
     cn_scale: float = 1.0,
 ) -> BodyLoads:
+    """Eq. 6 loads of database ``db`` (see :func:`body_loads_of`)."""
+    return body_loads_of(
+        db.packed,
+        AeroState(*(float(c) for c in state)),
+        (float(com_B[0]), float(com_B[1]), float(com_B[2])),
+        (float(omega_air_B[0]), float(omega_air_B[1]), float(omega_air_B[2])),
+        float(cx_scale),
+        float(cn_scale),
+    )
+
+
+@kernel
+def body_loads_of(
+    tables: AeroTables,
+    state: AeroState,
+    com_B: tuple[float, float, float],
+    omega_air_B: tuple[float, float, float],
+    cx_scale: float,
+    cn_scale: float,
+) -> BodyLoads:
     """Eq. 6 loads plus damping, referred exactly to the CoM and to the body origin.
 
-    ``com_B`` CoM in body axes from the body origin (m); ``omega_air_B`` body rate relative to the
-    air (the rotating atmosphere), rad/s; the damping moment is q S L [clp p, cmq q, cnr r] L/(2V).
-    ``cx_scale`` scales the axial and ``cn_scale`` the normal/side coefficients (dispersions).
+    ``tables`` the packed database, ``com_B`` CoM in body axes from the body origin (m);
+    ``omega_air_B`` body rate relative to the air (the rotating atmosphere), rad/s; the damping
+    moment is q S L [clp p, cmq q, cnr r] L/(2V). ``cx_scale`` scales the axial and ``cn_scale``
+    the normal/side coefficients (dispersions).
     """
+    zero = (0.0, 0.0, 0.0)
     if state.q_dyn == 0.0:
-        return ZERO_LOADS
-    c = db.lookup(state.mach, state.alpha, state.beta, state.alpha_tot)
-    qs = state.q_dyn * db.reference_area
-    qsl = qs * db.reference_length
+        return BodyLoads(zero, zero, zero, False)
+    c = lookup_tables(tables, state.mach, state.alpha, state.beta, state.alpha_tot)
+    area, length = tables.header[0], tables.header[1]
+    qs = state.q_dyn * area
+    qsl = qs * length
     fx, fy, fz = -qs * c.cx * cx_scale, -qs * c.cy * cn_scale, -qs * c.cz * cn_scale
-    k = 0.5 * db.reference_length / state.airspeed
+    k = 0.5 * length / state.airspeed
     p, q, r = omega_air_B
     mx = qsl * (c.cl + c.clp * p * k)
     my = qsl * (c.cm * cn_scale + c.cmq * q * k)
     mz = qsl * (c.cn * cn_scale + c.cnr * r * k)
     cx_, cy_, cz_ = com_B
-    if db.moment_reference is None:
+    if tables.header[2] == 0.0:  # moments given about the CoM
         rx, ry, rz = cx_, cy_, cz_
     else:
-        rx, ry, rz = db.moment_reference
+        rx, ry, rz = tables.header[3], tables.header[4], tables.header[5]
     # About the origin: M_O = M_ref + r_ref x F; about the CoM: M_C = M_O - r_com x F.
     mox = mx + ry * fz - rz * fy
     moy = my + rz * fx - rx * fz
@@ -117,6 +143,7 @@ class FinLoad(NamedTuple):
     q_dyn: float
 
 
+@kernel
 def fin_load(v_air_F, density: float, area: float, cn_max: float, cp_F) -> FinLoad:
     """F = -q_F c_N,max A_F sin(alpha_F) along z_F (paper eq. 13-15).
 

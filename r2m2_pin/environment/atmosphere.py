@@ -17,8 +17,9 @@ underestimates the real thermosphere's density (by 20 % at 100 km and orders of 
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from typing import NamedTuple
+
+from ..jit import kernel
 
 G0 = 9.80665  # m/s^2
 R_STAR = 8.31432  # J/(mol K), the standard's gas constant
@@ -32,16 +33,17 @@ GMR = G0 * M0 / R_STAR  # K/m, hydrostatic constant (34.1632 K/km)
 # Layer bases: geopotential height (m), molecular temperature (K), lapse rate (K/m).
 _H = (0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, 84852.0)
 _LAPSE = (-0.0065, 0.0, 0.001, 0.0028, 0.0, -0.0028, -0.002)
-_T = [288.15]
-_P = [101325.0]
+_T_BASE = [288.15]
+_P_BASE = [101325.0]
 for _i in range(7):
     _dh = _H[_i + 1] - _H[_i]
-    _t1 = _T[_i] + _LAPSE[_i] * _dh
+    _t1 = _T_BASE[_i] + _LAPSE[_i] * _dh
     if _LAPSE[_i] == 0.0:
-        _P.append(_P[_i] * math.exp(-GMR * _dh / _T[_i]))
+        _P_BASE.append(_P_BASE[_i] * math.exp(-GMR * _dh / _T_BASE[_i]))
     else:
-        _P.append(_P[_i] * (_T[_i] / _t1) ** (GMR / _LAPSE[_i]))
-    _T.append(_t1)
+        _P_BASE.append(_P_BASE[_i] * (_T_BASE[_i] / _t1) ** (GMR / _LAPSE[_i]))
+    _T_BASE.append(_t1)
+_T, _P = tuple(_T_BASE), tuple(_P_BASE)  # tuples: constants inside the compiled kernels
 H_TOP = _H[-1]  # 84 852 m geopotential = 86 km geometric
 Z_TOP = R0 * H_TOP / (R0 - H_TOP)
 
@@ -79,6 +81,7 @@ def geopotential_height(z: float) -> float:
     return R0 * z / (R0 + z)
 
 
+@kernel
 def _molecular_weight_ratio(z: float) -> float:
     if z <= 80000.0:
         return 1.0
@@ -89,11 +92,14 @@ def _molecular_weight_ratio(z: float) -> float:
     return _M_RATIO[k] + w * (_M_RATIO[k + 1] - _M_RATIO[k])
 
 
+@kernel
 def coesa1976(z: float) -> AtmosphereState:
     """Atmosphere at geometric altitude z (m). Valid from -5 km; above 86 km see module notes."""
     h = R0 * z / (R0 + z)
     if h < H_TOP:
-        i = max(bisect_right(_H, h) - 1, 0)
+        i = 0
+        while i < 6 and h >= _H[i + 1]:  # layer index (seven layers below H_TOP)
+            i += 1
         lapse, tb, pb = _LAPSE[i], _T[i], _P[i]
         dh = h - _H[i]
         if lapse == 0.0:
@@ -118,9 +124,10 @@ def coesa1976(z: float) -> AtmosphereState:
 VACUUM = AtmosphereState(0.0, 0.0, 0.0, math.inf, 0.0)
 
 
+@kernel
 def vacuum(z: float) -> AtmosphereState:
     """No atmosphere: zero pressure and density, infinite speed of sound (Mach 0)."""
-    return VACUUM
+    return AtmosphereState(0.0, 0.0, 0.0, math.inf, 0.0)
 
 
 ATMOSPHERES = {"coesa1976": coesa1976, "vacuum": vacuum}

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..jit import kernel
 from .planet import Planet
 
 
@@ -69,8 +70,16 @@ def geodetic_to_pcpf(planet: Planet, lat: float, lon: float, alt: float) -> np.n
 
 def pcpf_to_geodetic(planet: Planet, r_E) -> tuple[float, float, float]:
     """r_E (m) -> geodetic (lat rad, lon rad, alt m); Vermeille (2004), exact closed form."""
-    x, y, z = float(r_E[0]), float(r_E[1]), float(r_E[2])
-    a, e2 = planet.radius_equatorial, planet.e2
+    return geodetic_xyz(
+        planet.radius_equatorial, planet.e2, float(r_E[0]), float(r_E[1]), float(r_E[2])
+    )
+
+
+@kernel
+def geodetic_xyz(a: float, e2: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Geodetic (lat rad, lon rad, alt m) of the PCPF point (x, y, z) m on the ellipsoid of
+    equatorial radius ``a`` (m) and squared eccentricity ``e2`` (0: a sphere). Vermeille,
+    J. Geodesy 78 (2004), closed form, valid everywhere outside the focal disk."""
     w2 = x * x + y * y
     w = math.sqrt(w2)
     lon = math.atan2(y, x)

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from ..jit import kernel
 from .planet import Planet
 
 
@@ -39,6 +40,7 @@ def potential(planet: Planet, r) -> float:
     )
 
 
+@kernel
 def gravity_xyz(
     gm: float, radius: float, j2: float, j3: float, x: float, y: float, z: float
 ) -> tuple[float, float, float]:

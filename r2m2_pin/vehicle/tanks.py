@@ -25,6 +25,8 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from ..jit import kernel
+
 BURN_TYPES = ("uniform", "end", "inverse_end", "centripetal", "centrifugal")
 
 
@@ -53,34 +55,47 @@ class TankGeometry:
     length: float
     density: float
     capacity: float = field(init=False)  # mass of a completely full tank, kg
+    burn_code: int = field(init=False)  # index of ``burn`` in BURN_TYPES (for the kernels)
 
     def __post_init__(self):
+        if self.burn not in BURN_TYPES:
+            raise ValueError(f"unknown burn type {self.burn!r} (one of {', '.join(BURN_TYPES)})")
         object.__setattr__(self, "capacity", self.density * math.pi * self.radius**2 * self.length)
+        object.__setattr__(self, "burn_code", BURN_TYPES.index(self.burn))
 
 
 def tank_state(geometry: TankGeometry, mass: float) -> TankState:
-    """Closed-form mass properties of ``mass`` kg of propellant left in the tank.
+    """Closed-form mass properties of ``mass`` kg of propellant left in the tank (see
+    :func:`tank_state_of`)."""
+    g = geometry
+    return tank_state_of(g.burn_code, g.radius, g.length, g.density, g.capacity, float(mass))
+
+
+@kernel
+def tank_state_of(
+    burn_code: int, R: float, L: float, rho: float, capacity: float, mass: float
+) -> TankState:
+    """Mass properties of ``mass`` kg left in a tank of burn type ``BURN_TYPES[burn_code]``,
+    radius ``R``, length ``L`` (m), propellant density ``rho`` (kg/m^3), ``capacity`` (kg).
 
     ``mass`` is clipped to [0, capacity]; the formulas are exact cylinder / hollow-cylinder
     results (e.g. centrifugal: I_axial = m (R^2 + r^2)/2,
     I_transverse = m ((R^2 + r^2)/4 + L^2/12)).
     """
-    R, L, rho = geometry.radius, geometry.length, geometry.density
-    m = min(max(mass, 0.0), geometry.capacity)
+    m = min(max(mass, 0.0), capacity)
     R2 = R * R
-    burn = geometry.burn
-    if burn == "uniform":
+    if burn_code == 0:  # uniform
         k = R2 / 4.0 + L * L / 12.0
         return TankState(m, 0.5 * L, 0.5 * m * R2, m * k, 0.0, 0.5 * R2, k)
-    if burn in ("end", "inverse_end"):
+    if burn_code == 1 or burn_code == 2:  # end, inverse_end
         per_length = 1.0 / (rho * math.pi * R2)  # dh/dm
         h = m * per_length
         it = m * (R2 / 4.0 + h * h / 12.0)
         dit = R2 / 4.0 + h * h / 4.0
-        if burn == "inverse_end":
+        if burn_code == 2:
             return TankState(m, 0.5 * h, 0.5 * m * R2, it, 0.5 * per_length, 0.5 * R2, dit)
         return TankState(m, L - 0.5 * h, 0.5 * m * R2, it, -0.5 * per_length, 0.5 * R2, dit)
-    if burn == "centripetal":
+    if burn_code == 3:  # centripetal
         r2 = m / (rho * math.pi * L)
         return TankState(
             m,
@@ -91,10 +106,10 @@ def tank_state(geometry: TankGeometry, mass: float) -> TankState:
             r2,
             0.5 * r2 + L * L / 12.0,
         )
-    if burn == "centrifugal":
+    if burn_code == 4:  # centrifugal
         r2 = max(R2 - m / (rho * math.pi * L), 0.0)  # bore radius squared
         s = R2 + r2
         return TankState(
             m, 0.5 * L, 0.5 * m * s, m * (s / 4.0 + L * L / 12.0), 0.0, r2, 0.5 * r2 + L * L / 12.0
         )
-    raise ValueError(f"unknown burn type {burn!r} (one of {', '.join(BURN_TYPES)})")
+    raise ValueError("unknown burn type code")

@@ -1,0 +1,354 @@
+"""Everything the plant applies besides Pinocchio's own dynamics, in one compiled kernel.
+
+:func:`applied_forces` runs once per right-hand-side evaluation, between Pinocchio's kinematics
+(which give the exact CoM position and velocity and each fin joint's velocity) and its dynamics
+(RNEA, CRBA). It composes the domain kernels at the CoM: geodesy, atmosphere, gravity and the air
+velocity (environment), body and fin loads (aero), engine dynamics, mass flow and the
+variable-mass couples (propulsion, variable_mass), RCS thrust, and the servo laws of the driven
+joints (actuators). All vectors are in body axes B (= the assembly frame A) unless named otherwise;
+PCI is I. The results go into preallocated arrays whose layout is given below, so a call
+allocates nothing.
+
+``sc`` (N_SCALARS,), indices:
+
+=============  ===========================================================================
+0-5            wrench on the base joint about the base origin, B: force (N), moment (N m)
+6-8            gravitational acceleration at the CoM, I (m/s^2)
+9-11           geodetic latitude, longitude (rad), altitude (m) of the CoM
+12-16          atmosphere: temperature (K), pressure (Pa), density (kg/m^3), speed of sound
+               (m/s), viscosity (Pa s)
+17-25          AeroState fields (airspeed, Mach, q, alpha, beta, alpha_tot, u, v, w); 26: 1 if set
+27-36          BodyLoads: F_B (N), M_C_B (N m), M_O_B (N m), clamped flag
+37-39          CoM in B (m); 40-42 CoM in I (m); 43-45 inertial CoM velocity in I (m/s)
+46-54          R_IB, row-major
+55-58          jet-damping couple (N m), flag; 59-62 -Idot w couple (N m), flag;
+               63-66 Coriolis force at the CoM (N), flag
+=============  ===========================================================================
+
+``engines_out`` (3, n_engines): applied thrust (N), vacuum thrust (N), mass flow (kg/s).
+``fins_out`` (4, n_fins): normal force along z_F (N), hinge moment (N m), local alpha (rad),
+1 if the fin was loaded.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .actuators import servo_accelerations
+from .aero.database import AeroTables
+from .aero.loads import aero_state, body_loads_of, fin_load
+from .environment.atmosphere import coesa1976, vacuum
+from .environment.frames import geodetic_xyz
+from .environment.gravity import gravity_xyz
+from .jit import kernel
+from .propulsion import engine_thrust
+from .variable_mass import exhaust_terms, inertia_rate
+
+N_SCALARS = 67
+
+# Indices of ForceTables.env (plant options and planet constants).
+ENV_FIELDS = (
+    "gm radius_equatorial j2 j3 e2 rate rotation_angle0 coesa aero fins_aero cx_scale cn_scale "
+    "jet_damping coriolis inertia_rate valve_time_constant pressure_correction"
+).split()
+
+
+class ForceTables(NamedTuple):
+    """Constant data of one plant for :func:`applied_forces`.
+
+    ``env`` (len(ENV_FIELDS),) options and planet constants; ``aero`` the packed body database
+    (a placeholder when there is none); ``fins`` the :func:`fin_table`; ``exhaust`` the
+    variable-mass exhaust table; ``fixed_wrench``
+    (n_engines, 6) base wrench per newton of a fixed engine (zero rows for gimballed ones);
+    ``g0_isp`` (n_engines,) m/s; ``exit_area`` (n_engines,) m^2; ``feed`` (n_tanks, n_engines);
+    ``tanks`` the model's tank table; ``joints`` the servo table; ``A B C D`` engine dynamics;
+    ``rcs_wrench`` (n_thrusters, 6) base wrench of each open thruster.
+    """
+
+    env: np.ndarray
+    aero: AeroTables
+    fins: np.ndarray
+    exhaust: np.ndarray
+    fixed_wrench: np.ndarray
+    g0_isp: np.ndarray
+    exit_area: np.ndarray
+    feed: np.ndarray
+    tanks: np.ndarray
+    joints: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    rcs_wrench: np.ndarray
+
+
+def fin_table(fins, fin_q) -> np.ndarray:
+    """(n_fins, 15) kernel table: q index of the hinge angle, centre of pressure in the hinge
+    frame F (m, 3), R_A_F row-major (9), planform area (m^2), c_N,max."""
+    rows = [
+        [
+            float(qi),
+            *(float(c) for c in f.cp_F),
+            *np.asarray(f.R_A_F, float).ravel(),
+            f.area,
+            f.cn_max,
+        ]
+        for f, qi in zip(fins, fin_q)
+    ]
+    return np.array(rows, float).reshape(-1, 15)
+
+
+@kernel
+def _set3(out, i: int, x: float, y: float, z: float) -> None:
+    out[i], out[i + 1], out[i + 2] = x, y, z
+
+
+@kernel
+def applied_forces(
+    tb: ForceTables,
+    t: float,
+    q,
+    v,
+    x,
+    mass: float,
+    com_W,
+    vcom_W,
+    fin_v,
+    wind_N,
+    thrust_cmd,
+    engine_on,
+    targets,
+    jammed,
+    rcs_open,
+    rcs_ok,
+    rcs_wrench,
+    tank_states,
+    sc,
+    engines_out,
+    fins_out,
+    a,
+    xdot,
+) -> None:
+    """Loads, flows and servo accelerations at state (t s, q, v, x) into ``sc``, ``engines_out``,
+    ``fins_out`` (module docstring), ``a`` (base part zeroed, driven joints set) and ``xdot``.
+
+    ``mass`` (kg), ``com_W``/``vcom_W`` Pinocchio's CoM relative to the base origin and inertial
+    CoM velocity, world (PCI-parallel) axes; ``fin_v`` (n_fins, 6) each hinge joint's spatial
+    velocity [linear, angular] in its local frame; ``wind_N`` wind (m/s, NED) at the CoM; the
+    held inputs: commanded thrust (N), engines on, joint targets (rad), jams, RCS valves
+    commanded open, thrusters not stuck, the held RCS wrench; ``tank_states`` (n_tanks, 7).
+    """
+    env = tb.env
+    w_e = env[5]
+    cwx, cwy, cwz = com_W[0], com_W[1], com_W[2]
+    rx, ry, rz = q[0] + cwx, q[1] + cwy, q[2] + cwz  # CoM in PCI
+    qx, qy, qz, qw = q[3], q[4], q[5], q[6]
+    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    r01 = 2.0 * (qx * qy - qz * qw)
+    r02 = 2.0 * (qx * qz + qy * qw)
+    r10 = 2.0 * (qx * qy + qz * qw)
+    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+    r12 = 2.0 * (qy * qz - qx * qw)
+    r20 = 2.0 * (qx * qz - qy * qw)
+    r21 = 2.0 * (qy * qz + qx * qw)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    cbx = r00 * cwx + r10 * cwy + r20 * cwz  # CoM in body axes
+    cby = r01 * cwx + r11 * cwy + r21 * cwz
+    cbz = r02 * cwx + r12 * cwy + r22 * cwz
+
+    # ------------------------------------------------------------ environment at the CoM
+    theta = env[6] + w_e * t
+    ct, st = math.cos(theta), math.sin(theta)
+    lat, lon, alt = geodetic_xyz(env[1], env[4], ct * rx + st * ry, -st * rx + ct * ry, rz)
+    atm = coesa1976(alt) if env[7] != 0.0 else vacuum(alt)
+    gx, gy, gz = gravity_xyz(env[0], env[1], env[2], env[3], rx, ry, rz)
+    ux, uy, uz = -w_e * ry, w_e * rx, 0.0  # the air moves with the planet ...
+    wn, we, wd = wind_N[0], wind_N[1], wind_N[2]
+    if wn != 0.0 or we != 0.0 or wd != 0.0:  # ... plus the wind, N -> E -> I
+        sp, cp, sl, cl = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+        ex = -sp * cl * wn - sl * we - cp * cl * wd
+        ey = -sp * sl * wn + cl * we - cp * sl * wd
+        ux += ct * ex - st * ey
+        uy += st * ex + ct * ey
+        uz += cp * wn - sp * wd
+    vax, vay, vaz = vcom_W[0] - ux, vcom_W[1] - uy, vcom_W[2] - uz
+    wbx, wby, wbz = v[3], v[4], v[5]
+
+    # ------------------------------------------------------------ body aerodynamics
+    fx = fy = fz = mx = my = mz = 0.0
+    rho = atm.density
+    for i in range(17, 37):
+        sc[i] = 0.0
+    if env[8] != 0.0 and rho > 0.0:
+        state = aero_state(
+            r00 * vax + r10 * vay + r20 * vaz,
+            r01 * vax + r11 * vay + r21 * vaz,
+            r02 * vax + r12 * vay + r22 * vaz,
+            rho,
+            atm.speed_of_sound,
+        )
+        loads = body_loads_of(
+            tb.aero,
+            state,
+            (cbx, cby, cbz),
+            (wbx - r20 * w_e, wby - r21 * w_e, wbz - r22 * w_e),
+            env[10],
+            env[11],
+        )
+        fx, fy, fz = loads.F_B
+        mx, my, mz = loads.M_O_B
+        for i in range(9):
+            sc[17 + i] = state[i]
+        sc[26] = 1.0
+        _set3(sc, 27, fx, fy, fz)
+        _set3(sc, 30, loads.M_C_B[0], loads.M_C_B[1], loads.M_C_B[2])
+        _set3(sc, 33, mx, my, mz)
+        sc[36] = 1.0 if loads.clamped else 0.0
+
+    # ------------------------------------------------------------ fins (eq. 13-15)
+    # Each fin's air-relative velocity is Pinocchio's joint velocity (base motion + the fin's own
+    # rate) minus the air, in fin axes; the air velocity is taken at the CoM
+    # (omega_E x (r_fin - r_com) < 1e-3 m/s is neglected).
+    nf = tb.fins.shape[0]
+    rho_f = rho if env[9] != 0.0 else 0.0
+    ubx = r00 * ux + r10 * uy + r20 * uz
+    uby = r01 * ux + r11 * uy + r21 * uz
+    ubz = r02 * ux + r12 * uy + r22 * uz
+    for k in range(nf):
+        row = tb.fins[k]
+        if rho_f == 0.0:
+            for i in range(4):
+                fins_out[i, k] = 0.0
+            continue
+        lx, ly, lz = fin_v[k, 0], fin_v[k, 1], fin_v[k, 2]
+        ax, ay, az = fin_v[k, 3], fin_v[k, 4], fin_v[k, 5]
+        px, py, pz = row[1], row[2], row[3]
+        d = q[int(row[0])]
+        cd, sd = math.cos(d), math.sin(d)
+        a0 = row[4] * ubx + row[7] * uby + row[10] * ubz
+        a1 = row[5] * ubx + row[8] * uby + row[11] * ubz
+        a2 = row[6] * ubx + row[9] * uby + row[12] * ubz
+        velocity = (
+            lx + ay * pz - az * py - (cd * a0 - sd * a2),
+            ly + az * px - ax * pz - a1,
+            lz + ax * py - ay * px - (sd * a0 + cd * a2),
+        )
+        load = fin_load(velocity, rho_f, row[13], row[14], (px, py, pz))
+        fins_out[0, k] = load.force_z
+        fins_out[1, k] = load.hinge_moment
+        fins_out[2, k] = load.alpha
+        fins_out[3, k] = 1.0
+
+    # ------------------------------------------------------------ propulsion
+    nt = tb.tanks.shape[0]
+    ns = tb.A.shape[0]
+    thrust_vac = engines_out[1]
+    engine_thrust(
+        tb.A, tb.B, tb.C, tb.D, x[nt : nt + ns], thrust_cmd, engine_on, thrust_vac, xdot[nt:]
+    )
+    ne = thrust_cmd.shape[0]
+    p_a = atm.pressure
+    any_flow = False
+    for e in range(ne):
+        fv = thrust_vac[e]
+        f = fv
+        if env[16] != 0.0 and fv > 0.0:  # F = F_vac - p_a A_e, never < 0
+            f = max(fv - p_a * tb.exit_area[e], 0.0)
+        engines_out[0, e] = f
+        engines_out[2, e] = fv / tb.g0_isp[e]
+        if fv != 0.0:
+            any_flow = True
+        if f != 0.0:  # fixed engines merged into the base: thrust at the pivot
+            w = tb.fixed_wrench[e]
+            fx += f * w[0]
+            fy += f * w[1]
+            fz += f * w[2]
+            mx += f * w[3]
+            my += f * w[4]
+            mz += f * w[5]
+
+    # ------------------------------------------------------------ RCS
+    nr = tb.rcs_wrench.shape[0]
+    if env[15] > 0.0:  # first-order valves: thrust follows the valve state
+        v0 = nt + ns
+        for r in range(nr):
+            s_open = x[v0 + r] * rcs_ok[r]
+            xdot[v0 + r] = (rcs_open[r] - x[v0 + r]) / env[15]
+            if s_open != 0.0:
+                w = tb.rcs_wrench[r]
+                fx += s_open * w[0]
+                fy += s_open * w[1]
+                fz += s_open * w[2]
+                mx += s_open * w[3]
+                my += s_open * w[4]
+                mz += s_open * w[5]
+    else:
+        fx += rcs_wrench[0]
+        fy += rcs_wrench[1]
+        fz += rcs_wrench[2]
+        mx += rcs_wrench[3]
+        my += rcs_wrench[4]
+        mz += rcs_wrench[5]
+
+    # ------------------------------------------------------------ variable mass (eq. 7-11)
+    # No clipping at the residual here: the depletion event stops the engines at the exact time.
+    mdot = engines_out[2]
+    for tnk in range(nt):
+        flow = 0.0
+        for e in range(ne):
+            flow += tb.feed[tnk, e] * mdot[e]
+        xdot[tnk] = -flow
+    for i in range(55, 67):
+        sc[i] = 0.0
+    if any_flow:
+        if env[12] != 0.0 or env[13] != 0.0:
+            m_jet, f_cor = exhaust_terms(tb.exhaust, mdot, q, (cbx, cby, cbz), (wbx, wby, wbz))
+            if env[12] != 0.0:
+                mx += m_jet[0]
+                my += m_jet[1]
+                mz += m_jet[2]
+                _set3(sc, 55, m_jet[0], m_jet[1], m_jet[2])
+                sc[58] = 1.0
+            if env[13] != 0.0:  # F_C2 acts at the CoM
+                c0, c1, c2 = f_cor
+                fx += c0
+                fy += c1
+                fz += c2
+                mx += cby * c2 - cbz * c1
+                my += cbz * c0 - cbx * c2
+                mz += cbx * c1 - cby * c0
+                _set3(sc, 63, c0, c1, c2)
+                sc[66] = 1.0
+        if env[14] != 0.0:
+            i00, i11, i22, i01, i02, i12 = inertia_rate(
+                tb.tanks, tank_states, xdot[:nt], mass, (mass * cbx, mass * cby, mass * cbz)
+            )
+            m0 = -(i00 * wbx + i01 * wby + i02 * wbz)
+            m1 = -(i01 * wbx + i11 * wby + i12 * wbz)
+            m2 = -(i02 * wbx + i12 * wby + i22 * wbz)
+            mx += m0
+            my += m1
+            mz += m2
+            _set3(sc, 59, m0, m1, m2)
+            sc[62] = 1.0
+
+    # ------------------------------------------------------------ driven joints
+    for i in range(6):
+        a[i] = 0.0
+    servo_accelerations(tb.joints, targets, jammed, q, v, a)
+
+    # ------------------------------------------------------------ outputs
+    sc[0], sc[1], sc[2], sc[3], sc[4], sc[5] = fx, fy, fz, mx, my, mz
+    _set3(sc, 6, gx, gy, gz)
+    _set3(sc, 9, lat, lon, alt)
+    for i in range(5):
+        sc[12 + i] = atm[i]
+    _set3(sc, 37, cbx, cby, cbz)
+    _set3(sc, 40, rx, ry, rz)
+    _set3(sc, 43, vcom_W[0], vcom_W[1], vcom_W[2])
+    sc[46], sc[47], sc[48] = r00, r01, r02
+    sc[49], sc[50], sc[51] = r10, r11, r12
+    sc[52], sc[53], sc[54] = r20, r21, r22

@@ -1,0 +1,47 @@
+"""Compiled kernels for the hot path (numba).
+
+The dynamics right-hand side runs hundreds of thousands of times per flight. Its non-Pinocchio
+physics (environment, aerodynamics, propulsion, tank models, variable-mass terms, servos) are small
+scalar functions of floats; run as CPython bytecode they cost several times more than the
+Pinocchio calls they feed. Each domain module therefore writes its hot functions once, in plain
+Python on floats, tuples and NumPy arrays, and decorates them with :data:`kernel`: numba compiles
+them to machine code on first use and caches the result on disk, so a later process (a Monte Carlo
+worker, the next run) loads them in milliseconds. The same functions stay callable from Python, so
+the tests exercise exactly the code that flies.
+
+No fast-math: results are IEEE-exact and bit-reproducible between processes. Setting the
+environment variable ``NUMBA_DISABLE_JIT=1`` runs every kernel as ordinary Python (for debugging
+or coverage). numba's on-disk cache is keyed on the source file of each kernel only, so this module
+drops the package's cached kernels whenever any of its source files changed (a stamp of their
+hash is kept beside the cache).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numba
+
+kernel = numba.njit(cache=True, nogil=True)
+
+
+def _purge_stale_cache() -> None:
+    """Drop this package's cached kernels when any of its source files changed since they were
+    compiled (numba checks only the kernel's own file, not the files of the kernels it calls)."""
+    root = Path(__file__).resolve().parent
+    try:
+        sources = sorted(root.rglob("*.py"))
+        digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+        stamp = root / "__pycache__" / "kernels.sha256"
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for cached in root.rglob("__pycache__/*.nb[ic]"):
+            cached.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only installation: numba keeps its cache elsewhere
+        pass
+
+
+_purge_stale_cache()
