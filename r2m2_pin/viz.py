@@ -5,9 +5,9 @@ The scene is drawn in the launch-site frame (x east, y north, z up, origin at th
 vehicle's own URDF visuals (Pinocchio's MeshcatVisualizer), a thrust plume per engine scaled with
 its thrust, RCS jets while they fire, the CoM marker, the air-relative velocity vector, the
 trajectory trail, the ground (the surface below the site, with the pad under a vehicle that lifted
-off from it), and a time bar (a labelled timeline with a moving marker). The whole world is shifted so that the CoM stays at the camera target: the camera
-follows the vehicle. Long flights are subsampled to at most ``max_frames`` frames played at
-``fps``.
+off from it), and a time bar (a labelled timeline with a moving marker). The whole world is
+shifted so that the CoM stays at the camera target: the camera follows the vehicle. Long flights
+are subsampled to at most ``max_frames`` frames played at ``fps``.
 
 Without ``serve`` nothing opens a socket: a small in-memory window keeps the scene tree exactly
 as meshcat's server does and renders the same self-contained HTML (JavaScript inlined).
