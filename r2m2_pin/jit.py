@@ -26,10 +26,11 @@ import numba
 kernel = numba.njit(cache=True, nogil=True)
 
 
-def _purge_stale_cache() -> None:
-    """Drop this package's cached kernels when any of its source files changed since they were
-    compiled (numba checks only the kernel's own file, not the files of the kernels it calls)."""
-    root = Path(__file__).resolve().parent
+def _purge_stale_cache(root: Path | None = None) -> None:
+    """Drop the cached kernels under ``root`` (default: this package) when any of its source
+    files changed since they were compiled (numba checks only the kernel's own file, not the
+    files of the kernels it calls)."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
     try:
         sources = sorted(root.rglob("*.py"))
         digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
