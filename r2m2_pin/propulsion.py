@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from .jit import kernel
 from .vehicle.layout import VehicleLayout
@@ -51,6 +50,8 @@ class EngineDynamics:
             raise ValueError(
                 "engine transfer function must be proper (numerator order <= denominator order)"
             )
+        from scipy import signal  # imported here: scipy.signal costs 0.3 s at start-up
+
         A, B, C, D = signal.tf2ss(num, den)
         if A.size and np.any(np.linalg.eigvals(A).real >= 0.0):
             raise ValueError(
