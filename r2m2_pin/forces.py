@@ -107,6 +107,20 @@ def _set3(out, i: int, x: float, y: float, z: float) -> None:
 
 
 @kernel
+def _add_wrench(sc, scale: float, w) -> None:
+    """Base wrench (sc[0:6]) += scale * w."""
+    for i in range(6):
+        sc[i] += scale * w[i]
+
+
+@kernel
+def _add_moment(sc, x: float, y: float, z: float) -> None:
+    sc[3] += x
+    sc[4] += y
+    sc[5] += z
+
+
+@kernel
 def applied_forces(
     tb: ForceTables,
     t: float,
@@ -208,6 +222,8 @@ def applied_forces(
         _set3(sc, 33, mx, my, mz)
         sc[36] = 1.0 if loads.clamped else 0.0
 
+    sc[0], sc[1], sc[2], sc[3], sc[4], sc[5] = fx, fy, fz, mx, my, mz  # more is added below
+
     # ------------------------------------------------------------ fins (eq. 13-15)
     # Each fin's air-relative velocity is Pinocchio's joint velocity (base motion + the fin's own
     # rate) minus the air, in fin axes; the air velocity is taken at the CoM
@@ -262,13 +278,7 @@ def applied_forces(
         if fv != 0.0:
             any_flow = True
         if f != 0.0:  # fixed engines merged into the base: thrust at the pivot
-            w = tb.fixed_wrench[e]
-            fx += f * w[0]
-            fy += f * w[1]
-            fz += f * w[2]
-            mx += f * w[3]
-            my += f * w[4]
-            mz += f * w[5]
+            _add_wrench(sc, f, tb.fixed_wrench[e])
 
     # ------------------------------------------------------------ RCS
     nr = tb.rcs_wrench.shape[0]
@@ -278,20 +288,9 @@ def applied_forces(
             s_open = x[v0 + r] * rcs_ok[r]
             xdot[v0 + r] = (rcs_open[r] - x[v0 + r]) / env[15]
             if s_open != 0.0:
-                w = tb.rcs_wrench[r]
-                fx += s_open * w[0]
-                fy += s_open * w[1]
-                fz += s_open * w[2]
-                mx += s_open * w[3]
-                my += s_open * w[4]
-                mz += s_open * w[5]
+                _add_wrench(sc, s_open, tb.rcs_wrench[r])
     else:
-        fx += rcs_wrench[0]
-        fy += rcs_wrench[1]
-        fz += rcs_wrench[2]
-        mx += rcs_wrench[3]
-        my += rcs_wrench[4]
-        mz += rcs_wrench[5]
+        _add_wrench(sc, 1.0, rcs_wrench)
 
     # ------------------------------------------------------------ variable mass (eq. 7-11)
     # No clipping at the residual here: the depletion event stops the engines at the exact time.
@@ -307,19 +306,15 @@ def applied_forces(
         if env[12] != 0.0 or env[13] != 0.0:
             m_jet, f_cor = exhaust_terms(tb.exhaust, mdot, q, (cbx, cby, cbz), (wbx, wby, wbz))
             if env[12] != 0.0:
-                mx += m_jet[0]
-                my += m_jet[1]
-                mz += m_jet[2]
+                _add_moment(sc, m_jet[0], m_jet[1], m_jet[2])
                 _set3(sc, 55, m_jet[0], m_jet[1], m_jet[2])
                 sc[58] = 1.0
             if env[13] != 0.0:  # F_C2 acts at the CoM
                 c0, c1, c2 = f_cor
-                fx += c0
-                fy += c1
-                fz += c2
-                mx += cby * c2 - cbz * c1
-                my += cbz * c0 - cbx * c2
-                mz += cbx * c1 - cby * c0
+                sc[0] += c0
+                sc[1] += c1
+                sc[2] += c2
+                _add_moment(sc, cby * c2 - cbz * c1, cbz * c0 - cbx * c2, cbx * c1 - cby * c0)
                 _set3(sc, 63, c0, c1, c2)
                 sc[66] = 1.0
         if env[14] != 0.0:
@@ -329,9 +324,7 @@ def applied_forces(
             m0 = -(i00 * wbx + i01 * wby + i02 * wbz)
             m1 = -(i01 * wbx + i11 * wby + i12 * wbz)
             m2 = -(i02 * wbx + i12 * wby + i22 * wbz)
-            mx += m0
-            my += m1
-            mz += m2
+            _add_moment(sc, m0, m1, m2)
             _set3(sc, 59, m0, m1, m2)
             sc[62] = 1.0
 
@@ -341,7 +334,6 @@ def applied_forces(
     servo_accelerations(tb.joints, targets, jammed, q, v, a)
 
     # ------------------------------------------------------------ outputs
-    sc[0], sc[1], sc[2], sc[3], sc[4], sc[5] = fx, fy, fz, mx, my, mz
     _set3(sc, 6, gx, gy, gz)
     _set3(sc, 9, lat, lon, alt)
     for i in range(5):
