@@ -15,6 +15,11 @@ actuator hinge torques come from a second RNEA with the full acceleration (outpu
 Pinocchio sees the base at the origin (precision, see the Pinocchio notes section 7); uniform
 gravity evaluated at the CoM and LOCAL external forces make the dynamics translation-invariant.
 
+Per evaluation: the tank models update the base inertia (:func:`r2m2_pin.model.base_parameters`,
+compiled), Pinocchio's kinematics give the exact CoM, its velocity and the fin joints'
+velocities, one compiled kernel (:func:`r2m2_pin.forces.applied_forces`) computes every applied
+load, flow and servo acceleration from them, and Pinocchio's RNEA and CRBA solve for the base.
+
 Forces: thrust along each engine frame's x-axis at its pivot (``fext`` of the yaw joint); fin
 normal forces at their centres of pressure (``fext`` of the hinge joint); aerodynamic body load,
 RCS, Coriolis force, inertia-rate and jet-damping couples and the optional gravity-gradient couple
