@@ -311,7 +311,7 @@ class Plant:
                 on,
             )
         ]
-        commands = np.r_[np.asarray(cmd.gimbal, float), np.asarray(cmd.fins, float)]
+        commands = np.concatenate((np.asarray(cmd.gimbal, float), np.asarray(cmd.fins, float)))
         limits = self.actuators.angle_max
         rcs_open = np.asarray(cmd.rcs, bool) & ~failures.rcs_stuck
         any_rcs = bool(rcs_open.any())
@@ -319,7 +319,7 @@ class Plant:
         return HeldInputs(
             np.array(thrust, float),
             thrust,
-            np.clip(commands, -limits, limits).astype(float),
+            np.minimum(np.maximum(commands, -limits), limits),
             self.actuators.jammed.astype(float),
             rcs_open.astype(float),
             np.asarray(wrench, float).reshape(6),

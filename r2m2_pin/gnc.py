@@ -157,6 +157,11 @@ class GyroNavigation:
 
 
 # ---------------------------------------------------------------------------- control
+def _clip(x: np.ndarray, limit) -> np.ndarray:
+    """x clipped to [-limit, limit] (np.clip costs several microseconds on small arrays)."""
+    return np.minimum(np.maximum(x, -limit), limit)
+
+
 @dataclass
 class PdInversion:
     """PD + dynamic inversion (paper Fig. 21): ``controller(t, nav, ref, R_GB) -> (M_cmd_B,
@@ -184,14 +189,12 @@ class PdInversion:
     def __call__(self, t: float, nav, ref: Reference, R_GB: np.ndarray):
         E = R_GB.T @ R_GB_from(*ref.attitude)  # commanded attitude relative to the body
         err = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        s = np.linalg.norm(err)
+        s = math.sqrt(float(err @ err))
         if s > 1e-12:  # rotation vector: angle along the axis
-            err *= math.atan2(s, 0.5 * (np.trace(E) - 1.0)) / s
+            err *= math.atan2(s, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)) / s
         rate_ref = R_GB.T @ ref.rate
         omega_rel = nav.omega_B - nav.omega_planet_B
-        rate_cmd = np.clip(
-            self.kp / np.maximum(self.kd, 1e-12) * err, -self.max_rate, self.max_rate
-        )
+        rate_cmd = _clip(self.kp / np.maximum(self.kd, 1e-12) * err, self.max_rate)
         inertia = self.inertia(nav.mass)
         alpha = self.kd * (rate_cmd + rate_ref - omega_rel)
         wx, wy, wz = nav.omega_B.tolist()
@@ -267,7 +270,7 @@ class Allocator:
                 B = (np.cross(p, z) * gain[:, None]).T
                 extra = B.T @ np.linalg.solve(B @ B.T + 1e-9 * np.eye(3), 0.5 * M_cmd)
                 fins = fins + extra
-            fins = np.clip(fins, -limit, limit)
+            fins = _clip(fins, limit)
             if self.fins == "share":
                 fin_moment = B @ (fins - null)
         gimbal = np.zeros(ng)
@@ -292,7 +295,7 @@ class Allocator:
                 else:  # weighted minimum-norm solution, weights = limit^2
                     w = limit**2
                     gimbal = w * (B.T @ np.linalg.solve((B * w) @ B.T + 1e-12 * np.eye(3), M_tvc))
-                gimbal = np.clip(gimbal, -limit, limit)
+                gimbal = _clip(gimbal, limit)
                 achieved = achieved + B @ gimbal
         rcs = np.zeros(plant.nr, bool)
         if plant.nr:
@@ -346,7 +349,7 @@ class Gnc:
         R_GB = self.R_EG.T @ R_IE.T @ nav.R_IB
         ref = self.guidance(t, nav, plant)
         M_cmd, err = self.controller(t, nav, ref, R_GB)
-        throttle = np.clip(ref.throttle, 0.0, 1.0)
+        throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
         gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
         actual = attitude_G(R_GB)
         self.telemetry = {
