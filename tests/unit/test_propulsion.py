@@ -59,3 +59,37 @@ def test_feed_split_follows_the_mixture_ratio_and_pressure_correction():
     vac = np.full(5, 561150.0)
     sea = applied_thrust(prop, vac, 101325.0)
     np.testing.assert_allclose(sea, vac - 101325.0 * np.pi * 0.45**2)
+
+
+def test_pressure_correction_at_sea_level_keeps_the_mass_flow_of_the_vacuum_thrust():
+    """An engine throttled below p_a A_e pushes nothing at sea level but still burns
+    F_vac / (g0 Isp) (eq. 11 uses the vacuum thrust); a full one pushes F_vac - p_a A_e."""
+    from r2m2_pin.dynamics import Detail
+    from r2m2_pin.environment.planet import G0
+    from r2m2_pin.run import prepare
+    from r2m2_pin.simulation import initial_configuration
+
+    prepared = prepare(
+        "benchmark-ascent",
+        {"propulsion.pressure_correction": True, "propulsion.dynamics": "none"},
+    )
+    plant = prepared.plant
+    q, v, x = initial_configuration(plant, prepared.initial)
+    held = _held(plant, [0.1, 1.0, 1.0, 1.0, 1.0])
+    detail = Detail()
+    _, xdot = plant.rhs(0.0, q, v, x, held, True, detail)
+    d = detail.values
+    p_a = d["atmosphere"].pressure
+    area = np.pi * 0.45**2
+    vac = np.array(held.thrust_list)
+    assert 0.1 * 561150.0 < p_a * area, "engine 0 must be below the ambient-pressure loss"
+    np.testing.assert_allclose(d["thrust_vac"], vac)
+    np.testing.assert_allclose(d["thrust"], np.maximum(vac - p_a * area, 0.0), rtol=1e-12)
+    assert d["thrust"][0] == 0.0
+    mdot = vac / (G0 * plant.prop.isp)
+    np.testing.assert_allclose(d["mdot"], mdot, rtol=1e-12)
+    np.testing.assert_allclose(xdot[: plant.nt].sum(), -mdot.sum(), rtol=1e-12)
+    # every engine below the loss: no thrust at all, the propellant still flows
+    low = _held(plant, np.full(5, 0.1))
+    _, xdot = plant.rhs(0.0, q, v, x, low, True)
+    np.testing.assert_allclose(xdot[: plant.nt].sum(), -5 * mdot[0], rtol=1e-12)
