@@ -123,8 +123,10 @@ def _print_summary(result, out, figures) -> None:
         ("max dynamic pressure", f"{s['max_q_dyn'] / 1000:.2f} kPa"),
         ("max Mach", f"{s['max_mach']:.2f}"),
         ("wall time", f"{s['wall_time']:.2f} s (real-time factor {s['real_time_factor']:.1f})"),
-        ("RHS evaluations", f"{s['rhs_evaluations']}"),
     ]
+    if s.get("startup_time", 0.0) > 0.5:  # the first run on a machine compiles the kernels
+        rows.append(("compiling the kernels", f"{s['startup_time']:.1f} s (once per machine)"))
+    rows.append(("RHS evaluations", f"{s['rhs_evaluations']}"))
     for e in result.events:
         rows.append(
             (

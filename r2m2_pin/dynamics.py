@@ -30,6 +30,7 @@ CoM (a force F at c contributes the moment c x F about the base origin).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -290,6 +291,21 @@ class Plant:
         self._wind = np.zeros(3)
 
     # ------------------------------------------------------------------ helpers
+    def warm_up(self) -> float:
+        """Compile the kernels (first run on a machine) or load them from the cache, by one
+        evaluation at rest 1 km above the equator with everything off; returns the seconds it
+        took. Nothing carries over to the next evaluation."""
+        t0 = time.perf_counter()
+        ne, nr = self.ne, self.nr
+        q = pin.neutral(self.model)
+        q[0] = self.options.planet.radius_equatorial + 1000.0
+        cmd = Commands(np.zeros(ne), np.zeros(len(self.gimbal_q)), np.zeros(self.nf), np.zeros(nr))
+        off = Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool))
+        self.rhs(0.0, q, np.zeros(self.nv), self.initial_x(), self.hold(cmd, off), True, Detail())
+        geodetic_xyz(self.options.planet.radius_equatorial, self.options.planet.e2, *q[:3])
+        self.atmosphere(1000.0)
+        return time.perf_counter() - t0
+
     def initial_x(self) -> np.ndarray:
         """Extra state at the start: initial tank loads, engines at rest, valves closed."""
         x = np.zeros(self.state_layout.size)

@@ -228,6 +228,7 @@ def simulate(
     """
     if config.method == "adaptive":
         return simulate_adaptive(plant, initial, controller, config)
+    startup = plant.warm_up()
     wall0 = _time.perf_counter()
     q, v, x = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
@@ -327,7 +328,7 @@ def simulate(
         recorder.record(run, t, cmd, held_in, controller)
     wall = _time.perf_counter() - wall0
     channels = recorder.channels()
-    summary = _summary(channels, t, wall, run.rhs_calls, run)
+    summary = _summary(channels, t, wall, run.rhs_calls, run, startup)
     return Result(status, message, channels, summary, events_log)
 
 
@@ -667,7 +668,7 @@ class _Recorder:
         return out
 
 
-def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run) -> dict:
+def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run, startup: float) -> dict:
     plant = run.plant
     speed_rel = float(np.linalg.norm(ch["v_rel_N"][-1])) if len(ch["t"]) else math.nan
     return {
@@ -685,6 +686,7 @@ def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run) -> dict
         "t_liftoff": run.t_liftoff,
         "wall_time": wall,
         "real_time_factor": t / wall if wall > 0 else math.inf,
+        "startup_time": startup,
         "rhs_evaluations": rhs_calls,
     }
 
@@ -699,6 +701,7 @@ def simulate_adaptive(
     and ground are terminal solver events located by scipy's root finder."""
     from scipy.integrate import solve_ivp
 
+    startup = plant.warm_up()
     wall0 = _time.perf_counter()
     q0, v0, x0 = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
@@ -816,6 +819,6 @@ def simulate_adaptive(
         status,
         message,
         channels,
-        _summary(channels, min(t, config.t_end), wall, run.rhs_calls, run),
+        _summary(channels, min(t, config.t_end), wall, run.rhs_calls, run, startup),
         events_log,
     )

@@ -65,6 +65,7 @@ def test_dropped_sphere_on_the_rotating_earth_drifts_and_lands(tmp_path):
         "max_mach",
         "wall_time",
         "real_time_factor",
+        "startup_time",
         "rhs_evaluations",
     ):
         assert key in summary, key

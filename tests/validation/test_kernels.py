@@ -138,6 +138,27 @@ def test_compiled_and_python_kernels_agree():
         np.testing.assert_allclose(compiled, python, rtol=1e-12, atol=1e-12 * np.abs(python).max())
 
 
+def test_warm_up_leaves_no_trace():
+    from r2m2_pin.dynamics import Failures
+    from r2m2_pin.run import prepare
+    from r2m2_pin.simulation import initial_configuration, navigation
+
+    outs = []
+    for warm in (False, True):
+        prepared = prepare("benchmark-ascent")
+        plant = prepared.plant
+        if warm:
+            assert plant.warm_up() >= 0.0
+        q, v, x = initial_configuration(plant, prepared.initial)
+        v[:3] += [250.0, 3.0, -4.0]
+        x[plant.state_layout.engine] = 4.0e5
+        cmd = prepared.controller(0.0, navigation(plant, 0.0, q, v, x), plant)
+        f = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))
+        outs.append(plant.rhs(30.0, q, v, x, plant.hold(cmd, f)))
+    for before, after in zip(outs[0], outs[1]):
+        np.testing.assert_array_equal(before, after)
+
+
 def test_stale_kernel_cache_is_purged_when_a_source_changes(tmp_path):
     src = tmp_path / "module.py"
     src.write_text("x = 1\n")
