@@ -125,7 +125,12 @@ def _print_summary(result, out, figures) -> None:
         ("wall time", f"{s['wall_time']:.2f} s (real-time factor {s['real_time_factor']:.1f})"),
     ]
     if s.get("startup_time", 0.0) > 0.5:  # the first run on a machine compiles the kernels
-        rows.append(("compiling the kernels", f"{s['startup_time']:.1f} s (once per machine)"))
+        rows.append(
+            (
+                "compiling the kernels",
+                f"{s['startup_time']:.1f} s (first run; cached for later runs)",
+            )
+        )
     rows.append(("RHS evaluations", f"{s['rhs_evaluations']}"))
     for e in result.events:
         rows.append(
