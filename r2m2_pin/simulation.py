@@ -25,45 +25,14 @@ import numpy as np
 import pinocchio as pin
 
 from .dynamics import Commands, Detail, Failures, Plant
-from .environment.frames import R_EN, InertialState, R_to_euler321, pcpf_to_geodetic
+from .environment.frames import R_EN, InertialState, pcpf_to_geodetic
 from .integrator import rkmk4_step
+from .navigation import NavState, navigation
 from .results import Result
 from .vehicle.layout import without
 
 
 # ---------------------------------------------------------------------------- interfaces
-@dataclass
-class NavState:
-    """What a controller sees (perfect navigation unless a sensor model replaces it).
-
-    ``r_I``/``v_I`` CoM position and inertial velocity (PCI); ``R_IB`` attitude; ``omega_B``
-    body rate (inertial, body axes); ``lat``/``lon``/``alt`` geodetic CoM; ``v_rel_N`` planet-
-    relative velocity in N; ``euler_NB`` (yaw, pitch, roll) relative to N; ``mass``; ``com_B``;
-    ``inertia_C_B``; ``q_dyn`` Pa, ``mach``; ``thrust`` per engine N; ``t_liftoff`` (None on pad).
-    """
-
-    t: float
-    r_I: np.ndarray
-    v_I: np.ndarray
-    R_IB: np.ndarray
-    omega_B: np.ndarray
-    lat: float
-    lon: float
-    alt: float
-    v_rel_N: np.ndarray
-    euler_NB: tuple
-    mass: float
-    com_B: np.ndarray
-    inertia_C_B: np.ndarray
-    q_dyn: float
-    mach: float
-    thrust: np.ndarray
-    t_liftoff: float | None
-    engine_on: np.ndarray
-    omega_planet_B: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    v_air_B: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-
 class Controller(Protocol):
     """``controller(t, nav, plant) -> Commands``; may expose ``telemetry`` (dict of arrays)."""
 
@@ -151,6 +120,15 @@ class _Run:
     rhs_calls: int = 0
 
 
+def _warm_up(plant: Plant, initial: InertialState) -> float:
+    """Compile or load every kernel a flight calls (dynamics and navigation) before the clock
+    starts; seconds taken."""
+    t0 = _time.perf_counter()
+    plant.warm_up()
+    navigation(plant, 0.0, *initial_configuration(plant, initial))
+    return _time.perf_counter() - t0
+
+
 def initial_configuration(plant: Plant, state: InertialState):
     """(q, v, x) of a plant for a base state in PCI (joints at zero, tanks at initial loads)."""
     q = pin.neutral(plant.model)
@@ -160,56 +138,6 @@ def initial_configuration(plant: Plant, state: InertialState):
     v[:3] = np.asarray(state.R_IB).T @ np.asarray(state.v_I)
     v[3:6] = state.omega_BI_B
     return q, v, plant.initial_x()
-
-
-def navigation(plant: Plant, t: float, q, v, x, run: _Run | None = None) -> NavState:
-    """Perfect navigation state from the plant state."""
-    model, data = plant.model, plant.data
-    plant.vm.set_tank_masses(x[plant.state_layout.tanks].tolist())
-    ql = plant.q_local
-    ql[3:] = q[3:]
-    pin.ccrba(model, data, ql, v)
-    R_IB = data.oMi[1].rotation.copy()
-    com_w = data.com[0].copy()
-    mass = float(data.Ig.mass)
-    r_I = q[:3] + com_w
-    v_I = data.hg.linear / mass
-    planet = plant.options.planet
-    w = planet.rate
-    theta = planet.rotation_angle0 + w * t
-    c, s = math.cos(theta), math.sin(theta)
-    R_EI = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    r_E = R_EI @ r_I
-    lat, lon, alt = pcpf_to_geodetic(planet, r_E)
-    R_NE = R_EN(lat, lon).T
-    v_E = R_EI @ v_I
-    v_rel_E = np.array([v_E[0] + w * r_E[1], v_E[1] - w * r_E[0], v_E[2]])
-    atm = plant.atmosphere(alt)
-    air = (v_I[0] + w * r_I[1], v_I[1] - w * r_I[0], v_I[2])
-    speed2 = air[0] * air[0] + air[1] * air[1] + air[2] * air[2]
-    failures = run.failures if run is not None else None
-    return NavState(
-        t=t,
-        r_I=r_I,
-        v_I=np.array(v_I),
-        R_IB=R_IB,
-        omega_B=v[3:6].copy(),
-        lat=lat,
-        lon=lon,
-        alt=alt,
-        v_rel_N=R_NE @ v_rel_E,
-        euler_NB=R_to_euler321(R_NE @ R_EI @ R_IB),
-        mass=mass,
-        com_B=R_IB.T @ com_w,
-        inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,
-        q_dyn=0.5 * atm.density * speed2,
-        mach=math.sqrt(speed2) / atm.speed_of_sound if atm.density > 0 else 0.0,
-        thrust=np.zeros(plant.ne),
-        t_liftoff=run.t_liftoff if run is not None else None,
-        engine_on=failures.engine_on.copy() if failures is not None else np.ones(plant.ne, bool),
-        omega_planet_B=R_IB.T @ np.array([0.0, 0.0, w]),
-        v_air_B=R_IB.T @ np.array(air),
-    )
 
 
 def simulate(
@@ -228,7 +156,7 @@ def simulate(
     """
     if config.method == "adaptive":
         return simulate_adaptive(plant, initial, controller, config)
-    startup = plant.warm_up()
+    startup = _warm_up(plant, initial)
     wall0 = _time.perf_counter()
     q, v, x = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
@@ -701,7 +629,7 @@ def simulate_adaptive(
     and ground are terminal solver events located by scipy's root finder."""
     from scipy.integrate import solve_ivp
 
-    startup = plant.warm_up()
+    startup = _warm_up(plant, initial)
     wall0 = _time.perf_counter()
     q0, v0, x0 = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr

@@ -150,6 +150,7 @@ def euler321_to_R(yaw: float, pitch: float, roll: float) -> np.ndarray:
     )
 
 
+@kernel
 def R_to_euler321(R: np.ndarray) -> tuple[float, float, float]:
     """(yaw, pitch, roll) of R_NB, rad. At pitch = +-90 deg roll is set to 0 (gimbal lock)."""
     s = -float(R[2, 0])
