@@ -14,9 +14,9 @@ import pinocchio as pin
 from .aero.loads import aero_state, body_loads_of, fin_load
 from .dynamics import Failures
 from .environment.atmosphere import coesa1976
-from .environment.frames import geodetic_xyz
+from .environment.frames import pci_to_geodetic
 from .environment.gravity import gravity_xyz
-from .forces import ForceTables, applied_forces
+from .forces import ANGLE0, COM_B, E2, GM, J2, J3, RADIUS, RATE, ForceTables, applied_forces
 from .jit import kernel
 from .model import BASE_JOINT, base_parameters
 from .propulsion import engine_thrust
@@ -43,9 +43,11 @@ def _loop_environment(n: int, tables: ForceTables, r) -> float:
     acc = 0.0
     for i in range(n):
         x = r[0] + 1e-3 * i
-        lat, lon, alt = geodetic_xyz(env[1], env[4], x, r[1], r[2])
+        lat, lon, alt = pci_to_geodetic(
+            env[RADIUS], env[E2], env[RATE], env[ANGLE0], 0.0, x, r[1], r[2]
+        )
         atm = coesa1976(alt)
-        gx, gy, gz = gravity_xyz(env[0], env[1], env[2], env[3], x, r[1], r[2])
+        gx, gy, gz = gravity_xyz(env[GM], env[RADIUS], env[J2], env[J3], x, r[1], r[2])
         acc += lat + atm.density + gx
     return acc
 
@@ -214,7 +216,7 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
         lambda: base_parameters(vm.params_dry, tb.tanks, masses, scratch_params, scratch_states)
     )
     r_I = q[:3] + com_W
-    com_B = tuple(float(c) for c in sc[37:40])
+    com_B = tuple(float(c) for c in sc[COM_B : COM_B + 3])
     out["environment"] = _time_inside(lambda n: _loop_environment(n, tb, r_I))
     if plant.options.aero is not None:
         out["aero"] = _time_inside(

@@ -29,7 +29,6 @@ CoM (a force F at c contributes the moment c x F about the base origin).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -39,12 +38,32 @@ import pinocchio as pin
 from .actuators import ActuatorBank, ServoParams
 from .aero.database import AeroDatabase, AeroTables
 from .aero.loads import ZERO_LOADS, AeroState, BodyLoads
-from .environment.atmosphere import ATMOSPHERES, AtmosphereState
-from .environment.frames import geodetic_xyz
-from .environment.gravity import gravity_gradient_torque
+from .environment.atmosphere import AtmosphereState
+from .environment.frames import pci_to_geodetic
+from .environment.gravity import gravity_gradient_torque, zonal_terms
 from .environment.planet import EARTH, G0, Planet
 from .environment.wind import Wind
-from .forces import ENV_FIELDS, N_SCALARS, ForceTables, applied_forces, fin_table
+from .forces import (
+    AERO_SET,
+    AERO_STATE,
+    ATMOSPHERE,
+    ATTITUDE,
+    COM_B,
+    COM_I,
+    ENV_FIELDS,
+    F_CORIOLIS,
+    GEODETIC,
+    GRAVITY,
+    LOADS,
+    M_IDOT,
+    M_JET,
+    N_SCALARS,
+    VCOM_I,
+    WRENCH,
+    ForceTables,
+    applied_forces,
+    fin_table,
+)
 from .model import BASE_JOINT, VehicleModel
 from .propulsion import EngineDynamics, build_propulsion
 from .variable_mass import exhaust_table
@@ -113,7 +132,7 @@ class HeldInputs:
     """What stays constant between controller samples and events (see :meth:`Plant.hold`):
     commanded thrust per engine (N, array and list), joint targets (rad), jams (1 = jammed),
     RCS valves commanded open (0/1), the base wrench of the open thrusters (N, N m), engines on
-    (0/1), whether any RCS valve is open, thrusters not stuck (0/1), engines on (list)."""
+    (0/1), thrusters not stuck (0/1)."""
 
     thrust_cmd: np.ndarray
     thrust_list: list
@@ -122,9 +141,7 @@ class HeldInputs:
     rcs_open: np.ndarray
     rcs_wrench: np.ndarray
     engine_on: np.ndarray
-    rcs_any: bool
     rcs_ok: np.ndarray
-    engine_on_list: list
 
 
 @dataclass(frozen=True)
@@ -230,8 +247,7 @@ class Plant:
 
         # Constant tables of the compiled force kernel (r2m2_pin.forces).
         planet = options.planet
-        j2 = planet.j2 if planet.gravity_terms in ("j2", "j2j3") else 0.0
-        j3 = planet.j3 if planet.gravity_terms == "j2j3" else 0.0
+        j2, j3 = zonal_terms(planet)
         env = dict(
             gm=planet.gm,
             radius_equatorial=planet.radius_equatorial,
@@ -269,8 +285,6 @@ class Plant:
             D=np.ascontiguousarray(prop.D, float),
             rcs_wrench=self.rcs_wrench,
         )
-        self.atmosphere = ATMOSPHERES[options.atmosphere]  # (outputs; the kernel has its own)
-        self.gravity_args = (planet.gm, planet.radius_equatorial, j2, j3)
         self._gimbal_thrust = [(k, j) for k, j in enumerate(self.engine_yaw_joint) if j is not None]
         self._fins = list(zip(self.fin_joints, self.fin_unit))
         self._thrust_set = [None] * ne
@@ -280,12 +294,11 @@ class Plant:
         self.q_local = pin.neutral(model)
         self.a_full = np.zeros(self.nv)
         self._thrust_max = prop.thrust_max.tolist()
-        self._angle_max = self.actuators.angle_max.tolist()
         self._x_size = self.state_layout.size
         # scratch outputs of the kernel
         self._sc = np.zeros(N_SCALARS)
         self._engines_out = np.zeros((3, ne))
-        self._fins_out = np.zeros((4, nf))
+        self._fins_out = np.zeros((3, nf))
         self._fin_v = np.zeros((nf, 6))
         self._no_wind = np.zeros(3)
         self._wind = np.zeros(3)
@@ -301,9 +314,7 @@ class Plant:
         q[0] = self.options.planet.radius_equatorial + 1000.0
         cmd = Commands(np.zeros(ne), np.zeros(len(self.gimbal_q)), np.zeros(self.nf), np.zeros(nr))
         off = Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool))
-        self.rhs(0.0, q, np.zeros(self.nv), self.initial_x(), self.hold(cmd, off), True, Detail())
-        geodetic_xyz(self.options.planet.radius_equatorial, self.options.planet.e2, *q[:3])
-        self.atmosphere(1000.0)
+        self.rhs(0.0, q, np.zeros(self.nv), self.initial_x(), self.hold(cmd, off), True)
         return time.perf_counter() - t0
 
     def initial_x(self) -> np.ndarray:
@@ -329,20 +340,16 @@ class Plant:
         ]
         commands = np.concatenate((np.asarray(cmd.gimbal, float), np.asarray(cmd.fins, float)))
         limits = self.actuators.angle_max
-        rcs_open = np.asarray(cmd.rcs, bool) & ~failures.rcs_stuck
-        any_rcs = bool(rcs_open.any())
-        wrench = rcs_open.astype(float) @ self.rcs_wrench if any_rcs else np.zeros(6)
+        rcs_open = (np.asarray(cmd.rcs, bool) & ~failures.rcs_stuck).astype(float)
         return HeldInputs(
             np.array(thrust, float),
             thrust,
             np.minimum(np.maximum(commands, -limits), limits),
             self.actuators.jammed.astype(float),
-            rcs_open.astype(float),
-            np.asarray(wrench, float).reshape(6),
+            rcs_open,
+            rcs_open @ self.rcs_wrench,
             failures.engine_on.astype(float),
-            any_rcs,
             (~failures.rcs_stuck).astype(float),
-            on,
         )
 
     # ------------------------------------------------------------------ right-hand side
@@ -373,17 +380,11 @@ class Plant:
         for k, (j, _) in enumerate(self._fins):
             fin_v[k] = dv[j].vector
         wind_N = self._no_wind
-        if opts.wind is not None:
-            theta = opts.planet.rotation_angle0 + opts.planet.rate * t
-            ct, st = math.cos(theta), math.sin(theta)
-            rx, ry, rz = q[0] + com_W[0], q[1] + com_W[1], q[2] + com_W[2]
-            alt = geodetic_xyz(
-                opts.planet.radius_equatorial,
-                opts.planet.e2,
-                ct * rx + st * ry,
-                -st * rx + ct * ry,
-                rz,
-            )[2]
+        if opts.wind is not None:  # the wind profile needs the CoM altitude first
+            p = opts.planet
+            r = q[:3] + com_W
+            a, e2, rate, angle0 = p.radius_equatorial, p.e2, p.rate, p.rotation_angle0
+            alt = pci_to_geodetic(a, e2, rate, angle0, t, r[0], r[1], r[2])[2]
             wind_N = self._wind
             wind_N[:] = opts.wind(alt, t)
         sc, eng, fins_out, a = self._sc, self._engines_out, self._fins_out, self.a_full
@@ -413,7 +414,7 @@ class Plant:
             a,
             xdot,
         )
-        model.gravity.linear = sc[6:9]
+        model.gravity.linear = sc[GRAVITY : GRAVITY + 3]
         fext = self.fext
         last = self._thrust_set
         thrust = eng[0].tolist()
@@ -429,13 +430,13 @@ class Plant:
         m_gg = None
         if opts.gravity_gradient:
             pin.crba(model, data, ql)
-            R_IB = sc[46:55].reshape(3, 3)
+            R_IB = sc[ATTITUDE : ATTITUDE + 9].reshape(3, 3)
             inertia_b = data.Ycrb[BASE_JOINT].inertia
             m_gg = R_IB.T @ gravity_gradient_torque(
-                opts.planet.gm, sc[40:43], R_IB @ inertia_b @ R_IB.T
+                opts.planet.gm, sc[COM_I : COM_I + 3], R_IB @ inertia_b @ R_IB.T
             )
-            sc[3:6] += m_gg
-        fext[BASE_JOINT] = pin.Force(sc[:6])
+            sc[WRENCH + 3 : WRENCH + 6] += m_gg
+        fext[BASE_JOINT] = pin.Force(sc[WRENCH : WRENCH + 6])
 
         if not held:
             tau = pin.rnea(model, data, ql, v, a, fext)
@@ -451,44 +452,47 @@ class Plant:
         model, data, ql = self.model, self.data, self.q_local
         hinge = pin.rnea(model, data, ql, v, a_out, self.fext)[6:]
         pin.ccrba(model, data, ql, v)
-        R_IB = sc[46:55].reshape(3, 3).copy()
-        aero = AeroState(*sc[17:26].tolist()) if sc[26] else None
+        R_IB = sc[ATTITUDE : ATTITUDE + 9].reshape(3, 3).copy()
+        aero = AeroState(*sc[AERO_STATE : AERO_STATE + 9].tolist()) if sc[AERO_SET] else None
         loads = (
             BodyLoads(
-                tuple(sc[27:30].tolist()),
-                tuple(sc[30:33].tolist()),
-                tuple(sc[33:36].tolist()),
-                bool(sc[36]),
+                tuple(sc[LOADS : LOADS + 3].tolist()),
+                tuple(sc[LOADS + 3 : LOADS + 6].tolist()),
+                tuple(sc[LOADS + 6 : LOADS + 9].tolist()),
+                bool(sc[LOADS + 9]),
             )
             if aero is not None
             else ZERO_LOADS
         )
-        loaded = fins_out[3] != 0.0
+
+        def couple(i):  # a 3-vector followed by its "applied" flag, or None
+            return tuple(sc[i : i + 3].tolist()) if sc[i + 3] else None
+
         detail.values.update(
             mass=mass,
-            com_B=sc[37:40].copy(),
-            com_I=sc[40:43].copy(),
-            vcom_I=sc[43:46].copy(),
-            lat=float(sc[9]),
-            lon=float(sc[10]),
-            alt=float(sc[11]),
-            atmosphere=AtmosphereState(*sc[12:17].tolist()),
+            com_B=sc[COM_B : COM_B + 3].copy(),
+            com_I=sc[COM_I : COM_I + 3].copy(),
+            vcom_I=sc[VCOM_I : VCOM_I + 3].copy(),
+            lat=float(sc[GEODETIC]),
+            lon=float(sc[GEODETIC + 1]),
+            alt=float(sc[GEODETIC + 2]),
+            atmosphere=AtmosphereState(*sc[ATMOSPHERE : ATMOSPHERE + 5].tolist()),
             aero=aero,
             loads=loads,
             thrust=eng[0].copy(),
             thrust_vac=eng[1].copy(),
             mdot=eng[2].copy(),
-            fin_force=np.where(loaded, fins_out[0], 0.0),
-            fin_hinge=np.where(loaded, fins_out[1], 0.0),
-            fin_alpha=np.where(loaded, fins_out[2], 0.0),
+            fin_force=fins_out[0].copy(),
+            fin_hinge=fins_out[1].copy(),
+            fin_alpha=fins_out[2].copy(),
             hinge=hinge,
-            m_jet=tuple(sc[55:58].tolist()) if sc[58] else None,
-            m_idot=tuple(sc[59:62].tolist()) if sc[62] else None,
-            f_coriolis=tuple(sc[63:66].tolist()) if sc[66] else None,
+            m_jet=couple(M_JET),
+            m_idot=couple(M_IDOT),
+            f_coriolis=couple(F_CORIOLIS),
             m_gg=m_gg,
-            gravity_I=sc[6:9].copy(),
+            gravity_I=sc[GRAVITY : GRAVITY + 3].copy(),
             R_IB=R_IB,
-            base_wrench=sc[:6].copy(),
+            base_wrench=sc[WRENCH : WRENCH + 6].copy(),
             a=a_out,
             tank_dot=xdot[: self.nt].copy(),
             inertia_C_B=R_IB.T @ data.Ig.inertia @ R_IB,

@@ -9,25 +9,26 @@ joints (actuators). All vectors are in body axes B (= the assembly frame A) unle
 PCI is I. The results go into preallocated arrays whose layout is given below, so a call
 allocates nothing.
 
-``sc`` (N_SCALARS,), indices:
+``sc`` (N_SCALARS,), from the named offsets below:
 
-=============  ===========================================================================
-0-5            wrench on the base joint about the base origin, B: force (N), moment (N m)
-6-8            gravitational acceleration at the CoM, I (m/s^2)
-9-11           geodetic latitude, longitude (rad), altitude (m) of the CoM
-12-16          atmosphere: temperature (K), pressure (Pa), density (kg/m^3), speed of sound
-               (m/s), viscosity (Pa s)
-17-25          AeroState fields (airspeed, Mach, q, alpha, beta, alpha_tot, u, v, w); 26: 1 if set
-27-36          BodyLoads: F_B (N), M_C_B (N m), M_O_B (N m), clamped flag
-37-39          CoM in B (m); 40-42 CoM in I (m); 43-45 inertial CoM velocity in I (m/s)
-46-54          R_IB, row-major
-55-58          jet-damping couple (N m), flag; 59-62 -Idot w couple (N m), flag;
-               63-66 Coriolis force at the CoM (N), flag
-=============  ===========================================================================
+===================  =====================================================================
+WRENCH (6)           wrench on the base joint about the base origin, B: force (N), moment (N m)
+GRAVITY (3)          gravitational acceleration at the CoM, I (m/s^2)
+GEODETIC (3)         geodetic latitude, longitude (rad), altitude (m) of the CoM
+ATMOSPHERE (5)       temperature (K), pressure (Pa), density (kg/m^3), speed of sound (m/s),
+                     viscosity (Pa s)
+AERO_STATE (9)       AeroState fields (airspeed, Mach, q, alpha, beta, alpha_tot, u, v, w);
+                     AERO_SET: 1 if the body loads were evaluated
+LOADS (10)           BodyLoads: F_B (N), M_C_B (N m), M_O_B (N m), clamped flag
+COM_B, COM_I (3)     CoM in B and in I (m); VCOM_I (3) inertial CoM velocity in I (m/s)
+ATTITUDE (9)         R_IB, row-major
+M_JET, M_IDOT (3+1)  jet-damping and -Idot w couples (N m), each followed by a 1 if applied
+F_CORIOLIS (3+1)     Coriolis force at the CoM (N), then a 1 if applied
+===================  =====================================================================
 
 ``engines_out`` (3, n_engines): applied thrust (N), vacuum thrust (N), mass flow (kg/s).
-``fins_out`` (4, n_fins): normal force along z_F (N), hinge moment (N m), local alpha (rad),
-1 if the fin was loaded.
+``fins_out`` (3, n_fins): normal force along z_F (N), hinge moment (N m), local alpha (rad);
+zero for a fin without air.
 """
 
 from __future__ import annotations
@@ -41,19 +42,24 @@ from .actuators import servo_accelerations
 from .aero.database import AeroTables
 from .aero.loads import aero_state, body_loads_of, fin_load
 from .environment.atmosphere import coesa1976, vacuum
-from .environment.frames import geodetic_xyz
+from .environment.frames import pci_to_geodetic
 from .environment.gravity import gravity_xyz
 from .jit import kernel
-from .propulsion import engine_thrust
+from .propulsion import ambient_thrust, engine_thrust
 from .variable_mass import exhaust_terms, inertia_rate
 
-N_SCALARS = 67
+# Offsets into ``sc`` (module docstring); module constants are compile-time constants in numba.
+WRENCH, GRAVITY, GEODETIC, ATMOSPHERE, AERO_STATE, AERO_SET = 0, 6, 9, 12, 17, 26
+LOADS, COM_B, COM_I, VCOM_I, ATTITUDE = 27, 37, 40, 43, 46
+M_JET, M_IDOT, F_CORIOLIS, N_SCALARS = 55, 59, 63, 67
 
-# Indices of ForceTables.env (plant options and planet constants).
+# ForceTables.env: plant options and planet constants, and their indices.
 ENV_FIELDS = (
     "gm radius_equatorial j2 j3 e2 rate rotation_angle0 coesa aero fins_aero cx_scale cn_scale "
     "jet_damping coriolis inertia_rate valve_time_constant pressure_correction"
 ).split()
+(GM, RADIUS, J2, J3, E2, RATE, ANGLE0, COESA, AERO, FINS_AERO, CX_SCALE, CN_SCALE) = range(12)
+(JET_DAMPING, CORIOLIS, INERTIA_RATE, VALVE_TAU, PRESSURE_CORRECTION) = range(12, 17)
 
 
 class ForceTables(NamedTuple):
@@ -107,17 +113,17 @@ def _set3(out, i: int, x: float, y: float, z: float) -> None:
 
 
 @kernel
-def _add_wrench(sc, scale: float, w) -> None:
-    """Base wrench (sc[0:6]) += scale * w."""
-    for i in range(6):
-        sc[i] += scale * w[i]
+def _add3(out, i: int, x: float, y: float, z: float) -> None:
+    out[i] += x
+    out[i + 1] += y
+    out[i + 2] += z
 
 
 @kernel
-def _add_moment(sc, x: float, y: float, z: float) -> None:
-    sc[3] += x
-    sc[4] += y
-    sc[5] += z
+def _add_wrench(sc, scale: float, w) -> None:
+    """Base wrench += scale * w (a 6-vector: force, moment)."""
+    for i in range(6):
+        sc[WRENCH + i] += scale * w[i]
 
 
 @kernel
@@ -156,7 +162,7 @@ def applied_forces(
     commanded open, thrusters not stuck, the held RCS wrench; ``tank_states`` (n_tanks, 7).
     """
     env = tb.env
-    w_e = env[5]
+    w_e = env[RATE]
     cwx, cwy, cwz = com_W[0], com_W[1], com_W[2]
     rx, ry, rz = q[0] + cwx, q[1] + cwy, q[2] + cwz  # CoM in PCI
     qx, qy, qz, qw = q[3], q[4], q[5], q[6]
@@ -174,14 +180,14 @@ def applied_forces(
     cbz = r02 * cwx + r12 * cwy + r22 * cwz
 
     # ------------------------------------------------------------ environment at the CoM
-    theta = env[6] + w_e * t
-    ct, st = math.cos(theta), math.sin(theta)
-    lat, lon, alt = geodetic_xyz(env[1], env[4], ct * rx + st * ry, -st * rx + ct * ry, rz)
-    atm = coesa1976(alt) if env[7] != 0.0 else vacuum(alt)
-    gx, gy, gz = gravity_xyz(env[0], env[1], env[2], env[3], rx, ry, rz)
+    lat, lon, alt = pci_to_geodetic(env[RADIUS], env[E2], w_e, env[ANGLE0], t, rx, ry, rz)
+    atm = coesa1976(alt) if env[COESA] != 0.0 else vacuum(alt)
+    gx, gy, gz = gravity_xyz(env[GM], env[RADIUS], env[J2], env[J3], rx, ry, rz)
     ux, uy, uz = -w_e * ry, w_e * rx, 0.0  # the air moves with the planet ...
     wn, we, wd = wind_N[0], wind_N[1], wind_N[2]
     if wn != 0.0 or we != 0.0 or wd != 0.0:  # ... plus the wind, N -> E -> I
+        theta = env[ANGLE0] + w_e * t
+        ct, st = math.cos(theta), math.sin(theta)
         sp, cp, sl, cl = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
         ex = -sp * cl * wn - sl * we - cp * cl * wd
         ey = -sp * sl * wn + cl * we - cp * sl * wd
@@ -194,9 +200,9 @@ def applied_forces(
     # ------------------------------------------------------------ body aerodynamics
     fx = fy = fz = mx = my = mz = 0.0
     rho = atm.density
-    for i in range(17, 37):
+    for i in range(AERO_STATE, COM_B):
         sc[i] = 0.0
-    if env[8] != 0.0 and rho > 0.0:
+    if env[AERO] != 0.0 and rho > 0.0:
         state = aero_state(
             r00 * vax + r10 * vay + r20 * vaz,
             r01 * vax + r11 * vay + r21 * vaz,
@@ -209,34 +215,35 @@ def applied_forces(
             state,
             (cbx, cby, cbz),
             (wbx - r20 * w_e, wby - r21 * w_e, wbz - r22 * w_e),
-            env[10],
-            env[11],
+            env[CX_SCALE],
+            env[CN_SCALE],
         )
         fx, fy, fz = loads.F_B
         mx, my, mz = loads.M_O_B
         for i in range(9):
-            sc[17 + i] = state[i]
-        sc[26] = 1.0
-        _set3(sc, 27, fx, fy, fz)
-        _set3(sc, 30, loads.M_C_B[0], loads.M_C_B[1], loads.M_C_B[2])
-        _set3(sc, 33, mx, my, mz)
-        sc[36] = 1.0 if loads.clamped else 0.0
+            sc[AERO_STATE + i] = state[i]
+        sc[AERO_SET] = 1.0
+        _set3(sc, LOADS, fx, fy, fz)
+        _set3(sc, LOADS + 3, loads.M_C_B[0], loads.M_C_B[1], loads.M_C_B[2])
+        _set3(sc, LOADS + 6, mx, my, mz)
+        sc[LOADS + 9] = 1.0 if loads.clamped else 0.0
 
-    sc[0], sc[1], sc[2], sc[3], sc[4], sc[5] = fx, fy, fz, mx, my, mz  # more is added below
+    _set3(sc, WRENCH, fx, fy, fz)  # more is added below
+    _set3(sc, WRENCH + 3, mx, my, mz)
 
     # ------------------------------------------------------------ fins (eq. 13-15)
     # Each fin's air-relative velocity is Pinocchio's joint velocity (base motion + the fin's own
     # rate) minus the air, in fin axes; the air velocity is taken at the CoM
     # (omega_E x (r_fin - r_com) < 1e-3 m/s is neglected).
     nf = tb.fins.shape[0]
-    rho_f = rho if env[9] != 0.0 else 0.0
+    rho_f = rho if env[FINS_AERO] != 0.0 else 0.0
     ubx = r00 * ux + r10 * uy + r20 * uz
     uby = r01 * ux + r11 * uy + r21 * uz
     ubz = r02 * ux + r12 * uy + r22 * uz
     for k in range(nf):
         row = tb.fins[k]
         if rho_f == 0.0:
-            for i in range(4):
+            for i in range(3):
                 fins_out[i, k] = 0.0
             continue
         lx, ly, lz = fin_v[k, 0], fin_v[k, 1], fin_v[k, 2]
@@ -256,7 +263,6 @@ def applied_forces(
         fins_out[0, k] = load.force_z
         fins_out[1, k] = load.hinge_moment
         fins_out[2, k] = load.alpha
-        fins_out[3, k] = 1.0
 
     # ------------------------------------------------------------ propulsion
     nt = tb.tanks.shape[0]
@@ -270,9 +276,7 @@ def applied_forces(
     any_flow = False
     for e in range(ne):
         fv = thrust_vac[e]
-        f = fv
-        if env[16] != 0.0 and fv > 0.0:  # F = F_vac - p_a A_e, never < 0
-            f = max(fv - p_a * tb.exit_area[e], 0.0)
+        f = ambient_thrust(fv, p_a, tb.exit_area[e]) if env[PRESSURE_CORRECTION] != 0.0 else fv
         engines_out[0, e] = f
         engines_out[2, e] = fv / tb.g0_isp[e]
         if fv != 0.0:
@@ -282,11 +286,11 @@ def applied_forces(
 
     # ------------------------------------------------------------ RCS
     nr = tb.rcs_wrench.shape[0]
-    if env[15] > 0.0:  # first-order valves: thrust follows the valve state
+    if env[VALVE_TAU] > 0.0:  # first-order valves: thrust follows the valve state
         v0 = nt + ns
         for r in range(nr):
             s_open = x[v0 + r] * rcs_ok[r]
-            xdot[v0 + r] = (rcs_open[r] - x[v0 + r]) / env[15]
+            xdot[v0 + r] = (rcs_open[r] - x[v0 + r]) / env[VALVE_TAU]
             if s_open != 0.0:
                 _add_wrench(sc, s_open, tb.rcs_wrench[r])
     else:
@@ -300,33 +304,31 @@ def applied_forces(
         for e in range(ne):
             flow += tb.feed[tnk, e] * mdot[e]
         xdot[tnk] = -flow
-    for i in range(55, 67):
+    for i in range(M_JET, N_SCALARS):
         sc[i] = 0.0
     if any_flow:
-        if env[12] != 0.0 or env[13] != 0.0:
+        if env[JET_DAMPING] != 0.0 or env[CORIOLIS] != 0.0:
             m_jet, f_cor = exhaust_terms(tb.exhaust, mdot, q, (cbx, cby, cbz), (wbx, wby, wbz))
-            if env[12] != 0.0:
-                _add_moment(sc, m_jet[0], m_jet[1], m_jet[2])
-                _set3(sc, 55, m_jet[0], m_jet[1], m_jet[2])
-                sc[58] = 1.0
-            if env[13] != 0.0:  # F_C2 acts at the CoM
+            if env[JET_DAMPING] != 0.0:
+                _add3(sc, WRENCH + 3, m_jet[0], m_jet[1], m_jet[2])
+                _set3(sc, M_JET, m_jet[0], m_jet[1], m_jet[2])
+                sc[M_JET + 3] = 1.0
+            if env[CORIOLIS] != 0.0:  # F_C2 acts at the CoM
                 c0, c1, c2 = f_cor
-                sc[0] += c0
-                sc[1] += c1
-                sc[2] += c2
-                _add_moment(sc, cby * c2 - cbz * c1, cbz * c0 - cbx * c2, cbx * c1 - cby * c0)
-                _set3(sc, 63, c0, c1, c2)
-                sc[66] = 1.0
-        if env[14] != 0.0:
+                _add3(sc, WRENCH, c0, c1, c2)
+                _add3(sc, WRENCH + 3, cby * c2 - cbz * c1, cbz * c0 - cbx * c2, cbx * c1 - cby * c0)
+                _set3(sc, F_CORIOLIS, c0, c1, c2)
+                sc[F_CORIOLIS + 3] = 1.0
+        if env[INERTIA_RATE] != 0.0:
             i00, i11, i22, i01, i02, i12 = inertia_rate(
                 tb.tanks, tank_states, xdot[:nt], mass, (mass * cbx, mass * cby, mass * cbz)
             )
             m0 = -(i00 * wbx + i01 * wby + i02 * wbz)
             m1 = -(i01 * wbx + i11 * wby + i12 * wbz)
             m2 = -(i02 * wbx + i12 * wby + i22 * wbz)
-            _add_moment(sc, m0, m1, m2)
-            _set3(sc, 59, m0, m1, m2)
-            sc[62] = 1.0
+            _add3(sc, WRENCH + 3, m0, m1, m2)
+            _set3(sc, M_IDOT, m0, m1, m2)
+            sc[M_IDOT + 3] = 1.0
 
     # ------------------------------------------------------------ driven joints
     for i in range(6):
@@ -334,13 +336,13 @@ def applied_forces(
     servo_accelerations(tb.joints, targets, jammed, q, v, a)
 
     # ------------------------------------------------------------ outputs
-    _set3(sc, 6, gx, gy, gz)
-    _set3(sc, 9, lat, lon, alt)
+    _set3(sc, GRAVITY, gx, gy, gz)
+    _set3(sc, GEODETIC, lat, lon, alt)
     for i in range(5):
-        sc[12 + i] = atm[i]
-    _set3(sc, 37, cbx, cby, cbz)
-    _set3(sc, 40, rx, ry, rz)
-    _set3(sc, 43, vcom_W[0], vcom_W[1], vcom_W[2])
-    sc[46], sc[47], sc[48] = r00, r01, r02
-    sc[49], sc[50], sc[51] = r10, r11, r12
-    sc[52], sc[53], sc[54] = r20, r21, r22
+        sc[ATMOSPHERE + i] = atm[i]
+    _set3(sc, COM_B, cbx, cby, cbz)
+    _set3(sc, COM_I, rx, ry, rz)
+    _set3(sc, VCOM_I, vcom_W[0], vcom_W[1], vcom_W[2])
+    _set3(sc, ATTITUDE, r00, r01, r02)
+    _set3(sc, ATTITUDE + 3, r10, r11, r12)
+    _set3(sc, ATTITUDE + 6, r20, r21, r22)

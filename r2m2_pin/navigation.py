@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from .environment.atmosphere import coesa1976, vacuum
 from .environment.frames import R_to_euler321, geodetic_xyz
+from .forces import ANGLE0, COESA, E2, RADIUS, RATE
 from .jit import kernel
 
 
@@ -68,13 +69,13 @@ def navigation_values(env, t: float, q, com_W, h_lin, mass: float, R_IB, inertia
     linear centroidal momentum (kg m/s), ``inertia_W`` inertia about the CoM, all in world
     (PCI-parallel) axes; ``R_IB`` the attitude.
     """
-    w = env[5]
-    theta = env[6] + w * t
+    w = env[RATE]
+    theta = env[ANGLE0] + w * t
     c, s = math.cos(theta), math.sin(theta)
     rx, ry, rz = q[0] + com_W[0], q[1] + com_W[1], q[2] + com_W[2]
     vx, vy, vz = h_lin[0] / mass, h_lin[1] / mass, h_lin[2] / mass
     ex, ey = c * rx + s * ry, -s * rx + c * ry  # r_E = R_EI r_I
-    lat, lon, alt = geodetic_xyz(env[1], env[4], ex, ey, rz)
+    lat, lon, alt = geodetic_xyz(env[RADIUS], env[E2], ex, ey, rz)
     sp, cp, sl, cl = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
     # R_NE rows: north, east, down in E
     n_E = (-sp * cl, -sp * sl, cp)
@@ -112,7 +113,7 @@ def navigation_values(env, t: float, q, com_W, h_lin, mass: float, R_IB, inertia
     ax, ay, az = vx + w * ry, vy - w * rx, vz  # CoM velocity relative to the rotating air, I
     for i in range(3):
         out[32 + i] = R_IB[0, i] * ax + R_IB[1, i] * ay + R_IB[2, i] * az
-    atm = coesa1976(alt) if env[7] != 0.0 else vacuum(alt)
+    atm = coesa1976(alt) if env[COESA] != 0.0 else vacuum(alt)
     speed2 = ax * ax + ay * ay + az * az
     out[27] = 0.5 * atm.density * speed2
     out[28] = math.sqrt(speed2) / atm.speed_of_sound if atm.density > 0.0 else 0.0

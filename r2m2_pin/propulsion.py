@@ -127,10 +127,21 @@ def build_propulsion(
 
 
 def applied_thrust(prop: PropulsionModel, thrust_vac: np.ndarray, pressure: float) -> np.ndarray:
-    """Force on the vehicle: F_vac - p_a A_e when the pressure correction is on (never < 0)."""
+    """Force on the vehicle per engine (N): :func:`ambient_thrust` when the pressure correction
+    is on, else the vacuum thrust."""
     if not prop.pressure_correction:
         return thrust_vac
-    return np.where(thrust_vac > 0.0, np.maximum(thrust_vac - pressure * prop.exit_area, 0.0), 0.0)
+    return np.array(
+        [ambient_thrust(float(f), pressure, float(a)) for f, a in zip(thrust_vac, prop.exit_area)]
+    )
+
+
+@kernel
+def ambient_thrust(thrust_vac: float, pressure: float, exit_area: float) -> float:
+    """F = F_vac - p_a A_e (N), never below zero; zero for an engine that is off."""
+    if thrust_vac <= 0.0:
+        return 0.0
+    return max(thrust_vac - pressure * exit_area, 0.0)
 
 
 @kernel

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .dynamics import Commands, Detail, Failures, Plant
-from .environment.frames import R_EN, InertialState, pcpf_to_geodetic
+from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
 from .integrator import rkmk4_step
 from .navigation import NavState, navigation
 from .results import Result
@@ -307,11 +307,9 @@ def _thrust_vector_B(plant: Plant, q, thrust) -> np.ndarray:
 
 
 def _base_altitude(plant: Plant, t, q) -> float:
-    planet = plant.options.planet
-    theta = planet.rotation_angle0 + planet.rate * t
-    c, s = math.cos(theta), math.sin(theta)
-    r_E = (c * q[0] + s * q[1], -s * q[0] + c * q[1], q[2])
-    return pcpf_to_geodetic(planet, r_E)[2]
+    p = plant.options.planet
+    a, e2, rate, angle0 = p.radius_equatorial, p.e2, p.rate, p.rotation_angle0
+    return pci_to_geodetic(a, e2, rate, angle0, t, float(q[0]), float(q[1]), float(q[2]))[2]
 
 
 def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up) -> dict:

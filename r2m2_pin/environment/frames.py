@@ -102,6 +102,17 @@ def geodetic_xyz(a: float, e2: float, x: float, y: float, z: float) -> tuple[flo
     return lat, lon, alt
 
 
+@kernel
+def pci_to_geodetic(
+    a: float, e2: float, rate: float, angle0: float, t: float, x: float, y: float, z: float
+) -> tuple[float, float, float]:
+    """Geodetic (lat rad, lon rad, alt m) of the PCI point (x, y, z) m at time t (s), the planet
+    turned by angle0 + rate t about z (r_E = R_EI r_I); ellipsoid as in :func:`geodetic_xyz`."""
+    theta = angle0 + rate * t
+    c, s = math.cos(theta), math.sin(theta)
+    return geodetic_xyz(a, e2, c * x + s * y, -s * x + c * y, z)
+
+
 def geocentric_latitude(r_E) -> float:
     """Angle of r_E above the equatorial plane, rad."""
     return math.atan2(float(r_E[2]), math.hypot(float(r_E[0]), float(r_E[1])))

@@ -20,7 +20,8 @@ from ..jit import kernel
 from .planet import Planet
 
 
-def _terms(planet: Planet) -> tuple[float, float]:
+def zonal_terms(planet: Planet) -> tuple[float, float]:
+    """(J2, J3) the planet's gravity model uses (zero for the terms it leaves out)."""
     j2 = planet.j2 if planet.gravity_terms in ("j2", "j2j3") else 0.0
     j3 = planet.j3 if planet.gravity_terms == "j2j3" else 0.0
     return j2, j3
@@ -31,7 +32,7 @@ def potential(planet: Planet, r) -> float:
     x, y, z = (float(c) for c in r)
     rn = math.sqrt(x * x + y * y + z * z)
     s = z / rn
-    j2, j3 = _terms(planet)
+    j2, j3 = zonal_terms(planet)
     ar = planet.radius_equatorial / rn
     return (
         planet.gm
@@ -70,7 +71,7 @@ def gravity_xyz(
 
 def gravity(planet: Planet, r) -> np.ndarray:
     """Gravitational acceleration at r (m), same axes as r (PCI), m/s^2."""
-    j2, j3 = _terms(planet)
+    j2, j3 = zonal_terms(planet)
     return np.array(
         gravity_xyz(
             planet.gm, planet.radius_equatorial, j2, j3, float(r[0]), float(r[1]), float(r[2])
