@@ -167,10 +167,10 @@ class VehicleModel:
 def tank_table(layout: VehicleLayout) -> np.ndarray:
     """(n_tanks, 8) kernel table per tank: origin in A (m, 3), burn code, radius, length (m),
     propellant density (kg/m^3), capacity (kg)."""
-    rows = [
-        (*(float(c) for c in t.origin_A), g.burn_code, g.radius, g.length, g.density, g.capacity)
-        for t, g in ((t, t.geometry) for t in layout.tanks)
-    ]
+    rows = []
+    for t in layout.tanks:
+        g = t.geometry
+        rows.append((*t.origin_A, g.burn_code, g.radius, g.length, g.density, g.capacity))
     return np.array(rows, float).reshape(-1, 8)
 
 

@@ -29,6 +29,7 @@ from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_ge
 from .integrator import rkmk4_step
 from .navigation import NavState, navigation
 from .results import Result
+from .variable_mass import nozzle_axis
 from .vehicle.layout import without
 
 
@@ -295,14 +296,10 @@ def _liftoff_margin(run: _Run, t, q, v, x, held_in, up) -> float:
 
 
 def _thrust_vector_B(plant: Plant, q, thrust) -> np.ndarray:
+    """Total thrust (N, body axes): each engine's thrust along its nozzle axis."""
     total = np.zeros(3)
-    for k, e in enumerate(plant.layout.engines):
-        if e.gimballed:
-            p, y = q[plant.gimbal_pitch_q[k]], q[plant.gimbal_yaw_q[k]]
-            n = np.array([math.cos(p) * math.cos(y), math.sin(y), -math.sin(p) * math.cos(y)])
-        else:
-            n = np.array([1.0, 0.0, 0.0])
-        total += thrust[k] * (e.R_mount @ n)
+    for row, f in zip(plant.tables.exhaust, thrust):
+        total += f * np.array(nozzle_axis(row, q))
     return total
 
 

@@ -49,7 +49,7 @@ def exhaust_table(layout: VehicleLayout, pitch_q, yaw_q) -> np.ndarray:
     applied."""
     rows = []
     for k, e in enumerate(layout.engines):
-        mount = not np.allclose(e.R_mount, np.eye(3))
+        mount = not np.array_equal(e.R_mount, np.eye(3))
         rows.append(
             [
                 *(float(c) for c in e.pivot_A),
