@@ -14,7 +14,7 @@ def main(out: str = "campaign-results") -> None:
         runs=4,
         overrides={"overrides.end.time": 15.0, "overrides.events": []},
     )
-    rows = run_campaign(campaign, out, workers=2)
+    rows = run_campaign(campaign, out, workers=2).rows
     report = campaign_report(out, figures=False)
     stats = report["statistics"]["altitude"]
     print(

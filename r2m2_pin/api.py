@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
+from .errors import MISSING, SpecError
+from .fileio import ensure_folder, write_text_atomic
 from .model import VehicleModel
 from .paths import URDF_DIR, resolve_spec
 from .vehicle.layout import VehicleLayout, build_layout
@@ -23,10 +26,26 @@ def build_urdf(
 ) -> tuple[Path, VehicleLayout]:
     """Write the vehicle's URDF (default ``urdf/<name>.urdf``); returns (path, layout)."""
     layout = load_vehicle(name_or_path)
-    out = Path(out) if out is not None else URDF_DIR / f"{layout.name}.urdf"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(layout_to_urdf(layout))
-    return out, layout
+    path = output_file(out, f"{layout.name}.urdf", URDF_DIR / f"{layout.name}.urdf")
+    write_text_atomic(path, layout_to_urdf(layout))
+    return path, layout
+
+
+def output_file(out: str | Path | None, name: str, default: Path | None = None) -> Path:
+    """The file to write for ``--out``: ``out`` itself, or ``out/<name>`` when ``out`` is a
+    folder (or ends with a slash); ``default`` without ``out``. Its folder is created and
+    checked for writing before any work, so a bad location fails early with a clear message."""
+    if out is None:
+        path = default if default is not None else Path(name)
+    else:
+        text = str(out)
+        path = Path(out)
+        if path.is_dir() or text.endswith(("/", os.sep)):
+            path = path / name
+    ensure_folder(path.parent)
+    if path.is_dir():
+        raise SpecError(str(path), "<file>", MISSING, "is a folder: cannot write a file there")
+    return path
 
 
 def vehicle_model(name_or_path: str | Path) -> VehicleModel:

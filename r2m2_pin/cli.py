@@ -1,23 +1,31 @@
-"""Command line: ``r2m2 build SPEC|NAME [--out FILE]``.
+"""r2m2: simulate VTVL reusable launch vehicles as articulated multibody systems on Pinocchio.
 
-Errors in user input print one line on stderr and exit with status 2, without a traceback.
+Every error prints one line on stderr, without a traceback, and exits with a status that says its
+kind: 0 ok, 1 a run ended abnormally (diverged, aborted, error), 2 bad input, 3 an I/O or system
+fault (results not written, scheduler unreachable), 4 an internal error (set R2M2_DEBUG=1 for the
+traceback), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .errors import R2M2Error
+
+EXIT_RUN_ABNORMAL = 1
+EXIT_INTERNAL = 4
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
     from .api import build_urdf
     from .model import VehicleModel
     from .vehicle.massprops import mass_table
+    from .vehicle.urdf import layout_to_urdf
 
     path, layout = build_urdf(args.spec, args.out)
-    model = VehicleModel(layout, path.read_text())
+    model = VehicleModel(layout, layout_to_urdf(layout))
     print(mass_table(layout))
     print(
         f"\nwrote {path}  (Pinocchio: nq = {model.model.nq}, nv = {model.model.nv}, "
@@ -32,7 +40,8 @@ def _cmd_aero(args: argparse.Namespace) -> int:
 
     from .aero.database import database_to_toml
     from .aero.generator import body_geometry, generate_database
-    from .api import load_vehicle
+    from .api import load_vehicle, output_file
+    from .fileio import write_text_atomic
 
     layout = load_vehicle(args.spec)
     try:
@@ -48,13 +57,9 @@ def _cmd_aero(args: argparse.Namespace) -> int:
         ref.reference_area if ref else None,
         ref.reference_length if ref else None,
     )
-    out = (
-        Path(args.out)
-        if args.out
-        else Path("vehicles") / "aero" / f"{layout.name}_{args.regime}.toml"
-    )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(database_to_toml(db))
+    default = Path("vehicles") / "aero" / f"{layout.name}_{args.regime}.toml"
+    out = output_file(args.out, default.name, default)
+    write_text_atomic(out, database_to_toml(db))
     c0 = db.lookup(0.5, 0.0, 0.0, 0.0)
     print(
         f"wrote {out}: {len(db.mach)} Mach x {len(db.tables['cz'].angles)} alpha points; "
@@ -72,10 +77,11 @@ def _overrides(items: list[str] | None) -> dict:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from .fileio import ensure_folder
     from .run import prepare
 
     prepared = prepare(args.scenario, _overrides(args.set))
-    out = Path(args.out) if args.out else Path("results") / prepared.scenario.name
+    out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
     t_end = prepared.config.t_end
     bar = None
     if not args.quiet and sys.stderr.isatty() or args.progress:
@@ -105,7 +111,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
         figures = plot_result(result, out, prepared)
     _print_summary(result, out, figures)
-    return 0 if result.status in ("ok", "impact") else 1
+    if result.status not in ("ok", "impact"):
+        print(f"r2m2: run {result.status}: {result.message}", file=sys.stderr)
+        return EXIT_RUN_ABNORMAL
+    return 0
 
 
 def _print_summary(result, out, figures) -> None:
@@ -195,11 +204,14 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from .campaign.report import campaign_report
-    from .campaign.runner import run_campaign
+    from .campaign.runner import check_resume, run_campaign
     from .campaign.spec import load_campaign
+    from .fileio import ensure_folder
 
     campaign = load_campaign(args.campaign, args.runs, _overrides(args.set))
     out = Path(args.out) if args.out else Path("results") / campaign.spec.name
+    check_resume(campaign, out)  # before anything is created or changed
+    ensure_folder(out, "campaign folder", create=False)  # created once the cluster answers
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -212,15 +224,28 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
             bar.set_postfix(failed=failed, per_min=f"{rate:.1f}")
             bar.refresh()
 
-    rows = run_campaign(campaign, out, args.workers, args.scheduler, progress)
-    if bar is not None:
-        bar.close()
+    try:
+        outcome = run_campaign(
+            campaign, out, args.workers, args.scheduler, progress, args.connect_timeout
+        )
+    finally:
+        if bar is not None:
+            bar.close()
     report = campaign_report(out, figures=not args.no_plots)
     ok = report["finished_normally"]
     print(
-        f"{campaign.spec.name}: {len(rows)} runs in {out} ({ok} finished normally, "
-        f"failure rate against the criterion {report['failure_rate']:.1%})"
+        f"{campaign.spec.name}: {len(outcome.rows)} of {campaign.spec.runs} runs in {out} "
+        f"({ok} finished normally, failure rate against the criterion "
+        f"{report['failure_rate']:.1%}) in {outcome.wall_time:.1f} s"
     )
+    if outcome.unstored:
+        from .errors import OutputError
+
+        raise OutputError(
+            str(out),
+            f"{len(outcome.unstored)} runs could not be stored ({outcome.unstored_reason}); "
+            "run the same command again to resume",
+        )
     return 0
 
 
@@ -250,10 +275,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
     report = campaign_report(
         folder, tuple(args.output or DEFAULT_OUTPUTS), criterion, not args.no_plots
     )
+    planned = report.get("planned_runs")
+    missing = report.get("missing_runs", [])
+    damaged = report.get("damaged_runs", [])
     print(
-        f"{report['runs']} runs, {report['finished_normally']} finished normally, failure "
-        f"rate {report['failure_rate']:.1%} against {report['criterion'] or 'status only'}"
+        f"{report['runs']} runs"
+        + (f" of {planned} planned" if planned is not None else "")
+        + f", {report['finished_normally']} finished normally, failure "
+        f"rate {report['failure_rate']:.1%} against {_criterion_text(report['criterion'])}"
     )
+    if missing:
+        print(f"missing runs ({len(missing)}): {_run_list(missing)}")
+    for run, reason in damaged:
+        print(f"damaged: {run}: {reason}")
     print(
         f"{'output':<24}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
         f"{'min':>13}{'max':>13}"
@@ -265,6 +299,23 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 f"{s['p50']:>13.5g}{s['p95']:>13.5g}{s['min']:>13.5g}{s['max']:>13.5g}"
             )
     return 0
+
+
+def _criterion_text(criterion: dict) -> str:
+    """``max_pitch_error <= 1 deg, ...`` (limits in degrees where they are angles)."""
+    import math
+
+    if not criterion:
+        return "status only"
+    return ", ".join(
+        f"{k} <= {math.degrees(v):.4g} deg" if k.endswith("_error") else f"{k} <= {v:.4g}"
+        for k, v in criterion.items()
+    )
+
+
+def _run_list(runs: list[int], limit: int = 12) -> str:
+    text = ", ".join(str(r) for r in runs[:limit])
+    return text + (f", ... ({len(runs)} in all)" if len(runs) > limit else "")
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -284,6 +335,10 @@ def _cmd_animate(args: argparse.Namespace) -> int:
         )
     if not args.html and not args.serve:
         args.html = str(folder / "animation.html")
+    if args.html:
+        from .api import output_file
+
+        args.html = str(output_file(args.html, "animation.html"))
     vis = animate(
         Result.load(folder),
         html=args.html,
@@ -311,12 +366,43 @@ def _usage(message: str):
     return R2M2Error(message)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors on one line (exit 2), like every other error."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
+        return value
+
+    parse.__name__ = f"positive {kind.__name__}"
+    return parse
+
+
+positive_int, positive_float = _positive(int), _positive(float)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="r2m2", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(
+        prog="r2m2",
+        description=__doc__.split("\n\n")[0],
+        epilog="exit status: 0 ok, 1 run ended abnormally, 2 bad input, 3 I/O or system "
+        "fault, 4 internal error, 130 interrupted",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("build", help="write a vehicle's URDF and print its mass properties")
     p.add_argument("spec", help="vehicle spec file, or a shipped name such as 'benchmark'")
-    p.add_argument("--out", help="URDF file to write (default urdf/<name>.urdf)")
+    p.add_argument(
+        "--out", help="URDF file, or a folder for <name>.urdf (default urdf/<name>.urdf)"
+    )
     p.set_defaults(func=_cmd_build)
     p = sub.add_parser("aero", help="generate a vehicle's aerodynamic database (semi-empirical)")
     p.add_argument("spec", help="vehicle spec file or shipped name")
@@ -348,15 +434,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--html", help="write a self-contained HTML file (default RESULT/animation.html)"
     )
     p.add_argument("--serve", action="store_true", help="start a meshcat server on localhost")
-    p.add_argument("--fps", type=int, default=30)
-    p.add_argument("--max-frames", type=int, default=450, help="subsample long flights")
+    p.add_argument("--fps", type=positive_int, default=30, help="frames per second (> 0)")
+    p.add_argument("--max-frames", type=positive_int, default=450, help="subsample long flights")
     p.set_defaults(func=_cmd_animate)
     p = sub.add_parser("montecarlo", help="run a Monte Carlo campaign on Dask (resumable)")
     p.add_argument("campaign", help="campaign file or shipped name")
     p.add_argument("--out", help="campaign folder (default results/<campaign>)")
-    p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
+    p.add_argument("--workers", type=positive_int, default=2, help="local Dask worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    p.add_argument("--runs", type=int, help="override the number of runs")
+    p.add_argument(
+        "--connect-timeout",
+        type=positive_float,
+        default=10.0,
+        help="seconds to wait for the scheduler before giving up (default 10)",
+    )
+    p.add_argument("--runs", type=positive_int, help="override the number of runs")
     p.add_argument(
         "--set",
         action="append",
@@ -381,7 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default="benchmark-ascent")
     p.add_argument("--set", action="append", metavar="PATH=VALUE")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
-    p.add_argument("--flights", type=int, default=3, help="flights for the real-time factor")
+    p.add_argument(
+        "--flights", type=positive_int, default=3, help="flights for the real-time factor"
+    )
     p.add_argument(
         "--convergence",
         action="store_true",
@@ -396,11 +490,25 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except R2M2Error as exc:
-        print(f"r2m2: error: {exc}", file=sys.stderr)
-        return 2
+        print(f"r2m2: error: {_one_line(str(exc))}", file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt:
         print("r2m2: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - a bug: still one line, the traceback on request
+        if os.environ.get("R2M2_DEBUG"):
+            raise
+        print(
+            f"r2m2: internal error: {type(exc).__name__}: {_one_line(str(exc))} "
+            "(a bug; R2M2_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+def _one_line(text: str, limit: int = 300) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 if __name__ == "__main__":

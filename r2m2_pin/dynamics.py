@@ -451,6 +451,8 @@ class Plant:
         """Fill ``detail`` from the kernel outputs (Pinocchio is still set up by :meth:`rhs`)."""
         model, data, ql = self.model, self.data, self.q_local
         hinge = pin.rnea(model, data, ql, v, a_out, self.fext)[6:]
+        pin.centerOfMass(model, data, ql, v, a_out, False)
+        acom_I = data.acom[0].copy()  # classical CoM acceleration, PCI axes (base at origin)
         pin.ccrba(model, data, ql, v)
         R_IB = sc[ATTITUDE : ATTITUDE + 9].reshape(3, 3).copy()
         aero = AeroState(*sc[AERO_STATE : AERO_STATE + 9].tolist()) if sc[AERO_SET] else None
@@ -491,6 +493,7 @@ class Plant:
             f_coriolis=couple(F_CORIOLIS),
             m_gg=m_gg,
             gravity_I=sc[GRAVITY : GRAVITY + 3].copy(),
+            f_sensed_B=R_IB.T @ (acom_I - sc[GRAVITY : GRAVITY + 3]),
             R_IB=R_IB,
             base_wrench=sc[WRENCH : WRENCH + 6].copy(),
             a=a_out,

@@ -72,3 +72,26 @@ def naive_rk4_step(model: pin.Model, f: Rhs, t: float, q, v, x, h: float):
         v + h6 * (a1 + 2 * a2 + 2 * a3 + a4),
         x + h6 * (x1 + 2 * x2 + 2 * x3 + x4),
     )
+
+
+def rk4_amplification(z: complex) -> float:
+    """|R(z)| of classical RK4, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24 (Hairer & Wanner,
+    Solving ODEs II, section IV.2): a linear mode with eigenvalue lambda is stable at step h
+    when |R(h lambda)| <= 1."""
+    return abs(1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0))))
+
+
+def rk4_max_step(eigenvalue: complex) -> float:
+    """Largest step (s) at which RK4 stays stable for a mode of eigenvalue ``eigenvalue``
+    (1/s, Re < 0): the first crossing of |R(h lambda)| = 1 along the ray, located to 1e-6
+    relative. inf for a mode that does not decay (RK4 has no stable step to offer it)."""
+    lam = complex(eigenvalue)
+    if lam.real >= 0.0 or lam == 0:
+        return np.inf
+    lo, hi = 0.0, 0.1 / abs(lam)
+    while rk4_amplification(hi * lam) <= 1.0:  # |z| <= 2.83 on the stable region's boundary
+        lo, hi = hi, hi + 0.1 / abs(lam)
+    while hi - lo > 1e-6 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if rk4_amplification(mid * lam) <= 1.0 else (lo, mid)
+    return lo

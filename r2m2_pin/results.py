@@ -15,6 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import MISSING, OutputError, SpecError
+from .fileio import read_json, read_npz, read_text, write_atomic, write_text_atomic
+
 #: name -> (unit, frame / meaning)
 CHANNELS: dict[str, tuple[str, str]] = {
     "t": ("s", "time since the start of the run"),
@@ -58,6 +61,8 @@ CHANNELS: dict[str, tuple[str, str]] = {
     "M_jet_B": ("N m", "jet-damping couple, body axes (paper eq. 10c)"),
     "M_Idot_B": ("N m", "inertia-rate couple -dI/dt w, body axes (paper eq. 10b)"),
     "h_G_I": ("kg m^2/s", "angular momentum about the CoM, PCI axes"),
+    "f_sensed_B": ("m/s^2", "specific force at the CoM (acceleration less gravity), body axes"),
+    "load_factor": ("-", "load factor |f_sensed_B| / g0"),
     "euler_cmd": ("rad", "commanded roll, pitch (elevation), yaw in the launch frame G (guidance)"),
     "euler_G": ("rad", "roll, pitch (elevation above the launch horizontal), yaw in G"),
     "attitude_error": ("rad", "attitude error rotation vector commanded vs actual, body axes"),
@@ -67,7 +72,8 @@ CHANNELS: dict[str, tuple[str, str]] = {
 
 @dataclass
 class Result:
-    """A finished (or stopped) run: ``status`` "ok", "diverged", "impact" or "error"."""
+    """A finished (or stopped) run: ``status`` "ok", "impact", "diverged", "aborted" or
+    "error", with ``message`` saying why."""
 
     status: str
     message: str
@@ -85,28 +91,49 @@ class Result:
 
     # ------------------------------------------------------------------ files
     def save(self, folder: str | Path, csv_export: bool = True, mat_export: bool = True) -> Path:
-        """Write summary.json, timeseries.npz and (optionally) timeseries.csv / .mat."""
+        """Write timeseries.npz, vehicle.urdf, (optionally) timeseries.csv / .mat, and
+        summary.json last, each atomically: a folder with a summary.json holds a whole result.
+        An I/O failure raises :class:`~r2m2_pin.errors.OutputError` (no partial file is left)."""
         folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / "summary.json").unlink(missing_ok=True)  # an older result is now stale
+        except OSError as exc:
+            raise OutputError(str(folder), exc.strerror or str(exc)) from None
         summary = dict(self.summary, status=self.status, message=self.message, events=self.events)
-        (folder / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
-        np.savez_compressed(folder / "timeseries.npz", **self.channels)
+        write_atomic(folder / "timeseries.npz", lambda tmp: _savez(tmp, self.channels))
         if self.vehicle_urdf is not None:
-            (folder / "vehicle.urdf").write_text(self.vehicle_urdf)
+            write_text_atomic(folder / "vehicle.urdf", self.vehicle_urdf)
         if csv_export:
-            export_csv(self.channels, folder / "timeseries.csv")
+            write_atomic(folder / "timeseries.csv", lambda tmp: export_csv(self.channels, tmp))
         if mat_export:
             from scipy.io import savemat
 
-            savemat(folder / "timeseries.mat", self.channels, do_compression=True)
+            def mat(tmp: Path) -> None:
+                with tmp.open("wb") as handle:  # a handle: scipy would append .mat to the name
+                    savemat(handle, self.channels, do_compression=True)
+
+            write_atomic(folder / "timeseries.mat", mat)
+        write_text_atomic(folder / "summary.json", json.dumps(_jsonable(summary), indent=2) + "\n")
         return folder
 
     @classmethod
     def load(cls, folder: str | Path) -> Result:
+        """Read a result folder; a missing or damaged file is a SpecError naming it."""
         folder = Path(folder)
-        summary = json.loads((folder / "summary.json").read_text())
-        with np.load(folder / "timeseries.npz") as data:
-            channels = {k: data[k] for k in data.files}
+        summary = read_json(folder / "summary.json", "result summary")
+        if not isinstance(summary, dict) or not {"status", "message"} <= set(summary):
+            raise SpecError(
+                str(folder / "summary.json"),
+                "<file>",
+                MISSING,
+                "damaged result summary (no status and message)",
+            )
+        channels = read_npz(folder / "timeseries.npz")
+        if "t" not in channels:
+            raise SpecError(
+                str(folder / "timeseries.npz"), "<file>", MISSING, "damaged: no time channel 't'"
+            )
         urdf = folder / "vehicle.urdf"
         return cls(
             summary.pop("status"),
@@ -114,8 +141,13 @@ class Result:
             channels,
             summary,
             summary.pop("events", []),
-            urdf.read_text() if urdf.is_file() else None,
+            read_text(urdf, "URDF file") if urdf.is_file() else None,
         )
+
+
+def _savez(path: Path, channels: dict) -> None:
+    with path.open("wb") as handle:  # a handle: numpy would append .npz to a bare name
+        np.savez_compressed(handle, **channels)
 
 
 def export_csv(channels: dict[str, np.ndarray], path: Path) -> None:

@@ -22,7 +22,7 @@ from .paths import resolve_spec
 from .propulsion import EngineDynamics
 from .results import Result
 from .scenario import ScenarioSpec, load_scenario
-from .simulation import OpenLoop, RunConfig, TimeEvent, simulate
+from .simulation import AbortLimits, OpenLoop, RunConfig, TimeEvent, simulate
 from .vehicle.layout import VehicleLayout, with_mounting_errors
 
 
@@ -244,10 +244,13 @@ def prepare(
             method=s.integrator.method,
             rtol=s.integrator.rtol,
             atol=s.integrator.atol,
+            abort=AbortLimits(**s.abort.model_dump()),
         )
     except ValueError as exc:
         raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None
     _check_event_targets(s, layout, str(path))
+    if config.method == "rk4":
+        check_step(config.dt, fastest_modes(s, layout, options), str(path))
     if config.method == "adaptive" and (s.controller.type != "open_loop" or i.on_pad):
         raise SpecError(
             str(path),
@@ -258,6 +261,53 @@ def prepare(
         )
     controller = build_controller(s, plant, str(path))
     return Prepared(s, path, layout, plant, initial, controller, config)
+
+
+def fastest_modes(
+    s: ScenarioSpec, layout: VehicleLayout, options: PlantOptions
+) -> list[tuple[str, complex]]:
+    """The modelled linear modes the fixed step must resolve: (what, eigenvalue 1/s) for the
+    gimbal and fin servos (PT-2: -zeta wn +- j wn sqrt(1 - zeta^2)), the engine dynamics (poles
+    of the thrust transfer function) and the RCS valves (-1 / time constant)."""
+    modes = []
+
+    def pt2(what: str, wn: float, zeta: float) -> None:
+        root = np.sqrt(complex(zeta * zeta - 1.0))
+        for lam in (-zeta * wn + wn * root, -zeta * wn - wn * root):
+            modes.append((f"{what} (wn = {wn:g} rad/s, zeta = {zeta:g})", complex(lam)))
+
+    a = s.actuators
+    if any(e.gimballed for e in layout.engines):
+        pt2("the gimbal servos, actuators.gimbal_wn", a.gimbal_wn, a.gimbal_zeta)
+    if layout.fins:
+        pt2("the fin servos, actuators.fin_wn", a.fin_wn, a.fin_zeta)
+    if layout.engines and s.propulsion.dynamics != "none":
+        A = options.engine_dynamics.state_space()[0]
+        for pole in np.linalg.eigvals(A) if A.size else ():
+            modes.append((f"the engine dynamics, propulsion (pole {pole:.4g} 1/s)", complex(pole)))
+    if layout.thrusters and s.rcs.valve_time_constant > 0.0:
+        tau = s.rcs.valve_time_constant
+        modes.append((f"the RCS valves, rcs.valve_time_constant = {tau:g} s", complex(-1.0 / tau)))
+    return modes
+
+
+def check_step(dt: float, modes: list[tuple[str, complex]], source: str) -> None:
+    """Refuse a fixed step at which RK4 is unstable for the fastest modelled mode, naming it
+    and the largest stable step."""
+    from .integrator import rk4_max_step
+
+    limits = [(rk4_max_step(lam), what) for what, lam in modes]
+    if not limits:
+        return
+    h_max, what = min(limits)
+    if dt > h_max:
+        raise SpecError(
+            source,
+            "integrator.dt",
+            dt,
+            f"step too large for {what}: RK4 is unstable above {h_max:.4g} s; "
+            f"use dt <= {h_max:.3g} s",
+        )
 
 
 def _check_event_targets(s: ScenarioSpec, layout: VehicleLayout, source: str) -> None:

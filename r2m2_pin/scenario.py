@@ -9,16 +9,35 @@ that list the close matches.
 
 from __future__ import annotations
 
+import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import AfterValidator, Field
 
 from .errors import MISSING, SpecError
-from .vehicle.spec import UNIT_SUFFIXES, NonNeg, Pos, _Spec, load_toml, parse_spec
+from .vehicle.spec import UNIT_SUFFIXES, NonNeg, Pos, Vec3, _Spec, load_toml, parse_spec
 
-Vec3 = tuple[float, float, float]
+MAX_ITEMS = 1000  # events, gusts, mountings of one scenario
+MAX_PROFILE_POINTS = 100_000  # points of one guidance profile
+_PATH = re.compile(r"[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*")  # a.b[2].c
+MAX_SAMPLES = 5_000_000  # recorded output samples of one run (t_end / output_dt)
+
+
+def _within(low_deg: float, high_deg: float, what: str):
+    """An angle (rad inside, degrees in messages) that must lie in [low, high] degrees."""
+
+    def check(value: float) -> float:
+        if not math.radians(low_deg) - 1e-12 <= value <= math.radians(high_deg) + 1e-12:
+            raise ValueError(
+                f"{what} must lie within [{low_deg:g}, {high_deg:g}] deg "
+                f"(got {math.degrees(value):.6g} deg)"
+            )
+        return value
+
+    return AfterValidator(check)
 
 
 class PlanetSpec(_Spec):
@@ -54,7 +73,7 @@ class WindSpec(_Spec):
     profile: str = "none"
     scale: float = 1.0
     direction: float = 0.0  # rad (``direction_deg`` in files)
-    gusts: list[GustSpec] = []
+    gusts: Annotated[list[GustSpec], Field(max_length=MAX_ITEMS)] = []
     turbulence: TurbulenceSpec | None = None
 
 
@@ -67,8 +86,8 @@ class AeroOptions(_Spec):
 
 
 class InitialSpec(_Spec):
-    latitude: float  # rad (``latitude_deg``)
-    longitude: float
+    latitude: Annotated[float, _within(-90.0, 90.0, "latitude")]  # rad (``latitude_deg``)
+    longitude: Annotated[float, _within(-180.0, 180.0, "longitude")]
     altitude: float = 0.0
     velocity_N: Vec3 = (0.0, 0.0, 0.0)
     euler: Vec3 = (0.0, 0.0, 0.0)  # yaw, pitch, roll rad (``euler_deg``)
@@ -81,8 +100,8 @@ class InitialSpec(_Spec):
 class PropulsionSpec(_Spec):
     dynamics: Literal["none", "first_order", "transfer_function"] = "none"
     time_constant: Pos = 0.1
-    numerator: list[float] = [1.0]
-    denominator: list[float] = [1.0]
+    numerator: Annotated[list[float], Field(max_length=12)] = [1.0]
+    denominator: Annotated[list[float], Field(max_length=12)] = [1.0]
     min_throttle: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
     pressure_correction: bool = False
 
@@ -141,8 +160,8 @@ class MountingSpec(_Spec):
 class ProfileSpec(_Spec):
     """A reference profile: values at times, linearly interpolated, held beyond the ends."""
 
-    time: Annotated[list[float], Field(min_length=1)]
-    value: Annotated[list[float], Field(min_length=1)]
+    time: Annotated[list[float], Field(min_length=1, max_length=MAX_PROFILE_POINTS)]
+    value: Annotated[list[float], Field(min_length=1, max_length=MAX_PROFILE_POINTS)]
 
 
 class GuidanceSpec(_Spec):
@@ -184,6 +203,19 @@ class NavigationSpec(_Spec):
     seed: int = 0
 
 
+class AbortSpec(_Spec):
+    """Limits that end a run with status "aborted", checked at every output sample (none by
+    default): attitude error norm (rad, ``attitude_error_deg``), body angular rate norm
+    (rad/s, ``angular_rate_deg_s``), load factor |sensed specific force| / g0 (-), and
+    dynamic pressure x total angle of attack (Pa rad, ``q_alpha_deg`` in Pa deg)."""
+
+    attitude_error: Pos | None = None
+    angular_rate: Pos | None = None
+    load_factor: Pos | None = None
+    q_alpha: Pos | None = None
+    after_time: NonNeg = 0.0  # s; limits apply from this time on
+
+
 class OutputSpec(_Spec):
     csv: bool = True
     mat: bool = True
@@ -205,8 +237,9 @@ class ScenarioSpec(_Spec):
     variable_mass: VariableMassSpec = VariableMassSpec()
     integrator: IntegratorSpec = IntegratorSpec()
     end: EndSpec
-    events: list[EventSpec] = []
-    mounting: list[MountingSpec] = []
+    events: Annotated[list[EventSpec], Field(max_length=MAX_ITEMS)] = []
+    mounting: Annotated[list[MountingSpec], Field(max_length=MAX_ITEMS)] = []
+    abort: AbortSpec = AbortSpec()
     guidance: GuidanceSpec = GuidanceSpec()
     controller: ControllerSpec = ControllerSpec()
     allocation: AllocationSpec = AllocationSpec()
@@ -221,6 +254,15 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise SpecError("--set", text, MISSING, "expected PATH=VALUE, e.g. controller.kp=[1,2,1]")
     path, raw = text.split("=", 1)
     path = path.strip()
+    if not re.fullmatch(
+        r"[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*", path
+    ):
+        raise SpecError(
+            "--set",
+            path or "<empty path>",
+            raw.strip(),
+            "expected PATH=VALUE with a dotted field path, e.g. controller.kp=[1,2,1]",
+        )
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
@@ -230,8 +272,6 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set") -> dict:
     """Set dotted paths (with [k] list indices) in a raw mapping; returns the same mapping."""
-    import re
-
     for path, value in overrides.items():
         parts = [p for p in re.split(r"\.|\[(\d+)\]", path) if p]
         node: Any = raw
@@ -261,7 +301,16 @@ def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set")
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> ScenarioSpec:
     """Read, override and validate a scenario."""
     path = Path(path)
-    raw = load_toml(path)
+    raw = load_toml(path, "scenario file")
     if overrides:
         apply_overrides(raw, overrides)
-    return parse_spec(raw, str(path), ScenarioSpec)
+    spec = parse_spec(raw, str(path), ScenarioSpec)
+    samples = spec.end.time / spec.integrator.output_dt
+    if samples > MAX_SAMPLES:
+        raise SpecError(
+            str(path),
+            "integrator.output_dt",
+            spec.integrator.output_dt,
+            f"{samples:.3g} output samples to t_end = {spec.end.time:g} s: at most {MAX_SAMPLES}",
+        )
+    return spec

@@ -26,6 +26,7 @@ import pinocchio as pin
 
 from .dynamics import Commands, Detail, Failures, Plant
 from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
+from .environment.planet import G0
 from .integrator import rkmk4_step
 from .navigation import NavState, navigation
 from .results import Result
@@ -79,6 +80,46 @@ class TimeEvent:
 
 
 @dataclass(frozen=True)
+class AbortLimits:
+    """Limits that end a run with status "aborted", checked at every output sample from
+    ``after_time`` s on (None: no limit): attitude error norm (rad), body angular rate norm
+    (rad/s), load factor |f_sensed| / g0 (-), dynamic pressure x total angle of attack (Pa rad).
+    """
+
+    attitude_error: float | None = None
+    angular_rate: float | None = None
+    load_factor: float | None = None
+    q_alpha: float | None = None
+    after_time: float = 0.0
+
+    def violated(self, sample: dict) -> str | None:
+        """A message naming the first limit ``sample`` (one output row) exceeds, or None."""
+        if sample["t"] < self.after_time:
+            return None
+        checks = (
+            ("attitude error", self.attitude_error, "attitude_error", math.degrees, "deg"),
+            ("angular rate", self.angular_rate, "omega_B", math.degrees, "deg/s"),
+            ("load factor", self.load_factor, "load_factor", float, "g"),
+            ("q x alpha", self.q_alpha, None, math.degrees, "Pa deg"),
+        )
+        for what, limit, key, to_user, unit in checks:
+            if limit is None:
+                continue
+            if key is None:
+                value = float(sample["q_dyn"]) * float(sample["alpha_tot"])
+            elif key not in sample:
+                continue
+            else:
+                value = float(np.linalg.norm(sample[key]))
+            if value > limit:
+                return (
+                    f"{what} {to_user(value):.4g} {unit} exceeded the abort limit "
+                    f"{to_user(limit):.4g} {unit} at t = {sample['t']:.6g} s"
+                )
+        return None
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """Integration and termination settings (s)."""
 
@@ -92,6 +133,7 @@ class RunConfig:
     method: str = "rk4"  # or "adaptive" (scipy DOP853, for runs without a discrete controller)
     rtol: float = 1e-9
     atol: float = 1e-9
+    abort: AbortLimits | None = None
 
     def __post_init__(self):
         if self.method not in ("rk4", "adaptive"):
@@ -151,9 +193,10 @@ def simulate(
 ) -> Result:
     """Fly ``plant`` from ``initial`` under ``controller`` until ``config.t_end`` or an end event.
 
-    Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "diverged"); a normal
-    termination is not an exception. ``plant_factory(layout)`` rebuilds a plant after a
-    separation that continues the run (default: same options).
+    Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "diverged", "aborted"
+    past an abort limit, "error" if anything inside the run raised); a normal termination is
+    not an exception, and neither is a failed one. ``plant_factory(layout)`` rebuilds a plant
+    after a separation that continues the run (default: same options).
     """
     if config.method == "adaptive":
         return simulate_adaptive(plant, initial, controller, config)
@@ -189,71 +232,94 @@ def simulate(
     recorder.record(run, t, cmd, held_in, controller)
     finished = False
     before = None
-    while not finished:
-        if t >= config.t_end - 1e-12:
-            break
-        h = min(dt, config.t_end - t)
-        next_event = pending[0].time if pending else math.inf
-        if next_event - t < h - 1e-12:
-            h = next_event - t
-        if run.held and _liftoff_margin(run, t, run.q, run.v, run.x, held_in, site_up) > 0.0:
-            run.held, run.t_liftoff = False, t  # thrust already exceeds weight
-            events_log.append(dict(time=t, event="liftoff"))
-            before = None
-        if h > 1e-12:
-            q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
-            # ------------------------------------------------------ state events
-            if before is None:
-                before = _event_values(run, config, t, run.q, run.v, run.x, held_in, site_up)
-            after = _event_values(run, config, t + h, q1, v1, x1, held_in, site_up)
-            hit = _state_events(run, config, t, h, q1, v1, x1, f, held_in, site_up, before, after)
-            before = after
-            if hit is not None:
-                h, (q1, v1, x1), kind, info = hit
-                before = None
-            bad = _check(run.plant, q1, v1, x1)
-            if bad:
-                status = "diverged"
-                message = f"{bad} at t = {t + h:.6g} s; the run stopped after the last good step"
+    prev_v, prev_x = run.v, run.x
+    try:
+        while not finished:
+            if t >= config.t_end - 1e-12:
                 break
-            run.q, run.v, run.x = q1, v1, x1
-            t += h
-            if hit is not None:
-                events_log.append(dict(time=t, event=kind, **info))
-                if kind == "liftoff":
-                    run.held, run.t_liftoff = False, t
-                elif kind == "depletion":
-                    for e in info["engines"]:
-                        run.failures.engine_on[e] = False
-                elif kind == "ground":
-                    status, message = "impact", f"ground reached at t = {t:.6g} s"
-                    finished = True
-                held_in = run.plant.hold(cmd, run.failures)
-        # ---------------------------------------------------------- time events
-        while pending and pending[0].time <= t + 1e-12:
-            if _time_event(run, pending.pop(0), t, events_log, plant_factory):
-                status, message, finished = (
-                    "ok",
-                    f"{events_log[-1]['event']} at t = {t:.6g} s",
-                    True,
+            h = min(dt, config.t_end - t)
+            next_event = pending[0].time if pending else math.inf
+            if next_event - t < h - 1e-12:
+                h = next_event - t
+            if run.held and _liftoff_margin(run, t, run.q, run.v, run.x, held_in, site_up) > 0.0:
+                run.held, run.t_liftoff = False, t  # thrust already exceeds weight
+                events_log.append(dict(time=t, event="liftoff"))
+                before = None
+            if h > 1e-12:
+                q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
+                # ------------------------------------------------------ state events
+                if before is None:
+                    before = _event_values(run, config, t, run.q, run.v, run.x, held_in, site_up)
+                after = _event_values(run, config, t + h, q1, v1, x1, held_in, site_up)
+                hit = _state_events(
+                    run, config, t, h, q1, v1, x1, f, held_in, site_up, before, after
                 )
-            cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
-            held_in = run.plant.hold(cmd, run.failures)
-            before = None
-        step_count = int(round(t / dt))
-        if step_count != step:
-            step = step_count
-            if step % n_ctrl == 0 and not finished:
+                before = after
+                if hit is not None:
+                    h, (q1, v1, x1), kind, info = hit
+                    before = None
+                bad = _check(run.plant, q1, v1, x1)
+                if bad:
+                    cause = _likely_cause(run.plant, prev_v, prev_x, run.v, run.x) or (
+                        _likely_cause(run.plant, run.v, run.x, v1, x1)
+                    )
+                    status = "diverged"
+                    message = (
+                        f"{bad} at t = {t + h:.6g} s{cause}; the run stopped after the last "
+                        "good step"
+                    )
+                    break
+                prev_v, prev_x = run.v, run.x  # for naming the state that grew, on divergence
+                run.q, run.v, run.x = q1, v1, x1
+                t += h
+                if hit is not None:
+                    events_log.append(dict(time=t, event=kind, **info))
+                    if kind == "liftoff":
+                        run.held, run.t_liftoff = False, t
+                    elif kind == "depletion":
+                        for e in info["engines"]:
+                            run.failures.engine_on[e] = False
+                    elif kind == "ground":
+                        status, message = "impact", f"ground reached at t = {t:.6g} s"
+                        finished = True
+                    held_in = run.plant.hold(cmd, run.failures)
+            # ---------------------------------------------------------- time events
+            while pending and pending[0].time <= t + 1e-12:
+                if _time_event(run, pending.pop(0), t, events_log, plant_factory):
+                    status, message, finished = (
+                        "ok",
+                        f"{events_log[-1]['event']} at t = {t:.6g} s",
+                        True,
+                    )
                 cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
                 held_in = run.plant.hold(cmd, run.failures)
                 before = None
-            if step % n_out == 0 or finished:
+            step_count = int(round(t / dt))
+            if step_count != step:
+                step = step_count
+                if step % n_ctrl == 0 and not finished:
+                    cmd = controller(
+                        t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant
+                    )
+                    held_in = run.plant.hold(cmd, run.failures)
+                    before = None
+                if step % n_out == 0 or finished:
+                    sample = recorder.record(run, t, cmd, held_in, controller)
+                    reason = config.abort and config.abort.violated(sample)
+                    if reason and not finished:
+                        status, message = "aborted", reason
+                        break
+                if progress is not None:
+                    progress(t)
+            elif finished:
                 recorder.record(run, t, cmd, held_in, controller)
-            if progress is not None:
-                progress(t)
-        elif finished:
-            recorder.record(run, t, cmd, held_in, controller)
-    if recorder.times and recorder.times[-1] < t - 1e-12 and status != "diverged":
+    except Exception as exc:  # noqa: BLE001 - a run that fails still ends as a result
+        status = "error"
+        message = (
+            f"{type(exc).__name__}: {exc} at t = {t:.6g} s; the run stopped after the last "
+            "good step"
+        )
+    if recorder.times and recorder.times[-1] < t - 1e-12 and status not in ("diverged", "error"):
         recorder.record(run, t, cmd, held_in, controller)
     wall = _time.perf_counter() - wall0
     channels = recorder.channels()
@@ -427,6 +493,39 @@ def _check(plant: Plant, q, v, x) -> str | None:
     return None
 
 
+def state_names(plant: Plant) -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
+    """(name, unit) of every entry of v and of x, for messages: base velocity and rates, each
+    joint's rate (by URDF joint name), tank masses, engine and valve states."""
+    model = plant.model
+    v_names = [(f"base velocity {a}", "m/s") for a in "xyz"]
+    v_names += [(f"base angular rate {a}", "rad/s") for a in "xyz"]
+    for j in range(2, model.njoints):
+        v_names += [(f"joint '{model.names[j]}' rate", "rad/s")] * model.nvs[j]
+    lay = plant.state_layout
+    x_names = [(f"tank '{t.name}' mass", "kg") for t in plant.layout.tanks]
+    x_names += [("engine dynamics state", "-")] * (lay.engine.stop - lay.engine.start)
+    x_names += [("RCS valve state", "-")] * (lay.size - lay.engine.stop)
+    return v_names, x_names
+
+
+def _likely_cause(plant: Plant, v0, x0, v1, x1) -> str:
+    """', likely cause: ...' naming the state that grew most in the diverging step (relative
+    to its size before the step, non-finite first), or '' when no state stands out."""
+    v_names, x_names = state_names(plant)
+    best, text = 10.0, ""  # a state must grow tenfold to be named
+    for names, before, after in ((v_names, v0, v1), (x_names, x0, x1)):
+        for (name, unit), a, b in zip(names, np.asarray(before), np.asarray(after)):
+            if not math.isfinite(a):
+                continue
+            growth = math.inf if not math.isfinite(b) else abs(b) / (abs(a) + 1e-3)
+            if growth > best:
+                best = growth
+                text = f", likely cause: {name} grew from {a:.3g} to {b:.3g} {unit} in one step"
+                if growth == math.inf:
+                    return text
+    return text
+
+
 def _time_event(run: _Run, event: TimeEvent, t: float, log: list, plant_factory) -> bool:
     """Apply a time event, log it; True if it ends the run."""
     outcome = _apply_time_event(run, event, plant_factory)
@@ -511,7 +610,8 @@ class _Recorder:
         self.rows: dict[str, list] = {}
         self.times: list[float] = []
 
-    def record(self, run: _Run, t: float, cmd: Commands, held_in, controller) -> None:
+    def record(self, run: _Run, t: float, cmd: Commands, held_in, controller) -> dict:
+        """Record one output sample; returns it (channel -> value)."""
         plant = run.plant
         d = Detail()
         plant.rhs(t, run.q, run.v, run.x, held_in, run.held, d)
@@ -565,14 +665,17 @@ class _Recorder:
             "M_jet_B": np.zeros(3) if val["m_jet"] is None else np.array(val["m_jet"]),
             "M_Idot_B": np.zeros(3) if val["m_idot"] is None else np.array(val["m_idot"]),
             "h_G_I": val["h_G"][3:],
+            "f_sensed_B": val["f_sensed_B"],
+            "load_factor": float(np.linalg.norm(val["f_sensed_B"])) / G0,
         }
         for key, value in getattr(controller, "telemetry", {}).items():
             row[key] = np.asarray(value, float)
         if self.times and abs(self.times[-1] - t) < 1e-12:
-            return
+            return row
         self.times.append(t)
         for key, value in row.items():
             self.rows.setdefault(key, []).append(value)
+        return row
 
     def channels(self) -> dict[str, np.ndarray]:
         out = {}

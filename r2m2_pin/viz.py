@@ -258,7 +258,9 @@ def animate(
         vis[f"{root}/world"].set_transform(tf.translation_matrix(-trail[k]))
     vis.set_animation(anim, play=True, repetitions=1000)
     if html is not None:
-        Path(html).write_text(vis.static_html())
+        from .fileio import write_text_atomic
+
+        write_text_atomic(html, vis.static_html())
     return vis
 
 

@@ -30,7 +30,6 @@ the edge and the lookup says so (:attr:`Coefficients.clamped`).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -38,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import MISSING, SpecError
+from ..fileio import read_toml
 from ..jit import kernel
 
 COEFFICIENTS = {
@@ -49,6 +49,7 @@ COEFFICIENTS = {
     "cn": "beta",
 }
 DAMPING = ("clp", "cmq", "cnr")
+MAX_AXIS_POINTS = 1000  # Mach or angle points of one table axis
 
 
 class Coefficients(NamedTuple):
@@ -235,6 +236,8 @@ def _fail(path, field, value, message):
 def _axis(path, field, raw, scale=1.0) -> tuple[float, ...]:
     if not isinstance(raw, list) or not raw:
         _fail(path, field, raw, "must be a non-empty list of numbers")
+    if len(raw) > MAX_AXIS_POINTS:
+        _fail(path, field, f"{len(raw)} points", f"at most {MAX_AXIS_POINTS} points per axis")
     try:
         values = [float(x) * scale for x in raw]
     except (TypeError, ValueError):
@@ -351,15 +354,7 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
 
 def load_database(path: str | Path) -> AeroDatabase:
     """Read and validate a database file."""
-    path = Path(path)
-    try:
-        with path.open("rb") as handle:
-            raw = tomllib.load(handle)
-    except FileNotFoundError:
-        raise SpecError(str(path), "<file>", MISSING, "aerodynamic database not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(str(path), "<file>", MISSING, f"not valid TOML: {exc}") from None
-    return database_from_dict(raw, str(path))
+    return database_from_dict(read_toml(path, "aerodynamic database"), str(path))
 
 
 def database_to_toml(db: AeroDatabase) -> str:

@@ -1,11 +1,12 @@
 """Monte Carlo campaigns: dispersions and failures, Dask execution, storage, statistics."""
 
 from .report import campaign_report, statistics
-from .runner import execute_case, finished_runs, run_campaign
+from .runner import CampaignOutcome, execute_case, finished_runs, run_campaign, store_case
 from .spec import Campaign, Case, draw_case, load_campaign
 
 __all__ = [
     "Campaign",
+    "CampaignOutcome",
     "Case",
     "campaign_report",
     "draw_case",
@@ -14,4 +15,5 @@ __all__ = [
     "load_campaign",
     "run_campaign",
     "statistics",
+    "store_case",
 ]

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import SpecError
+from ..fileio import read_json, write_atomic, write_text_atomic
 from ..results import Result
 from .runner import finished_runs
 
@@ -63,10 +65,19 @@ def campaign_report(
     """Statistics of ``outputs`` over the finished runs, the failure rate against ``criterion``
     (default: the campaign file's) and figures; writes ``report.json`` into the folder."""
     folder = Path(folder)
-    rows = sorted(finished_runs(folder).values(), key=lambda r: r["run"])
+    damaged: list[tuple[str, str]] = []
+    rows = sorted(finished_runs(folder, damaged).values(), key=lambda r: r["run"])
+    meta = folder / "campaign.json"
+    spec = {}
+    if meta.is_file():
+        try:
+            spec = read_json(meta, "campaign record")["campaign"]
+        except (SpecError, KeyError, TypeError) as exc:
+            damaged.append(("campaign.json", str(exc)))
+    planned = spec.get("runs")
+    stored = {r["run"] for r in rows}
+    missing = [k for k in range(int(planned)) if k not in stored] if planned else []
     if criterion is None:
-        meta = folder / "campaign.json"
-        spec = json.loads(meta.read_text())["campaign"] if meta.is_file() else {}
         criterion = {
             k: v
             for k, v in spec.get("criterion", {}).items()
@@ -76,6 +87,9 @@ def campaign_report(
     failing = criterion_failures(rows, criterion)
     report = {
         "runs": len(rows),
+        "planned_runs": planned,
+        "missing_runs": missing,
+        "damaged_runs": damaged,
         "finished_normally": sum(r["status"] in ("ok", "impact") for r in rows),
         "criterion": criterion,
         "failed_runs": failing,
@@ -83,12 +97,12 @@ def campaign_report(
         "statistics": stats,
     }
     if figures and rows:
-        report["figures"] = [str(p.name) for p in _figures(folder, rows, outputs)]
-    (folder / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+        report["figures"] = [str(p.name) for p in _figures(folder, rows, outputs, damaged)]
+    write_text_atomic(folder / "report.json", json.dumps(report, indent=2) + "\n")
     return report
 
 
-def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
+def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -100,7 +114,11 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
         run = folder / "runs" / f"run_{row['run']:05d}"
         if not (run / "timeseries.npz").is_file():
             continue
-        r = Result.load(run)
+        try:
+            r = Result.load(run)
+        except SpecError as exc:
+            damaged.append((run.name, str(exc)))
+            continue
         t = r["t"]
         ax[0].plot(t, r["altitude"] / 1000.0, lw=0.6, alpha=0.6)
         if "euler_cmd" in r.channels:
@@ -114,7 +132,7 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
     fig.suptitle(f"Envelopes of {len(rows)} runs")
     fig.tight_layout()
     path = folder / "envelopes.png"
-    fig.savefig(path, dpi=100)
+    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
     plt.close(fig)
     written.append(path)
 
@@ -129,7 +147,7 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
         a.axis("off")
     fig.tight_layout()
     path = folder / "histograms.png"
-    fig.savefig(path, dpi=100)
+    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
     plt.close(fig)
     written.append(path)
 
@@ -151,7 +169,7 @@ def _figures(folder: Path, rows: list[dict], outputs) -> list[Path]:
     a.set_title("Final states")
     fig.tight_layout()
     path = folder / "final_states.png"
-    fig.savefig(path, dpi=100)
+    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
     plt.close(fig)
     written.append(path)
     return written

@@ -4,15 +4,21 @@ Folder layout: ``DIR/campaign.json`` (the campaign and its draws), ``DIR/runs/ru
 (``params.json``, ``summary.json``, ``timeseries.npz``) and ``DIR/campaign.csv`` (+ ``.parquet``)
 with one row per run. A run folder is written under a temporary name and renamed into place
 (atomic on POSIX), so a killed campaign loses no finished run and never leaves half a run;
-re-running the same command skips the runs already there. A run that raises or diverges is
-recorded with its status and message and the campaign goes on. Workers rebuild the Pinocchio
-model from the (drawn) spec for every run: nothing mutable is shared between runs.
+re-running the same command skips the runs already there, after checking that the folder holds
+the same campaign (a hash of its resolved definition). A run that raises or diverges is
+recorded with its status and message and the campaign goes on; a run that an I/O fault kept
+from being stored is flown again on resume. Workers fly and return results; the client writes.
+Workers rebuild the Pinocchio model from the (drawn) spec for every run: nothing mutable is
+shared between runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
 import json
+import logging
 import math
 import os
 import shutil
@@ -20,11 +26,17 @@ import time
 import traceback
 import uuid
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import MISSING, ClusterError, OutputError, SpecError, short
+from ..fileio import read_json, write_atomic, write_text_atomic
+from ..results import Result
 from .spec import Campaign, Case, draw_case, validate_cases
+
+UNSTORED = "unstored"  # status of a run that an I/O fault kept from being stored
 
 SUMMARY_KEYS = (
     "t_final",
@@ -57,16 +69,18 @@ def tracking_errors(result, after: float) -> dict[str, float]:
     }
 
 
-def execute_case(case: Case, root: str, after: float = 25.0) -> dict:
-    """Fly one case and store it atomically; returns its campaign-table row. Runs on workers."""
+def execute_case(case: Case, after: float = 25.0) -> tuple[dict, Result | None, str | None]:
+    """Fly one case on a worker: (campaign-table row, result or None, traceback text or None).
+
+    The worker writes nothing: the client stores what comes back (:func:`store_case`), so
+    workers need not share the client's disk. A run that raises is an "error" row with its
+    message; an I/O fault while reading its inputs is an "unstored" row, flown again on resume.
+    """
     from ..run import prepare
 
-    root_path = Path(root)
-    final = run_folder(root_path, case.index)
-    tmp = root_path / "runs" / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
-    tmp.mkdir(parents=True)
     row = {"run": case.index, "status": "error", "message": ""}
     t0 = time.perf_counter()
+    result, trace = None, None
     try:
         prepared = prepare(
             case.scenario_path,
@@ -75,38 +89,76 @@ def execute_case(case: Case, root: str, after: float = 25.0) -> dict:
             vehicle_dir=case.vehicle_dir,
         )
         result = prepared.run()
-        result.save(tmp, csv_export=False, mat_export=False)
         row.update(status=result.status, message=result.message)
         row.update({k: result.summary[k] for k in SUMMARY_KEYS})
         row.update(tracking_errors(result, after))
+    except OSError as exc:  # the machine, not the run: fly it again on resume
+        row.update(status=UNSTORED, message=f"I/O error: {exc}")
     except Exception as exc:  # noqa: BLE001 - recorded, the campaign goes on
         row["message"] = f"{type(exc).__name__}: {exc}"
-        (tmp / "traceback.txt").write_text(traceback.format_exc())
-        (tmp / "summary.json").write_text(
-            json.dumps({"status": "error", "message": row["message"]}) + "\n"
-        )
+        trace = traceback.format_exc()
     row["worker_wall_time"] = time.perf_counter() - t0
-    (tmp / "params.json").write_text(
-        json.dumps({"run": case.index, "draws": case.draws, "row": row}, indent=1) + "\n"
-    )
+    return row, result, trace
+
+
+def store_case(case: Case, root: str | Path, row: dict, result, trace) -> dict:
+    """Write a flown case into ``root/runs/run_NNNNN`` atomically (a temporary folder renamed
+    into place). An I/O fault leaves nothing behind and returns the row as "unstored"."""
+    root_path = Path(root)
+    final = run_folder(root_path, case.index)
+    if row["status"] == UNSTORED:
+        return row
+    tmp = root_path / "runs" / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
     try:
-        os.replace(tmp, final)
-    except OSError:  # another worker finished the same run first: keep theirs
+        tmp.mkdir(parents=True)
+        if result is not None:
+            result.save(tmp, csv_export=False, mat_export=False)
+        else:
+            if trace:
+                write_text_atomic(tmp / "traceback.txt", trace)
+            write_text_atomic(
+                tmp / "summary.json",
+                json.dumps({"status": "error", "message": row["message"]}) + "\n",
+            )
+        write_text_atomic(
+            tmp / "params.json",
+            json.dumps({"run": case.index, "draws": case.draws, "row": row}, indent=1) + "\n",
+        )
+        try:
+            os.replace(tmp, final)
+        except OSError:
+            if not final.is_dir():
+                raise
+            shutil.rmtree(tmp, ignore_errors=True)  # stored already (a resumed twin): keep it
+    except (OSError, OutputError) as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        return dict(row, status=UNSTORED, message=f"not stored: {exc}")
     return row
 
 
-def finished_runs(root: Path) -> dict[int, dict]:
-    """Rows of the runs already stored under ``root``."""
+def finished_runs(root: Path, damaged: list | None = None) -> dict[int, dict]:
+    """Rows of the runs already stored under ``root``; a run folder whose params.json is
+    damaged is left out (and listed in ``damaged`` as (run, reason) when given)."""
     rows = {}
-    runs = root / "runs"
+    runs = Path(root) / "runs"
     if not runs.is_dir():
         return rows
     for folder in sorted(runs.glob("run_*")):
         params = folder / "params.json"
-        if params.is_file():
-            data = json.loads(params.read_text())
-            rows[int(data["run"])] = dict(data["row"], **_flat_draws(data["draws"]))
+        if not params.is_file():
+            continue
+        try:
+            data = read_json(params, "run record")
+            index = int(data["run"])
+            rows[index] = dict(data["row"], **_flat_draws(data["draws"]))
+        except (SpecError, KeyError, TypeError, ValueError) as exc:
+            if damaged is not None:
+                damaged.append(
+                    (
+                        folder.name,
+                        str(exc) if isinstance(exc, SpecError) else f"{params}: damaged run record",
+                    )
+                )
     return rows
 
 
@@ -128,23 +180,93 @@ def write_table(root: Path, rows: list[dict]) -> Path:
         for key in row:
             if key not in columns:
                 columns.append(key)
-    path = root / "campaign.csv"
-    with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=columns)
-        writer.writeheader()
-        for row in sorted(rows, key=lambda r: r["run"]):
-            writer.writerow(row)
+    ordered = sorted(rows, key=lambda r: r["run"])
+
+    def write_csv(tmp: Path) -> None:
+        with tmp.open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=columns)
+            writer.writeheader()
+            for row in ordered:
+                writer.writerow(row)
+
+    path = write_atomic(root / "campaign.csv", write_csv)
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
-
-        table = pa.Table.from_pylist(
-            [{c: r.get(c) for c in columns} for r in sorted(rows, key=lambda r: r["run"])]
-        )
-        pq.write_table(table, root / "campaign.parquet")
     except ImportError:
-        pass
+        return path
+    table = pa.Table.from_pylist([{c: r.get(c) for c in columns} for r in ordered])
+    write_atomic(root / "campaign.parquet", lambda tmp: pq.write_table(table, str(tmp)))
     return path
+
+
+@dataclass
+class CampaignOutcome:
+    """What :func:`run_campaign` did: every stored row, the runs it could not store (I/O
+    faults: they are flown again on resume) with the first reason, and its wall time (s)."""
+
+    rows: list[dict]
+    unstored: list[int] = field(default_factory=list)
+    unstored_reason: str = ""
+    wall_time: float = 0.0
+
+
+def definition(campaign: Campaign) -> dict:
+    """The resolved campaign a folder's runs were drawn from (all but the number of runs)."""
+    spec = campaign.spec.model_dump(mode="json")
+    spec.pop("runs")
+    return {"campaign": spec, "scenario": campaign.scenario_raw, "vehicle": campaign.vehicle_raw}
+
+
+def definition_hash(campaign: Campaign) -> str:
+    text = json.dumps(definition(campaign), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def check_resume(campaign: Campaign, out: str | Path) -> None:
+    """Refuse to resume ``out`` with another campaign than the one its runs were drawn from,
+    naming what differs; only the number of runs may grow. Creates and changes nothing."""
+    root = Path(out)
+    meta = root / "campaign.json"
+    if not meta.exists():
+        if any((root / "runs").glob("run_*")):
+            raise SpecError(str(root), "<folder>", MISSING, "holds runs but no campaign.json")
+        return
+    stored = read_json(meta, "campaign record")
+    if not isinstance(stored, dict) or "definition_hash" not in stored:
+        raise SpecError(str(meta), "<file>", MISSING, "not a campaign record of this version")
+    if stored["definition_hash"] != definition_hash(campaign):
+        old = _flat(stored.get("definition", {}))
+        new = _flat(json.loads(json.dumps(definition(campaign), default=str)))
+        diffs = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+        shown = "; ".join(
+            f"{k}: {short(old.get(k, '<unset>'), 30)} -> {short(new.get(k, '<unset>'), 30)}"
+            for k in diffs[:3]
+        )
+        raise SpecError(
+            str(meta),
+            "<definition>",
+            MISSING,
+            f"the folder holds another campaign ({shown}"
+            + (f"; {len(diffs) - 3} more" if len(diffs) > 3 else "")
+            + "): use another --out",
+        )
+    if campaign.spec.runs < int(stored["campaign"]["runs"]):
+        raise SpecError(
+            "--runs",
+            "runs",
+            campaign.spec.runs,
+            f"the folder's campaign has {stored['campaign']['runs']} runs; a resume may only add",
+        )
+
+
+def _flat(tree, prefix: str = "") -> dict:
+    if isinstance(tree, dict):
+        out = {}
+        for k, v in tree.items():
+            out.update(_flat(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    return {prefix: tree}
 
 
 def run_campaign(
@@ -153,107 +275,131 @@ def run_campaign(
     workers: int = 2,
     scheduler: str | None = None,
     progress: Callable[[int, int, int, float], None] | None = None,
-) -> list[dict]:
-    """Draw, validate and fly every run not yet stored in ``out``; returns all rows.
+    connect_timeout: float = 10.0,
+) -> CampaignOutcome:
+    """Draw, validate and fly every run not yet stored in ``out``.
 
     ``workers`` local Dask worker processes (one thread each) unless ``scheduler`` names an
-    existing cluster. ``progress(done, failed, total, rate_per_min)`` is called as runs finish.
+    existing cluster (waited for ``connect_timeout`` s). ``progress(done, failed, total,
+    rate_per_min)`` is called as runs finish. Resuming a folder checks that it holds the same
+    campaign (:func:`check_resume`).
     """
+    wall0 = time.perf_counter()
     root = Path(out)
-    (root / "runs").mkdir(parents=True, exist_ok=True)
     cases = [draw_case(campaign, k) for k in range(campaign.spec.runs)]
     validate_cases(campaign, cases)
-    for stale in (root / "runs").glob(".tmp-*"):  # left by a killed campaign
-        shutil.rmtree(stale, ignore_errors=True)
-    (root / "campaign.json").write_text(
-        json.dumps(
-            {
-                "campaign": campaign.spec.model_dump(),
-                "source": campaign.source.name,
-                "scenario": campaign.scenario_path.name,
-                "draws": {c.index: c.draws for c in cases},
-            },
-            indent=1,
-            default=str,
-        )
-        + "\n"
-    )
+    check_resume(campaign, root)
     done = finished_runs(root)
     todo = [c for c in cases if c.index not in done]
-    total = len(cases)
-    failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
-    if todo:
-        failed += _execute(
-            todo,
-            root,
-            workers,
-            scheduler,
-            progress,
-            len(done),
-            failed,
-            total,
-            campaign.spec.criterion.after_time,
-        )
-    rows = list(finished_runs(root).values())
-    write_table(root, rows)
-    return rows
+    outcome = CampaignOutcome([])
+    with _quiet_dask():
+        client, cluster = _client(workers, scheduler, connect_timeout) if todo else (None, None)
+        try:
+            _start_folder(campaign, cases, root)  # once the cluster answers
+            failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
+            if todo:
+                counts = (len(done), failed, len(cases))
+                _execute(client, todo, root, progress, counts, campaign, outcome)
+        finally:
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+    outcome.rows = list(finished_runs(root).values())
+    write_table(root, outcome.rows)
+    outcome.wall_time = time.perf_counter() - wall0
+    return outcome
 
 
-def _execute(
-    todo: list[Case],
-    root: Path,
-    workers: int,
-    scheduler: str | None,
-    progress,
-    already: int,
-    failed: int,
-    total: int,
-    after: float,
-) -> int:
-    from distributed import Client, LocalCluster, as_completed
+def _start_folder(campaign: Campaign, cases: list[Case], root: Path) -> None:
+    """Create the folder, drop temporary run folders of a killed campaign, write
+    campaign.json (same definition as before on a resume: :func:`check_resume`)."""
+    try:
+        (root / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(str(root / "runs"), exc.strerror or str(exc)) from None
+    for stale in (root / "runs").glob(".tmp-*"):
+        shutil.rmtree(stale, ignore_errors=True)
+    record = {
+        "campaign": campaign.spec.model_dump(mode="json"),
+        "source": campaign.source.name,
+        "scenario": campaign.scenario_path.name,
+        "definition_hash": definition_hash(campaign),
+        "definition": definition(campaign),
+        "draws": {c.index: c.draws for c in cases},
+    }
+    text = json.dumps(record, indent=1, default=str) + "\n"
+    meta = root / "campaign.json"
+    if not meta.is_file() or meta.read_text() != text:
+        write_text_atomic(meta, text)
 
-    cluster = None
+
+def _client(workers: int, scheduler: str | None, timeout: float):
+    """(client, local cluster or None); an unreachable scheduler is one ClusterError."""
+    from distributed import Client, LocalCluster
+
     if scheduler is None:
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
-            silence_logs=40,
+            silence_logs=logging.CRITICAL,
         )
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    start = time.perf_counter()
-    new_failed = 0
+        return Client(cluster), cluster
     try:
-        futures = [
-            client.submit(
-                execute_case,
-                case,
-                str(root),
-                after,
-                pure=False,
-                key=f"r2m2-run-{case.index}-{uuid.uuid4().hex[:6]}",
-            )
-            for case in todo
-        ]
-        done = already
-        for future in as_completed(futures):
-            row = future.result()
-            done += 1
-            if row["status"] not in ("ok", "impact"):
-                new_failed += 1
-            if progress is not None:
-                elapsed = time.perf_counter() - start
-                progress(
-                    done,
-                    failed + new_failed,
-                    total,
-                    (done - already) / elapsed * 60.0 if elapsed > 0 else math.nan,
-                )
+        return Client(scheduler, timeout=f"{timeout}s"), None
+    except (OSError, TimeoutError) as exc:
+        raise ClusterError(
+            f"--scheduler {scheduler}: cannot reach the Dask scheduler within {timeout:g} s "
+            f"({type(exc).__name__}); start one with 'dask scheduler' or check the address"
+        ) from None
+    except (ValueError, TypeError) as exc:
+        raise SpecError(
+            "--scheduler", "address", scheduler, f"not a scheduler address ({exc})"
+        ) from None
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """Dask's own log lines (connection retries, shutdown heartbeats) off the user's terminal:
+    what goes wrong is reported by r2m2 itself."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return new_failed
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+def _execute(client, todo, root, progress, counts, campaign, outcome) -> None:
+    """Submit every case, store each result as it arrives (client side)."""
+    from distributed import as_completed
+
+    already, failed, total = counts
+    after = campaign.spec.criterion.after_time
+    start = time.perf_counter()
+    by_key = {f"r2m2-run-{c.index}-{uuid.uuid4().hex[:6]}": c for c in todo}
+    futures = [
+        client.submit(execute_case, case, after, pure=False, key=key)
+        for key, case in by_key.items()
+    ]
+    done = already
+    for future in as_completed(futures):
+        case = by_key[future.key]
+        row = store_case(case, root, *future.result())
+        future.release()
+        if row["status"] == UNSTORED:
+            outcome.unstored.append(case.index)
+            outcome.unstored_reason = outcome.unstored_reason or row["message"]
+            continue
+        done += 1
+        if row["status"] not in ("ok", "impact"):
+            failed += 1
+        if progress is not None:
+            elapsed = time.perf_counter() - start
+            rate = (done - already) / elapsed * 60.0 if elapsed > 0 else math.nan
+            progress(done, failed, total, rate)

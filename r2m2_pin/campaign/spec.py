@@ -21,7 +21,16 @@ from pydantic import Field
 from ..errors import SpecError
 from ..paths import resolve_spec
 from ..scenario import ScenarioSpec, apply_overrides
-from ..vehicle.spec import NonNeg, Pos, VehicleSpec, _Spec, check_vehicle, load_toml, parse_spec
+from ..vehicle.spec import (
+    NonNeg,
+    Pos,
+    Tuple,
+    VehicleSpec,
+    _Spec,
+    check_vehicle,
+    load_toml,
+    parse_spec,
+)
 from . import paths
 
 
@@ -50,7 +59,7 @@ class FailureSpec(_Spec):
     probability: Annotated[float, Field(ge=0.0, le=1.0)]
     action: Literal["engine_failure", "cutoff", "tvc_jam", "fin_jam", "rcs_stuck"]
     targets: Annotated[list[str], Field(min_length=1)]
-    time: tuple[float, float]
+    time: Tuple(tuple[float, float])
     value: float = 0.0
 
 

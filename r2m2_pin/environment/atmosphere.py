@@ -83,7 +83,7 @@ def geopotential_height(z: float) -> float:
 
 @kernel
 def _molecular_weight_ratio(z: float) -> float:
-    if z <= 80000.0:
+    if not z > 80000.0:  # also NaN: it propagates through the caller, never becomes an index
         return 1.0
     if z >= Z_TOP:
         return _M_RATIO[-1]

@@ -26,6 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MISSING, SpecError
+from ..fileio import read_text
+
+MAX_PROFILE_ROWS = 100_000  # rows of a wind profile CSV
 
 
 @dataclass(frozen=True)
@@ -77,11 +80,16 @@ class WindProfile:
         """Read columns altitude_m, north_m_s, east_m_s, down_m_s ('#' lines are comments)."""
         path = Path(path)
         need = ("altitude_m", "north_m_s", "east_m_s", "down_m_s")
+        text = read_text(path, "wind profile")
+        lines = [line for line in text.splitlines() if not line.startswith("#")]
+        if len(lines) > MAX_PROFILE_ROWS + 1:
+            raise SpecError(
+                str(path), "<file>", MISSING, f"more than {MAX_PROFILE_ROWS} rows in a wind profile"
+            )
         try:
-            with path.open(newline="") as handle:
-                rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
-        except FileNotFoundError:
-            raise SpecError(str(path), "<file>", MISSING, "wind profile not found") from None
+            rows = list(csv.DictReader(lines))
+        except csv.Error as exc:
+            raise SpecError(str(path), "<file>", MISSING, f"not a valid CSV file: {exc}") from None
         if not rows or any(k not in rows[0] for k in need):
             raise SpecError(
                 str(path),
@@ -212,7 +220,7 @@ class DrydenTurbulence:
         object.__setattr__(self, "_table", np.vstack([table, np.zeros((1, 3))]).tolist())
 
     def __call__(self, alt: float) -> tuple[float, float, float]:
-        if alt <= 0.0 or alt >= self.altitude_max:
+        if not 0.0 < alt < self.altitude_max:  # NaN included: never an index
             return 0.0, 0.0, 0.0
         x = alt / self.spacing
         k = int(x)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -21,12 +20,14 @@ import numpy as np
 from pydantic import (
     AfterValidator,
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     ValidationError,
 )
 
 from ..errors import MISSING, SpecError
+from ..fileio import read_toml
 
 # --------------------------------------------------------------------------- unit suffixes
 UNIT_SUFFIXES: dict[str, float] = {
@@ -127,16 +128,39 @@ def inertia_matrix(six: tuple[float, ...]) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)
 
 
+def _as_tuple(value: Any) -> Any:
+    """TOML arrays arrive as lists; fixed-length vectors are tuples (strict mode needs them)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+def Tuple(kind: Any) -> Any:  # noqa: N802 - a type factory
+    """A fixed-length vector type that accepts a TOML array."""
+    return Annotated[kind, BeforeValidator(_as_tuple)]
+
+
 Pos = Annotated[float, Field(gt=0.0)]
 NonNeg = Annotated[float, Field(ge=0.0)]
-Vec3 = tuple[float, float, float]
-Vec2 = tuple[float, float]
-Inertia = Annotated[tuple[float, ...], AfterValidator(_inertia)]
-Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+Vec3 = Tuple(tuple[float, float, float])
+Vec2 = Tuple(tuple[float, float])
+Inertia = Annotated[tuple[float, ...], BeforeValidator(_as_tuple), AfterValidator(_inertia)]
+Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+
+# Upper bounds on counts, checked before anything is built (a typo must not build 10^6 parts).
+MAX_LIST = 64  # entries of one list of parts (stages, tanks, engines, rcs, fins, boosters)
+MAX_PATTERN = 64  # engines of one pattern, RCS stations of one ring
+MAX_FINS = 16  # fins of one fin set
+MAX_COPIES = 16  # strap-on booster copies
+MAX_ENGINES = 100  # engines of the whole vehicle, after patterns and boosters are expanded
+MAX_THRUSTERS = 256  # RCS thrusters of the whole vehicle
+MAX_FIN_TOTAL = 32  # fins of the whole vehicle
+HOST_REACH = 1.5  # fins and RCS sit within 1.5 radii of their stage's axis
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    """Strict: numbers must be numbers (a quoted "2750" is an error, an int is a float),
+    booleans booleans; unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 # --------------------------------------------------------------------------- parts
@@ -187,7 +211,7 @@ class EngineSpec(_Spec):
     name: Name
     stage: Name | None = None
     pattern: Literal["single", "cross5", "ring", "ring_around_one"] = "single"
-    count: Annotated[int, Field(ge=2)] | None = None
+    count: Annotated[int, Field(ge=2, le=MAX_PATTERN)] | None = None
     pattern_radius: NonNeg = 0.0
     pattern_azimuth: float = 0.0
     axis_offset: Vec2 = (0.0, 0.0)
@@ -198,7 +222,7 @@ class EngineSpec(_Spec):
     thrust_max: Pos
     isp_s: Pos
     of_ratio: Pos | None = None
-    feeds: Annotated[list[Name], Field(min_length=1)]
+    feeds: Annotated[list[Name], Field(min_length=1, max_length=MAX_LIST)]
     exit_radius: Pos
     exit_offset: float
     gimbal_max: NonNeg = 0.0
@@ -220,7 +244,7 @@ class RcsSpec(_Spec):
     thrust_max: Pos
     x: float | None = None
     radius: Pos | None = None
-    stations: Annotated[int, Field(ge=1)] = 4
+    stations: Annotated[int, Field(ge=1, le=MAX_PATTERN)] = 4
     station_azimuth: float = 0.0
     kind: Literal["tangential_pairs", "radial"] = "tangential_pairs"
     position: Vec3 | None = None
@@ -238,7 +262,7 @@ class FinSpec(_Spec):
 
     name: Name
     stage: Name | None = None
-    count: Annotated[int, Field(ge=1)] = 1
+    count: Annotated[int, Field(ge=1, le=MAX_FINS)] = 1
     azimuth: float = 0.0
     x: float
     radius: Pos
@@ -264,13 +288,13 @@ class BoosterSpec(_Spec):
     """
 
     name: Name
-    count: Annotated[int, Field(ge=1)] = 2
+    count: Annotated[int, Field(ge=1, le=MAX_COPIES)] = 2
     azimuth: float = 0.0
     radial_offset: Pos
     x_bottom: float = 0.0
     structure: StructureSpec
-    tanks: list[TankSpec] = []
-    engines: list[EngineSpec] = []
+    tanks: Annotated[list[TankSpec], Field(max_length=MAX_LIST)] = []
+    engines: Annotated[list[EngineSpec], Field(max_length=MAX_LIST)] = []
 
 
 class AeroSpec(_Spec):
@@ -286,32 +310,29 @@ class VehicleSpec(_Spec):
 
     name: Name
     description: str = ""
-    stages: Annotated[list[StructureSpec], Field(min_length=1)]
+    stages: Annotated[list[StructureSpec], Field(min_length=1, max_length=MAX_LIST)]
     payload: PayloadSpec | None = None
-    boosters: list[BoosterSpec] = []
-    tanks: list[TankSpec] = []
-    engines: list[EngineSpec] = []
-    rcs: list[RcsSpec] = []
-    fins: list[FinSpec] = []
+    boosters: Annotated[list[BoosterSpec], Field(max_length=MAX_LIST)] = []
+    tanks: Annotated[list[TankSpec], Field(max_length=MAX_LIST)] = []
+    engines: Annotated[list[EngineSpec], Field(max_length=MAX_LIST)] = []
+    rcs: Annotated[list[RcsSpec], Field(max_length=MAX_LIST)] = []
+    fins: Annotated[list[FinSpec], Field(max_length=MAX_LIST)] = []
     aero: AeroSpec | None = None
 
 
 # --------------------------------------------------------------------------- loading
-def load_toml(path: str | Path) -> dict:
-    """Read a TOML file; a syntax error becomes a SpecError naming the file."""
-    path = Path(path)
-    try:
-        with path.open("rb") as handle:
-            return tomllib.load(handle)
-    except FileNotFoundError:
-        raise SpecError(str(path), "<file>", MISSING, "file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(str(path), "<file>", MISSING, f"not valid TOML: {exc}") from None
+def load_toml(path: str | Path, what: str = "spec file") -> dict:
+    """Read a TOML file; any fault (missing, folder, binary, syntax) is a SpecError naming it."""
+    return read_toml(path, what)
 
 
 def validation_error(source: str, exc: ValidationError, provenance: dict, model: type) -> SpecError:
-    """Turn the first pydantic error into a SpecError with the user's field name and value."""
-    err = exc.errors()[0]
+    """Turn the first pydantic error into a SpecError with the user's field name and value.
+
+    An unknown key is reported before anything else: a misspelt required field then names
+    the misspelling and its close match, not only the field it leaves missing."""
+    errors = exc.errors()
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = tuple(err["loc"])
     kind = err["type"]
     if loc in provenance:
@@ -469,6 +490,24 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
             host_name = eng.stage or default
             if host_name not in hosts:
                 fail(f"{field}.stage", eng.stage, f"no such stage (have {sorted(hosts)})")
+            host = hosts[host_name]
+            lo, hi = host.x_bottom, host.x_bottom + host.length
+            if not lo - 1e-9 <= eng.pivot_x <= hi + 1e-9:
+                fail(
+                    f"{field}.pivot_x",
+                    eng.pivot_x,
+                    f"gimbal pivot lies outside its structure '{host.name}' [{lo:.6g}, {hi:.6g}] m",
+                )
+            reach = eng.pattern_radius + math.hypot(*eng.axis_offset)
+            if reach > host.radius * (1 + 1e-12):
+                fail(
+                    f"{field}.pattern_radius"
+                    if eng.pattern != "single"
+                    else f"{field}.axis_offset",
+                    eng.pattern_radius if eng.pattern != "single" else list(eng.axis_offset),
+                    f"engine axis {reach:.6g} m from the centre lies outside '{host.name}' "
+                    f"(radius {host.radius:.6g} m)",
+                )
             for j, feed in enumerate(eng.feeds):
                 if feed not in by_name:
                     fail(
@@ -528,27 +567,45 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
         names.clear()
         names.update(saved)
 
+    thrusters = fins = 0
     for i, rcs in enumerate(spec.rcs):
         field = f"rcs[{i}]"
         claim(rcs.name, f"{field}.name")
-        _check_host(fail, f"{field}.stage", rcs.stage, stages, default_stage)
+        host = _check_host(fail, f"{field}.stage", rcs.stage, stages, default_stage)
         if rcs.pattern == "ring":
             for key in ("x", "radius"):
                 if getattr(rcs, key) is None:
                     fail(f"{field}.{key}", MISSING, "required for pattern 'ring'")
+            _check_within(
+                fail, (f"{field}.x", f"{field}.radius"), rcs.x, rcs.radius, host, "RCS ring"
+            )
+            thrusters += rcs.stations * (2 if rcs.kind == "tangential_pairs" else 1)
         else:
             for key in ("position", "direction"):
                 if getattr(rcs, key) is None:
                     fail(f"{field}.{key}", MISSING, "required for pattern 'single'")
             if np.linalg.norm(rcs.direction) < 1e-9:
                 fail(f"{field}.direction", list(rcs.direction), "must be a non-zero vector")
+            x, y, z = rcs.position
+            where = (f"{field}.position",) * 2
+            _check_within(fail, where, x, math.hypot(y, z), host, "RCS thruster")
+            thrusters += 1
 
     for i, fin in enumerate(spec.fins):
         field = f"fins[{i}]"
         claim(fin.name, f"{field}.name")
-        _check_host(fail, f"{field}.stage", fin.stage, stages, default_stage)
+        host = _check_host(fail, f"{field}.stage", fin.stage, stages, default_stage)
         if fin.max_deflection >= math.pi / 2:
             fail(f"{field}.max_deflection", fin.max_deflection, "must be below 90 deg")
+        _check_within(fail, (f"{field}.x", f"{field}.radius"), fin.x, fin.radius, host, "fin hinge")
+        fins += fin.count
+    for name, count, limit, where in (
+        ("engines", _engine_count(spec), MAX_ENGINES, "engines"),
+        ("RCS thrusters", thrusters, MAX_THRUSTERS, "rcs"),
+        ("fins", fins, MAX_FIN_TOTAL, "fins"),
+    ):
+        if count > limit:
+            fail(where, f"{count} {name}", f"at most {limit} {name} in one vehicle")
 
     if spec.aero is not None:
         for key, rel in spec.aero.tables.items():
@@ -556,9 +613,44 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
                 fail(f"aero.tables.{key}", rel, f"table file not found next to {source}")
 
 
-def _check_host(fail, field: str, given: str | None, stages: dict, default: str | None) -> None:
+def _engine_count(spec: VehicleSpec) -> int:
+    """Engines of the whole vehicle once patterns and booster copies are expanded."""
+
+    def of(engines) -> int:
+        per = {"single": 1, "cross5": 5, "ring": None, "ring_around_one": None}
+        return sum(
+            per[e.pattern] or ((e.count or 0) + (e.pattern == "ring_around_one")) for e in engines
+        )
+
+    return of(spec.engines) + sum(b.count * of(b.engines) for b in spec.boosters)
+
+
+def _check_host(fail, field: str, given: str | None, stages: dict, default: str | None):
+    """The structure a part belongs to (its ``stage``, or the only one)."""
     name = given or default
     if name is None:
         fail(field, MISSING, "required when the vehicle has several stages")
     if name not in stages:
         fail(field, given, f"no such stage (have {sorted(stages)})")
+    return stages[name]
+
+
+def _check_within(fail, fields: tuple[str, str], x: float, radial: float, host, what: str):
+    """A part at height ``x`` (m) and distance ``radial`` (m) from the axis must lie on its
+    structure: x within the structure's length, radial within HOST_REACH of its radius.
+    ``fields`` names the two fields for the message."""
+    lo, hi = host.x_bottom, host.x_bottom + host.length
+    if not lo - 1e-9 <= x <= hi + 1e-9:
+        fail(
+            fields[0],
+            x,
+            f"{what} at x = {x:.6g} m lies outside its structure '{host.name}' "
+            f"[{lo:.6g}, {hi:.6g}] m",
+        )
+    if radial > HOST_REACH * host.radius * (1 + 1e-12):
+        fail(
+            fields[1],
+            radial,
+            f"{what} {radial:.6g} m from the axis is not attached to '{host.name}' "
+            f"(radius {host.radius:.6g} m; at most {HOST_REACH:g} radii)",
+        )

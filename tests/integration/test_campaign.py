@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from r2m2_pin.campaign import campaign_report, draw_case, execute_case, load_campaign
-from r2m2_pin.campaign.runner import finished_runs, run_campaign
+from r2m2_pin.campaign.runner import finished_runs, run_campaign, store_case
 from r2m2_pin.errors import SpecError
 from r2m2_pin.results import Result
 
@@ -57,7 +57,7 @@ def campaign_dir(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("mc")
     campaign = load_campaign(write(tmp, runs=4))
     out = tmp / "out"
-    rows = run_campaign(campaign, out, workers=2)
+    rows = run_campaign(campaign, out, workers=2).rows
     return campaign, out, rows
 
 
@@ -67,7 +67,7 @@ def test_every_run_is_stored_and_reproducible_bit_for_bit(campaign_dir, tmp_path
     assert all(r["status"] == "ok" for r in rows)
     # run 2 again in this process (another "worker"): identical time series
     case = draw_case(campaign, 2)
-    execute_case(case, str(tmp_path))
+    store_case(case, tmp_path, *execute_case(case))
     mine = Result.load(tmp_path / "runs" / "run_00002")
     theirs = Result.load(out / "runs" / "run_00002")
     for name in ("r_I", "quat_IB", "tvc", "propellant"):
@@ -109,7 +109,7 @@ targets = ["main_9"]
 time = [1.0, 2.0]
 """
     campaign = load_campaign(write(tmp_path, runs=4, end=3.0, extra=extra))
-    rows = run_campaign(campaign, tmp_path / "out", workers=2)
+    rows = run_campaign(campaign, tmp_path / "out", workers=2).rows
     status = {r["run"]: r["status"] for r in rows}
     failing = [k for k in range(4) if draw_case(campaign, k).draws["failures"]]
     assert failing and len(failing) < 4, "the seed gives both kinds"

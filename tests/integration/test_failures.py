@@ -8,7 +8,8 @@ import pytest
 from r2m2_pin.errors import SpecError
 from r2m2_pin.run import prepare
 
-SHORT = {"end.time": 30.0, "events": []}
+# abort limits off: these tests measure what a failure does to the flight, however large
+SHORT = {"end.time": 30.0, "events": [], "abort": {}}
 
 
 @pytest.fixture(scope="module")
