@@ -236,7 +236,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     print(
         f"{campaign.spec.name}: {len(outcome.rows)} of {campaign.spec.runs} runs in {out} "
         f"({ok} finished normally, failure rate against the criterion "
-        f"{report['failure_rate']:.1%}) in {outcome.wall_time:.1f} s"
+        f"{_rate(report['failure_rate'])}) in {outcome.wall_time:.1f} s"
     )
     if outcome.unstored:
         from .errors import OutputError
@@ -282,7 +282,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         f"{report['runs']} runs"
         + (f" of {planned} planned" if planned is not None else "")
         + f", {report['finished_normally']} finished normally, failure "
-        f"rate {report['failure_rate']:.1%} against {_criterion_text(report['criterion'])}"
+        f"rate {_rate(report['failure_rate'])} against {_criterion_text(report['criterion'])}"
     )
     if missing:
         print(f"missing runs ({len(missing)}): {_run_list(missing)}")
@@ -299,6 +299,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 f"{s['p50']:>13.5g}{s['p95']:>13.5g}{s['min']:>13.5g}{s['max']:>13.5g}"
             )
     return 0
+
+
+def _rate(rate: float) -> str:
+    return "n/a (no runs)" if rate != rate else f"{rate:.1%}"
 
 
 def _criterion_text(criterion: dict) -> str:

@@ -34,7 +34,7 @@ from scipy.optimize import nnls
 
 from .dynamics import Commands, Plant
 from .environment.frames import R_EN, R_to_euler321, euler321_to_R
-from .errors import SpecError
+from .errors import SpecError, closest
 
 # ---------------------------------------------------------------------------- frames
 
@@ -391,7 +391,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
                 source,
                 f"guidance.throttle_engines.{name}",
                 name,
-                f"no such engine (have {', '.join(names)})",
+                f"no such engine (have {closest(name, names)})",
             )
         per_engine[names.index(name)] = _profile(prof)
     zero = Profile((0.0,), (0.0,))

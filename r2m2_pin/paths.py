@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import MISSING, SpecError
+from .errors import MISSING, SpecError, closest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 VEHICLES_DIR = REPO_ROOT / "vehicles"
@@ -16,6 +16,8 @@ def resolve_spec(name_or_path: str | Path, kind: str = "vehicle") -> Path:
     path = Path(name_or_path)
     if path.is_file():
         return path
+    if path.is_dir():
+        raise SpecError(str(path), "<file>", MISSING, f"is a folder, not a {kind} file")
     for folder in (Path.cwd() / "vehicles", VEHICLES_DIR):
         candidate = folder / f"{name_or_path}.toml"
         if candidate.is_file():
@@ -25,7 +27,7 @@ def resolve_spec(name_or_path: str | Path, kind: str = "vehicle") -> Path:
         str(name_or_path),
         "<file>",
         MISSING,
-        f"no such {kind} file or shipped name (shipped: {', '.join(shipped)})",
+        f"no such {kind} file or shipped name (shipped: {closest(name_or_path, shipped, 6)})",
     )
 
 

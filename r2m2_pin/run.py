@@ -17,7 +17,7 @@ from .dynamics import Plant, PlantOptions
 from .environment.frames import R_IE, InertialState, initial_state
 from .environment.planet import PLANETS
 from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
-from .errors import SpecError
+from .errors import SpecError, closest
 from .paths import resolve_spec
 from .propulsion import EngineDynamics
 from .results import Result
@@ -330,7 +330,7 @@ def _check_event_targets(s: ScenarioSpec, layout: VehicleLayout, source: str) ->
                     source,
                     f"events[{k}].target",
                     e.target,
-                    f"no such part for {e.action} (have {', '.join(names)})",
+                    f"no such part for {e.action} (have {closest(target, names)})",
                 )
 
 

@@ -27,6 +27,7 @@ import pinocchio as pin
 from .dynamics import Commands, Detail, Failures, Plant
 from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
 from .environment.planet import G0
+from .errors import closest
 from .integrator import rkmk4_step
 from .navigation import NavState, navigation
 from .results import Result
@@ -544,7 +545,7 @@ def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
         if event.target not in names:
             raise ValueError(
                 f"event at t = {event.time}: no {what} named {event.target!r} "
-                f"(have {', '.join(names)})"
+                f"(have {closest(event.target, names)})"
             )
         return [names.index(event.target)]
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
+from ..errors import closest
 from ..vehicle.spec import UNIT_SUFFIXES
 
 _TOKEN = re.compile(r"\[(\*|\d+)\]|([^.\[\]]+)")
@@ -40,11 +41,11 @@ def _children(node: Any, token: str | int, path: str) -> list[Any]:
         named = [item for item in node if isinstance(item, dict) and item.get("name") == token]
         if not named:
             names = [item.get("name") for item in node if isinstance(item, dict)]
-            raise KeyError(f"{path}: no element named {token!r} (have {names})")
+            raise KeyError(f"{path}: no element named {token!r} (have {closest(token, names)})")
         return named
     if isinstance(node, dict):
         if token not in node:
-            raise KeyError(f"{path}: no table {token!r} (have {sorted(node)})")
+            raise KeyError(f"{path}: no table {token!r} (closest: {closest(token, sorted(node))})")
         return [node[token]]
     raise KeyError(f"{path}: {token!r} is not inside a table or list")
 
@@ -86,7 +87,9 @@ def get_values(raw: dict, path: str) -> list[float]:
         try:
             written, factor = _locate_key(table, key)
         except KeyError:
-            raise KeyError(f"{path}: no field {key!r} (have {sorted(table)})") from None
+            raise KeyError(
+                f"{path}: no field {key!r} (closest: {closest(key, sorted(table))})"
+            ) from None
         value = table[written]
         if index is not None:
             if not isinstance(value, list) or index >= len(value):

@@ -132,7 +132,8 @@ def store_case(case: Case, root: str | Path, row: dict, result, trace) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)  # stored already (a resumed twin): keep it
     except (OSError, OutputError) as exc:
         shutil.rmtree(tmp, ignore_errors=True)
-        return dict(row, status=UNSTORED, message=f"not stored: {exc}")
+        reason = exc.reason if isinstance(exc, OutputError) else (exc.strerror or str(exc))
+        return dict(row, status=UNSTORED, message=f"{final.name} not stored: {reason}")
     return row
 
 
@@ -261,10 +262,16 @@ def check_resume(campaign: Campaign, out: str | Path) -> None:
 
 
 def _flat(tree, prefix: str = "") -> dict:
+    """{'a': {'b': [1, {'c': 2}]}} -> {'a.b[0]': 1, 'a.b[1].c': 2}."""
     if isinstance(tree, dict):
         out = {}
         for k, v in tree.items():
             out.update(_flat(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    if isinstance(tree, list) and tree:
+        out = {}
+        for i, v in enumerate(tree):
+            out.update(_flat(v, f"{prefix}[{i}]"))
         return out
     return {prefix: tree}
 
@@ -289,13 +296,14 @@ def run_campaign(
     cases = [draw_case(campaign, k) for k in range(campaign.spec.runs)]
     validate_cases(campaign, cases)
     check_resume(campaign, root)
-    done = finished_runs(root)
+    damaged: list[tuple[str, str]] = []
+    done = finished_runs(root, damaged)
     todo = [c for c in cases if c.index not in done]
     outcome = CampaignOutcome([])
     with _quiet_dask():
         client, cluster = _client(workers, scheduler, connect_timeout) if todo else (None, None)
         try:
-            _start_folder(campaign, cases, root)  # once the cluster answers
+            _start_folder(campaign, cases, root, [name for name, _ in damaged])
             failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
             if todo:
                 counts = (len(done), failed, len(cases))
@@ -311,14 +319,18 @@ def run_campaign(
     return outcome
 
 
-def _start_folder(campaign: Campaign, cases: list[Case], root: Path) -> None:
-    """Create the folder, drop temporary run folders of a killed campaign, write
-    campaign.json (same definition as before on a resume: :func:`check_resume`)."""
+def _start_folder(campaign: Campaign, cases: list[Case], root: Path, damaged: list[str]) -> None:
+    """Create the folder (once the cluster answers), drop temporary run folders of a killed
+    campaign, set damaged run folders aside as ``damaged-run_NNNNN-*`` (they are flown again),
+    write campaign.json (same definition as before on a resume: :func:`check_resume`)."""
+    runs = root / "runs"
     try:
-        (root / "runs").mkdir(parents=True, exist_ok=True)
+        runs.mkdir(parents=True, exist_ok=True)
+        for name in damaged:
+            os.replace(runs / name, runs / f"damaged-{name}-{uuid.uuid4().hex[:6]}")
     except OSError as exc:
-        raise OutputError(str(root / "runs"), exc.strerror or str(exc)) from None
-    for stale in (root / "runs").glob(".tmp-*"):
+        raise OutputError(str(runs), exc.strerror or str(exc)) from None
+    for stale in runs.glob(".tmp-*"):
         shutil.rmtree(stale, ignore_errors=True)
     record = {
         "campaign": campaign.spec.model_dump(mode="json"),

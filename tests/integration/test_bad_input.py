@@ -1,0 +1,587 @@
+"""Hostile input, I/O faults and runaway runs: one clear line, never a traceback, nothing changed.
+
+Every case builds its bad input in a fresh folder, runs the command line, and checks the exit
+status (2 bad input, 3 I/O or system fault), that stderr is exactly one line naming the field or
+file, that no traceback was printed, and that every file in the folder is byte-identical
+afterwards (nothing created, nothing half-written). Most cases call ``r2m2_pin.cli.main`` in
+this process (an escaping exception fails the test just as a traceback would); a subset runs
+the installed entry point in a subprocess to check the same from outside.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import resource
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from r2m2_pin.cli import main
+
+from ..conftest import ROOT, VEHICLES
+
+R2M2 = [sys.executable, "-m", "r2m2_pin.cli"]
+
+
+# ------------------------------------------------------------------------------ helpers
+def run_cli(argv: list[str], cwd: Path) -> tuple[int, str, str]:
+    """(exit status, stdout, stderr) of ``r2m2 argv`` run in this process from ``cwd``."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), contextlib.chdir(cwd):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's usage errors
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()
+
+
+def snapshot(folder: Path) -> dict[str, bytes | None]:
+    """Every file (bytes) and folder (None) below ``folder``."""
+    return {
+        str(p.relative_to(folder)): (p.read_bytes() if p.is_file() else None)
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+def benchmark_text(*replacements: tuple[str, str]) -> str:
+    """The shipped benchmark spec with its aero tables by absolute path and each
+    (old, new) line fragment replaced (each must occur)."""
+    text = (VEHICLES / "benchmark.toml").read_text()
+    text = text.replace('"aero/benchmark_', f'"{VEHICLES}/aero/benchmark_')
+    for old, new in replacements:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+def write(folder: Path, name: str, content: str | bytes) -> str:
+    path = folder / name
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content)
+    return str(path)
+
+
+def folder(parent: Path, name: str) -> str:
+    (parent / name).mkdir()
+    return str(parent / name)
+
+
+BINARY = bytes(range(256)) * 8
+CAMPAIGN = """name = "tiny"
+scenario = "dropped-sphere"
+runs = {runs}
+seed = 20231
+overrides = {{ "end.time" = 2.0 }}
+[[dispersions]]
+path = "{path}"
+distribution = "normal"
+sigma_rel = 0.05
+"""
+TINY_CAMPAIGN = CAMPAIGN.format(runs=3, path="vehicle.stages.shell.dry_mass")
+
+
+def aero_table(n_mach: int) -> str:
+    mach = ", ".join(str(0.1 * k) for k in range(n_mach))
+    rows = ",\n".join("[0.3, 0.3]" for _ in range(n_mach))
+    lines = ["[header]", "reference_area = 1.0", "reference_length = 1.0"]
+    lines += ['moment_reference = "com"', f"mach = [{mach}]"]
+    for key, angle in (("cx", "alpha_tot"), ("cy", "beta"), ("cz", "alpha")):
+        lines += [f"[{key}]", f'angle = "{angle}"', "angle_deg = [0.0, 10.0]", f"values = [{rows}]"]
+    for key, angle in (("cl", "alpha_tot"), ("cm", "alpha"), ("cn", "beta")):
+        lines += [f"[{key}]", f'angle = "{angle}"', "angle_deg = [0.0, 10.0]", f"values = [{rows}]"]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------ fixtures
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory) -> Path:
+    """A short results folder of the dropped sphere (also compiles/loads the kernels)."""
+    out = tmp_path_factory.mktemp("flown") / "sphere"
+    code, _, err = run_cli(
+        ["simulate", "dropped-sphere", "--set", "end.time=2", "--out", str(out), "--no-plots"],
+        out.parent,
+    )
+    assert code == 0, err
+    return out
+
+
+@pytest.fixture(scope="module")
+def campaign_dir(tmp_path_factory) -> Path:
+    """A finished three-run campaign, flown by the CLI in a subprocess: a successful campaign
+    prints nothing on stderr (no Dask shutdown noise, no traceback)."""
+    base = tmp_path_factory.mktemp("campaign")
+    spec = write(base, "tiny.toml", TINY_CAMPAIGN)
+    out = base / "out"
+    cmd = [*R2M2, "montecarlo", spec, "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]
+    run = subprocess.run(cmd, cwd=base, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr == "", run.stderr
+    return out
+
+
+# ------------------------------------------------------------------------------ the cases
+# Each case: tmp folder -> (argv, exit status, words the one stderr line must contain).
+def _spec_case(content, words, command="build", code=2):
+    def make(tmp):
+        path = write(tmp, "spec.toml", content)
+        extra = ["--out", str(tmp / "x.urdf")] if command == "build" else []
+        return [command, path, *extra], code, words
+
+    return make
+
+
+def _simulate(*sets, scenario="benchmark-ascent", words=(), code=2):
+    def make(tmp):
+        argv = ["simulate", scenario, "--out", str(tmp / "out"), "--no-plots", "--quiet"]
+        for item in sets:
+            argv += ["--set", item(tmp) if callable(item) else item]
+        return argv, code, words
+
+    return make
+
+
+def _file_override(key: str, name: str, content, scenario: str):
+    """--set key="<tmp>/name" with ``content`` written there (None: a folder)."""
+
+    def item(tmp):
+        path = tmp / name
+        if content is None:
+            path.mkdir(exist_ok=True)
+        elif isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content)
+        return f'{key}="{path}"'
+
+    return _simulate(item, scenario=scenario, words=(name,))
+
+
+def _montecarlo(content, *extra, words=(), code=2):
+    def make(tmp):
+        spec = write(tmp, "c.toml", content) if content is not None else folder(tmp, "c.toml")
+        argv = ["montecarlo", spec, "--out", str(tmp / "mc"), "--quiet", "--no-plots"]
+        return argv + list(extra), code, words
+
+    return make
+
+
+def _with_copy(source: str, mutate, command, words):
+    """Copy a fixture folder into the case's folder, damage it, run ``command(copy)``."""
+
+    def make(tmp, fixtures):
+        copy = tmp / "copy"
+        shutil.copytree(fixtures[source], copy)
+        mutate(copy)
+        return command(copy), 2, words
+
+    make.needs = source
+    return make
+
+
+def _truncate(path: Path, keep: int) -> None:
+    path.write_bytes(path.read_bytes()[:keep])
+
+
+def _resume(*extra, words, code=2):
+    def make(tmp, fixtures):
+        copy = tmp / "copy"
+        shutil.copytree(fixtures["campaign"], copy)
+        spec = write(tmp, "tiny.toml", TINY_CAMPAIGN)
+        argv = ["montecarlo", spec, "--out", str(copy), "--quiet", "--no-plots", *extra]
+        return argv, code, words
+
+    make.needs = "campaign"
+    return make
+
+
+CASES = {
+    # unreadable or wrong-kind files
+    "spec-binary": _spec_case(BINARY, ("spec.toml", "UTF-8")),
+    "spec-utf16": _spec_case('name = "x"\n'.encode("utf-16"), ("spec.toml", "UTF-8")),
+    "spec-nul": _spec_case(b'name = "x"\x00\n', ("spec.toml", "NUL")),
+    "spec-invalid-toml": _spec_case("name = \n", ("spec.toml", "not valid TOML")),
+    "spec-folder": lambda tmp: (["build", folder(tmp, "v.toml")], 2, ("v.toml", "folder")),
+    "scenario-binary": lambda tmp: (
+        ["simulate", write(tmp, "s.toml", BINARY), "--out", str(tmp / "o")],
+        2,
+        ("s.toml", "UTF-8"),
+    ),
+    "scenario-folder": lambda tmp: (["simulate", folder(tmp, "s")], 2, ("folder",)),
+    "campaign-binary": _montecarlo(BINARY, words=("c.toml", "UTF-8")),
+    "campaign-folder": _montecarlo(None, words=("c.toml", "folder")),
+    "aero-table-binary": _file_override("aero.table", "t.toml", BINARY, "benchmark-ascent"),
+    "aero-table-folder": _file_override("aero.table", "t.toml", None, "benchmark-ascent"),
+    "wind-binary": _file_override("wind.profile", "w.csv", BINARY, "dropped-sphere"),
+    "wind-folder": _file_override("wind.profile", "w.csv", None, "dropped-sphere"),
+    "wind-columns": _file_override(
+        "wind.profile", "w.csv", "altitude_m,north_m_s\n0,1\n", "dropped-sphere"
+    ),
+    "wind-not-number": _file_override(
+        "wind.profile",
+        "w.csv",
+        "altitude_m,north_m_s,east_m_s,down_m_s\n0,1,x,0\n",
+        "dropped-sphere",
+    ),
+    # damaged result files
+    "animate-summary-not-json": _with_copy(
+        "flown",
+        lambda d: _truncate(d / "summary.json", 40),
+        lambda d: ["animate", str(d)],
+        ("copy/summary.json", "damaged"),
+    ),
+    "animate-npz-truncated": _with_copy(
+        "flown",
+        lambda d: _truncate(d / "timeseries.npz", 300),
+        lambda d: ["animate", str(d)],
+        ("copy/timeseries.npz", "damaged"),
+    ),
+    "animate-npz-binary": _with_copy(
+        "flown",
+        lambda d: (d / "timeseries.npz").write_bytes(BINARY),
+        lambda d: ["animate", str(d)],
+        ("copy/timeseries.npz", "damaged"),
+    ),
+    "animate-fps-zero": _with_copy(  # a real results folder: refused, no animation.html
+        "flown", lambda d: None, lambda d: ["animate", str(d), "--fps", "0"], ("--fps",)
+    ),
+    "animate-not-results": lambda tmp: (["animate", folder(tmp, "e")], 2, ("folder",)),
+    "report-not-campaign": lambda tmp: (["montecarlo-report", folder(tmp, "e")], 2, ("folder",)),
+    # output locations, checked before any work
+    "simulate-out-is-file": lambda tmp: (
+        ["simulate", "dropped-sphere", "--out", write(tmp, "f", "keep")],
+        2,
+        ("is a file",),
+    ),
+    "simulate-out-under-file": lambda tmp: (
+        ["simulate", "dropped-sphere", "--out", write(tmp, "f", "keep") + "/sub"],
+        2,
+        ("/f", "file"),
+    ),
+    "build-out-under-file": lambda tmp: (
+        ["build", "benchmark", "--out", write(tmp, "f", "keep") + "/x.urdf"],
+        2,
+        ("/f", "file"),
+    ),
+    "aero-out-under-file": lambda tmp: (
+        ["aero", "benchmark", "--out", write(tmp, "f", "keep") + "/a.toml"],
+        2,
+        ("/f", "file"),
+    ),
+    "montecarlo-out-is-file": lambda tmp: (
+        ["montecarlo", write(tmp, "c.toml", TINY_CAMPAIGN), "--out", write(tmp, "f", "keep")],
+        2,
+        ("is a file",),
+    ),
+    # values that make no sense
+    "fin-hinge-far-above": _spec_case(
+        benchmark_text(("x = 9.3 ", "x = 500.0 ")), ("fins[0].x", "outside")
+    ),
+    "fin-far-from-axis": _spec_case(
+        benchmark_text(
+            (
+                "x = 9.3                  # CHOICE: hinge near the top of the first stage\n"
+                "radius = 1.85",
+                "x = 9.3\nradius = 20.0",
+            )
+        ),
+        ("fins[0].radius", "not attached"),
+    ),
+    "rcs-ring-outside": _spec_case(benchmark_text(("x = 9.9 ", "x = 50.0 ")), ("rcs[0].x",)),
+    "engine-pivot-outside": _spec_case(
+        benchmark_text(("pivot_x = 0.9 ", "pivot_x = 30.0 ")), ("engines[0].pivot_x",)
+    ),
+    "engine-cluster-too-wide": _spec_case(
+        benchmark_text(("pattern_radius = 1.05", "pattern_radius = 3.0")),
+        ("engines[0].pattern_radius", "outside"),
+    ),
+    "quoted-number": _spec_case(
+        benchmark_text(("dry_mass = 2750.0", 'dry_mass = "2750"')),
+        ("stages[0].dry_mass", "number"),
+    ),
+    "misspelt-required": _spec_case(
+        benchmark_text(("dry_mass = 2750.0", "dry_mas = 2750.0")),
+        ("stages[0].dry_mas", "did you mean dry_mass"),
+    ),
+    "latitude-123": _simulate("initial.latitude_deg=123.0", words=("latitude", "[-90, 90]")),
+    "longitude-200": _simulate("initial.longitude_deg=200.0", words=("longitude", "[-180")),
+    "step-too-large": _simulate(
+        "integrator.dt=0.2",
+        "integrator.controller_dt=0.2",
+        "integrator.output_dt=0.2",
+        words=("integrator.dt = 0.2", "gimbal", "use dt <="),
+    ),
+    "stiff-gimbal-servo": _simulate(
+        "actuators.gimbal_wn=1000", words=("integrator.dt", "gimbal_wn", "unstable above")
+    ),
+    "stiff-engine-lag": _simulate(
+        'propulsion.dynamics="first_order"',
+        "propulsion.time_constant=0.001",
+        words=("integrator.dt", "engine dynamics"),
+    ),
+    "stiff-rcs-valves": _simulate(
+        "rcs.valve_time_constant=0.001", words=("integrator.dt", "RCS valves")
+    ),
+    "set-empty-path": _simulate("=5", words=("--set", "PATH=VALUE")),
+    "set-no-equals": _simulate("end.time", words=("--set", "PATH=VALUE")),
+    "set-bad-path": _simulate("end..time=5", words=("--set", "end..time")),
+    "set-quoted-number": _simulate('end.time="30"', words=("end.time", "number")),
+    "set-bool-as-number": _simulate("end.time=true", words=("end.time", "number")),
+    "set-misspelt-table": _simulate(
+        "controler.kp=[1,1,1]", words=("controler", "did you mean controller")
+    ),
+    "dispersion-path-short-message": _montecarlo(
+        CAMPAIGN.format(runs=2, path="vehicle.engines[0].thrust_maxx"),
+        words=("dispersions[0].path",),
+    ),
+    "fps-zero": lambda tmp: (["animate", folder(tmp, "r"), "--fps", "0"], 2, ("--fps",)),
+    "fps-negative": lambda tmp: (["animate", folder(tmp, "r"), "--fps", "-3"], 2, ("--fps",)),
+    "max-frames-zero": lambda tmp: (
+        ["animate", folder(tmp, "r"), "--max-frames", "0"],
+        2,
+        ("--max-frames",),
+    ),
+    "flights-zero": lambda tmp: (["bench", "--flights", "0"], 2, ("--flights",)),
+    # resource limits, checked before anything is built
+    "engine-ring-million": _spec_case(
+        benchmark_text(('pattern = "cross5"', 'pattern = "ring"\ncount = 1000000')),
+        ("engines[0].count", "64"),
+    ),
+    "rcs-stations-million": _spec_case(
+        benchmark_text(("stations = 4", "stations = 1000000")), ("rcs[0].stations",)
+    ),
+    "fins-thousand": _spec_case(
+        benchmark_text(("count = 4 ", "count = 1000 ")), ("fins[0].count",)
+    ),
+    "aero-table-huge": _file_override(
+        "aero.table", "big.toml", aero_table(5000), "benchmark-ascent"
+    ),
+    "wind-rows-huge": _file_override(
+        "wind.profile",
+        "big.csv",
+        "altitude_m,north_m_s,east_m_s,down_m_s\n"
+        + "".join(f"{k},0,0,0\n" for k in range(200_001)),
+        "dropped-sphere",
+    ),
+    "output-samples-huge": _simulate(
+        "end.time=1e9", scenario="dropped-sphere", words=("output_dt", "output samples")
+    ),
+    # campaigns
+    "workers-zero": _montecarlo(TINY_CAMPAIGN, "--workers", "0", words=("--workers",)),
+    "workers-negative": _montecarlo(TINY_CAMPAIGN, "--workers", "-2", words=("--workers",)),
+    "runs-zero": _montecarlo(TINY_CAMPAIGN, "--runs", "0", words=("--runs",)),
+    "scheduler-unreachable": _montecarlo(
+        TINY_CAMPAIGN,
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+        "--connect-timeout",
+        "1",
+        words=("tcp://127.0.0.1:9", "cannot reach"),
+        code=3,
+    ),
+    "resume-other-seed": _resume("--set", "seed=1", words=("campaign.json", "seed: 20231 -> 1")),
+    "resume-other-dispersion": _resume(
+        "--set", "dispersions[0].sigma_rel=0.5", words=("campaign.json", "sigma_rel")
+    ),
+    "resume-fewer-runs": _resume("--runs", "2", words=("runs", "may only add")),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_bad_input_is_one_line_and_changes_nothing(name, tmp_path, flown, request):
+    make = CASES[name]
+    needs = getattr(make, "needs", None)
+    if needs is not None:
+        fixtures = {"flown": flown}
+        if needs == "campaign":
+            fixtures["campaign"] = request.getfixturevalue("campaign_dir")
+        argv, code, words = make(tmp_path, fixtures)
+    else:
+        argv, code, words = make(tmp_path)
+    before = snapshot(tmp_path)
+    status, _, err = run_cli(argv, tmp_path)
+    lines = err.strip().splitlines()
+    assert status == code, f"{name}: exit {status}, stderr {err!r}"
+    assert len(lines) == 1, f"{name}: stderr is not one line: {err!r}"
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert len(lines[0]) < 320, f"{name}: message too long ({len(lines[0])}): {lines[0]}"
+    for word in words:
+        assert word in lines[0], f"{name}: {word!r} not in {lines[0]!r}"
+    assert snapshot(tmp_path) == before, f"{name}: files changed on disk"
+
+
+def test_there_are_enough_cases():
+    assert len(CASES) >= 40
+
+
+@pytest.mark.parametrize(
+    "name", ["spec-binary", "misspelt-required", "fps-zero", "workers-zero", "set-empty-path"]
+)
+def test_the_entry_point_behaves_the_same_from_outside(name, tmp_path):
+    argv, code, words = CASES[name](tmp_path)
+    before = snapshot(tmp_path)
+    run = subprocess.run([*R2M2, *argv], cwd=tmp_path, capture_output=True, text=True)
+    assert run.returncode == code, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in run.stderr, run.stderr
+    assert all(w in lines[0] for w in words), lines[0]
+    assert snapshot(tmp_path) == before
+
+
+def test_shipped_files_are_untouched_by_these_tests():
+    """The cases above never write into the repository's vehicles/ or urdf/."""
+    for top in ("vehicles", "urdf"):
+        tracked = subprocess.run(
+            ["git", "status", "--porcelain", top], cwd=ROOT, capture_output=True, text=True
+        )
+        if tracked.returncode == 0:  # a git checkout
+            assert tracked.stdout == "", tracked.stdout
+
+
+# ------------------------------------------------------------------------------ I/O faults
+def _limit_file_size(limit_bytes: int):
+    def preexec():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+    return preexec
+
+
+def test_disk_full_leaves_no_half_written_result(tmp_path, flown):
+    """With a 16 kB file-size limit the time series cannot be written: exit 3, one line, and
+    no summary.json (which would claim a whole result) nor any temporary file is left."""
+    out = tmp_path / "out"
+    cmd = [*R2M2, "simulate", "dropped-sphere", "--set", "end.time=20"]
+    cmd += ["--set", "integrator.output_dt=0.02", "--out", str(out), "--no-plots", "--quiet"]
+    run = subprocess.run(
+        cmd, cwd=tmp_path, capture_output=True, text=True, preexec_fn=_limit_file_size(16384)
+    )
+    assert run.returncode == 3, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "could not write" in lines[0] and "Traceback" not in run.stderr
+    assert not (out / "summary.json").exists()
+    assert list(out.iterdir()) == [], list(out.iterdir())
+
+
+def test_build_into_a_folder_writes_name_urdf(tmp_path):
+    code, out, err = run_cli(["build", "benchmark", "--out", str(tmp_path)], tmp_path)
+    assert code == 0, err
+    urdf = (tmp_path / "benchmark.urdf").read_text()
+    assert urdf.startswith("<?xml") and "main_0_pitch" in urdf
+    assert [p.name for p in tmp_path.iterdir()] == ["benchmark.urdf"]
+
+
+@contextlib.contextmanager
+def read_only_folder(base: Path):
+    """A folder nobody may write into: permission bits for a normal user; for root (who
+    ignores them) a read-only bind mount."""
+    ro = base / "ro"
+    ro.mkdir()
+    os.chmod(ro, 0o555)
+    if os.geteuid() != 0:
+        yield ro
+        return
+    mnt = base / "ro-mount"
+    mnt.mkdir()
+    bind = subprocess.run(["mount", "--bind", str(ro), str(mnt)], capture_output=True)
+    if bind.returncode != 0:
+        pytest.skip("root without mount rights: no way to make a read-only folder")
+    try:
+        remount = subprocess.run(["mount", "-o", "remount,ro,bind", str(mnt)], capture_output=True)
+        if remount.returncode != 0:
+            pytest.skip("root without remount rights: no way to make a read-only folder")
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
+
+
+def test_read_only_output_folder_is_refused(tmp_path):
+    """A read-only --out folder is refused before any work, for build and simulate."""
+    with read_only_folder(tmp_path) as ro:
+        for argv in (
+            ["build", "benchmark", "--out", str(ro)],
+            ["simulate", "dropped-sphere", "--out", str(ro / "run"), "--quiet"],
+        ):
+            code, _, err = run_cli(argv, tmp_path)
+            lines = err.strip().splitlines()
+            assert code == 2, err
+            assert len(lines) == 1 and str(ro) in lines[0], lines
+            assert "not writable" in lines[0] or "cannot be created" in lines[0], lines
+            assert list(ro.iterdir()) == []
+
+
+# ------------------------------------------------------------------------------ runs
+def test_a_tumbling_vehicle_is_aborted_with_the_limit_named(tmp_path):
+    """kp = 1e6, kd = 1e4 (the controller saturates and the vehicle tumbles) used to end "ok";
+    the benchmark's abort limits end it as "aborted", exit 1, results written."""
+    out = tmp_path / "out"
+    argv = ["simulate", "benchmark-ascent", "--out", str(out), "--no-plots", "--quiet"]
+    argv += ["--set", "controller.kp=[1e6,1e6,1e6]", "--set", "controller.kd=[1e4,1e4,1e4]"]
+    code, _, err = run_cli(argv, tmp_path)
+    assert code == 1, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "aborted" in lines[0] and "abort limit" in lines[0], lines
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "aborted" and "at t = " in summary["message"]
+    assert summary["t_final"] < 112.0
+
+
+def test_campaign_report_lists_missing_and_damaged_runs(campaign_dir, tmp_path):
+    """A partial campaign reports its missing runs; a damaged run is named and skipped."""
+    copy = tmp_path / "copy"
+    shutil.copytree(campaign_dir, copy)
+    shutil.rmtree(copy / "runs" / "run_00001")
+    _truncate(copy / "runs" / "run_00002" / "params.json", 10)
+    code, out, err = run_cli(["montecarlo-report", str(copy), "--no-plots"], tmp_path)
+    assert code == 0, err
+    assert "1 runs of 3 planned" in out, out
+    assert "missing runs (2): 1, 2" in out, out
+    assert "damaged: run_00002" in out and "params.json" in out, out
+
+
+def test_campaign_with_io_faults_is_completed_on_resume(campaign_dir, tmp_path):
+    """Runs that could not be stored (file-size limit) are not kept as finished runs: the
+    campaign exits 3 naming the fault, and the same command then completes it, bit-identical
+    to a campaign that never failed."""
+    spec = write(
+        tmp_path,
+        "tiny.toml",
+        TINY_CAMPAIGN.replace(
+            '"end.time" = 2.0', '"end.time" = 2.0, "integrator.output_dt" = 0.02'
+        ),
+    )
+    out = tmp_path / "out"
+    cmd = [*R2M2, "montecarlo", spec, "--out", str(out), "--workers", "1", "--quiet", "--no-plots"]
+    first = subprocess.run(
+        cmd,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        preexec_fn=_limit_file_size(12000),
+    )
+    assert first.returncode == 3, first.stderr
+    lines = first.stderr.strip().splitlines()
+    assert len(lines) == 1 and "could not be stored" in lines[0] and "resume" in lines[0], lines
+    assert not list((out / "runs").glob("run_*")), "no run is stored half-written"
+    second = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert second.returncode == 0, second.stderr
+    clean = tmp_path / "clean"
+    third = subprocess.run(
+        [*cmd[:6], str(clean), *cmd[7:]], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert third.returncode == 0, third.stderr
+    for k in range(3):
+        a = np.load(out / "runs" / f"run_{k:05d}" / "timeseries.npz")
+        b = np.load(clean / "runs" / f"run_{k:05d}" / "timeseries.npz")
+        assert a.files == b.files
+        for name in a.files:
+            np.testing.assert_array_equal(a[name], b[name])
