@@ -97,21 +97,18 @@ class AbortLimits:
         """A message naming the first limit ``sample`` (one output row) exceeds, or None."""
         if sample["t"] < self.after_time:
             return None
-        checks = (
-            ("attitude error", self.attitude_error, "attitude_error", math.degrees, "deg"),
-            ("angular rate", self.angular_rate, "omega_B", math.degrees, "deg/s"),
-            ("load factor", self.load_factor, "load_factor", float, "g"),
-            ("q x alpha", self.q_alpha, None, math.degrees, "Pa deg"),
-        )
-        for what, limit, key, to_user, unit in checks:
-            if limit is None:
+        for what, limit, value, unit, to_user in (
+            ("attitude error", self.attitude_error, "attitude_error", "deg", math.degrees),
+            ("angular rate", self.angular_rate, "omega_B", "deg/s", math.degrees),
+            ("load factor", self.load_factor, "load_factor", "g", float),
+            ("q x alpha", self.q_alpha, None, "Pa deg", math.degrees),
+        ):
+            if limit is None or (value is not None and value not in sample):
                 continue
-            if key is None:
+            if value is None:
                 value = float(sample["q_dyn"]) * float(sample["alpha_tot"])
-            elif key not in sample:
-                continue
             else:
-                value = float(np.linalg.norm(sample[key]))
+                value = math.hypot(*np.ravel(sample[value]).tolist())
             if value > limit:
                 return (
                     f"{what} {to_user(value):.4g} {unit} exceeded the abort limit "
@@ -320,8 +317,12 @@ def simulate(
             f"{type(exc).__name__}: {exc} at t = {t:.6g} s; the run stopped after the last "
             "good step"
         )
-    if recorder.times and recorder.times[-1] < t - 1e-12 and status not in ("diverged", "error"):
-        recorder.record(run, t, cmd, held_in, controller)
+    if recorder.times and recorder.times[-1] < t - 1e-12 and status != "diverged":
+        try:  # the last good state; after an error it may itself fail, then the data ends before
+            recorder.record(run, t, cmd, held_in, controller)
+        except Exception:  # noqa: BLE001
+            if status != "error":
+                raise
     wall = _time.perf_counter() - wall0
     channels = recorder.channels()
     summary = _summary(channels, t, wall, run.rhs_calls, run, startup)
