@@ -1,9 +1,10 @@
 """Build a vehicle from its spec, write its URDF and inspect its live mass properties.
 
-Run: python examples/build_vehicle.py [NAME_OR_SPEC]
+Run: python examples/build_vehicle.py [NAME_OR_SPEC [OUT_DIR]]   (default: a temporary folder)
 """
 
 import sys
+import tempfile
 
 import numpy as np
 
@@ -11,8 +12,9 @@ import r2m2_pin as r2
 from r2m2_pin.vehicle.massprops import mass_table
 
 
-def main(name: str = "benchmark") -> None:
-    path, layout = r2.build_urdf(name, out=f"build/{name}.urdf")  # default: urdf/<name>.urdf
+def main(name: str = "benchmark", out: str | None = None) -> None:
+    out = out or tempfile.mkdtemp(prefix="r2m2-example-")
+    path, layout = r2.build_urdf(name, out=out)  # a folder: <out>/<name>.urdf
     print(mass_table(layout))
     model = r2.VehicleModel(layout)  # one run's own Pinocchio model
     q = model.neutral()

@@ -1,14 +1,16 @@
 """A small Monte Carlo campaign on a local Dask cluster (2 workers), then its statistics.
 
-Run: python examples/monte_carlo.py [OUT_DIR]
+Run: python examples/monte_carlo.py [OUT_DIR]   (default: a new temporary folder)
 """
 
 import sys
+import tempfile
 
 from r2m2_pin.campaign import campaign_report, load_campaign, run_campaign
 
 
-def main(out: str = "campaign-results") -> None:
+def main(out: str | None = None) -> None:
+    out = out or tempfile.mkdtemp(prefix="r2m2-example-")
     campaign = load_campaign(
         "benchmark-dispersions",
         runs=4,

@@ -1,9 +1,10 @@
 """Fly the R2M2 ascent benchmark from Python, save results and figures, inspect a few channels.
 
-Run: python examples/simulate_benchmark.py [OUT_DIR]
+Run: python examples/simulate_benchmark.py [OUT_DIR]   (default: a new temporary folder)
 """
 
 import sys
+import tempfile
 
 import numpy as np
 
@@ -11,7 +12,8 @@ from r2m2_pin.plots import plot_result
 from r2m2_pin.run import prepare
 
 
-def main(out: str = "benchmark-results") -> None:
+def main(out: str | None = None) -> None:
+    out = out or tempfile.mkdtemp(prefix="r2m2-example-")
     prepared = prepare("benchmark-ascent", overrides={"integrator.output_dt": 0.4})
     result = prepared.run()
     result.save(out)

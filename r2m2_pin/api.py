@@ -22,11 +22,14 @@ def load_vehicle(name_or_path: str | Path) -> VehicleLayout:
 
 
 def build_urdf(
-    name_or_path: str | Path, out: str | Path | None = None
+    name_or_path: str | Path, out: str | Path | None = None, shipped: bool = False
 ) -> tuple[Path, VehicleLayout]:
-    """Write the vehicle's URDF (default ``urdf/<name>.urdf``); returns (path, layout)."""
+    """Write the vehicle's URDF to ``out`` (a file, or a folder for ``<name>.urdf``; default
+    ``./<name>.urdf``), or regenerate the shipped ``urdf/<name>.urdf`` if ``shipped``;
+    returns (path, layout)."""
     layout = load_vehicle(name_or_path)
-    path = output_file(out, f"{layout.name}.urdf", URDF_DIR / f"{layout.name}.urdf")
+    default = URDF_DIR / f"{layout.name}.urdf" if shipped else Path(f"{layout.name}.urdf")
+    path = output_file(None if shipped else out, f"{layout.name}.urdf", default)
     write_text_atomic(path, layout_to_urdf(layout))
     return path, layout
 

@@ -24,7 +24,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
     from .vehicle.massprops import mass_table
     from .vehicle.urdf import layout_to_urdf
 
-    path, layout = build_urdf(args.spec, args.out)
+    path, layout = build_urdf(args.spec, args.out, args.shipped)
     model = VehicleModel(layout, layout_to_urdf(layout))
     print(mass_table(layout))
     print(
@@ -57,8 +57,13 @@ def _cmd_aero(args: argparse.Namespace) -> int:
         ref.reference_area if ref else None,
         ref.reference_length if ref else None,
     )
-    default = Path("vehicles") / "aero" / f"{layout.name}_{args.regime}.toml"
-    out = output_file(args.out, default.name, default)
+    from .paths import VEHICLES_DIR
+
+    name = f"{layout.name}_{args.regime}.toml"
+    if args.shipped:
+        out = output_file(None, name, VEHICLES_DIR / "aero" / name)
+    else:
+        out = output_file(args.out, name, Path(name))
     write_text_atomic(out, database_to_toml(db))
     c0 = db.lookup(0.5, 0.0, 0.0, 0.0)
     print(
@@ -404,8 +409,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("build", help="write a vehicle's URDF and print its mass properties")
     p.add_argument("spec", help="vehicle spec file, or a shipped name such as 'benchmark'")
+    p.add_argument("--out", help="URDF file, or a folder for <name>.urdf (default ./<name>.urdf)")
     p.add_argument(
-        "--out", help="URDF file, or a folder for <name>.urdf (default urdf/<name>.urdf)"
+        "--shipped",
+        action="store_true",
+        help="regenerate the shipped urdf/<name>.urdf instead (maintainers)",
     )
     p.set_defaults(func=_cmd_build)
     p = sub.add_parser("aero", help="generate a vehicle's aerodynamic database (semi-empirical)")
@@ -417,7 +425,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="nose first (ascent) or tail first (descent) for the beta tables",
     )
     p.add_argument("--stage", help="use this stage alone (e.g. the first stage in descent)")
-    p.add_argument("--out", help="file to write (default vehicles/aero/<name>_<regime>.toml)")
+    p.add_argument(
+        "--out", help="file, or a folder for <name>_<regime>.toml (default ./<name>_<regime>.toml)"
+    )
+    p.add_argument(
+        "--shipped",
+        action="store_true",
+        help="regenerate the shipped vehicles/aero/<name>_<regime>.toml instead (maintainers)",
+    )
     p.set_defaults(func=_cmd_aero)
     p = sub.add_parser("simulate", help="fly a scenario and write results and figures")
     p.add_argument("scenario", help="scenario file, or a shipped name such as 'benchmark-ascent'")
@@ -499,6 +514,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("r2m2: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``r2m2 build x | head``): not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except Exception as exc:  # noqa: BLE001 - a bug: still one line, the traceback on request
         if os.environ.get("R2M2_DEBUG"):
             raise

@@ -1,14 +1,29 @@
-"""Where shipped data lives and how a name like ``benchmark`` resolves to a file."""
+"""Where shipped data lives and how a name like ``benchmark`` resolves to a file.
+
+The repository keeps the shipped vehicles, scenarios, campaigns, tables and URDF at its top
+(``vehicles/``, ``urdf/``); a wheel carries the same files inside the package as
+``r2m2_pin/data/vehicles`` and ``r2m2_pin/data/urdf``. Both layouts resolve here, so every
+shipped name works from any working directory after a normal install.
+"""
 
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 
 from .errors import MISSING, SpecError, closest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-VEHICLES_DIR = REPO_ROOT / "vehicles"
-URDF_DIR = REPO_ROOT / "urdf"
+
+
+def _shipped(name: str) -> Path:
+    """The shipped data folder ``name``: inside the installed package, else the checkout's."""
+    installed = Path(str(files("r2m2_pin"))) / "data" / name
+    return installed if installed.is_dir() else REPO_ROOT / name
+
+
+VEHICLES_DIR = _shipped("vehicles")
+URDF_DIR = _shipped("urdf")
 
 
 def resolve_spec(name_or_path: str | Path, kind: str = "vehicle") -> Path:

@@ -36,8 +36,12 @@ def combine(parts: list[PartProps], name: str = "total", kind: str = "total") ->
     return PartProps(name, kind, mass, com, inertia)
 
 
-def part_properties(layout: VehicleLayout, tank_masses=None) -> list[PartProps]:
-    """Every massive part at zero deflection; tanks at ``tank_masses`` (default: initial loads)."""
+def part_properties(
+    layout: VehicleLayout, tank_masses=None, keep_empty: bool = False
+) -> list[PartProps]:
+    """Every massive part at zero deflection; tanks at ``tank_masses`` (default: initial loads).
+    Parts without mass are left out, except tanks when ``keep_empty`` (an empty tank is still a
+    row of the mass table)."""
     if tank_masses is None:
         tank_masses = [t.initial_mass for t in layout.tanks]
     parts = [PartProps(s.name, s.kind, s.mass, s.com_A, s.inertia_C_A) for s in layout.structures]
@@ -73,13 +77,13 @@ def part_properties(layout: VehicleLayout, tank_masses=None) -> list[PartProps]:
                 fin.R_A_F @ fin.inertia_C_F @ fin.R_A_F.T,
             )
         )
-    return [p for p in parts if p.mass > 0.0]
+    return [p for p in parts if p.mass > 0.0 or (keep_empty and p.kind.startswith("tank"))]
 
 
 def mass_table(layout: VehicleLayout) -> str:
     """Text table: each part full and empty, then the totals."""
     full = part_properties(layout)
-    empty = part_properties(layout, [t.residual_mass for t in layout.tanks])
+    empty = part_properties(layout, [t.residual_mass for t in layout.tanks], keep_empty=True)
     head = (
         f"{'part':<18}{'kind':<17}{'state':<6}{'mass kg':>12}{'CoM x m':>9}{'y':>7}{'z':>7}"
         f"{'Ixx':>12}{'Iyy':>12}{'Izz':>12}"

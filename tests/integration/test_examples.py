@@ -19,3 +19,4 @@ def test_example_runs(script, tmp_path):
     )
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.strip(), "an example should print what it did"
+    assert not list(tmp_path.iterdir()), "an example writes into a temporary folder, not here"

@@ -21,7 +21,8 @@ from ..conftest import ROOT, SHIPPED_VEHICLES
 def test_committed_urdf_is_up_to_date(name):
     committed = (URDF_DIR / f"{name}.urdf").read_text()
     assert committed == layout_to_urdf(load_vehicle(name)), (
-        f"urdf/{name}.urdf is out of date with vehicles/{name}.toml: run 'r2m2 build {name}'"
+        f"urdf/{name}.urdf is out of date with vehicles/{name}.toml: "
+        f"run 'r2m2 build {name} --shipped'"
     )
 
 
@@ -84,3 +85,28 @@ def test_cli_build_writes_urdf_and_table(tmp_path):
     assert out.read_text() == (URDF_DIR / "benchmark.urdf").read_text()
     assert "140470.0" in run.stdout and "nv = 20" in run.stdout
     assert "empty" in run.stdout and "payload" in run.stdout
+
+
+def test_build_with_tanks_that_empty_completely(tmp_path):
+    """residual_mass = 0 (the default) used to raise KeyError in the mass table: the empty
+    tank is a row of zero mass and the empty totals are the dry vehicle."""
+    from ..conftest import VEHICLES
+
+    text = (VEHICLES / "benchmark.toml").read_text()
+    text = text.replace('"aero/benchmark_', f'"{VEHICLES}/aero/benchmark_')
+    text = "\n".join(line for line in text.splitlines() if not line.startswith("residual_mass"))
+    spec = tmp_path / "no_residual.toml"
+    spec.write_text(text + "\n")
+    out = tmp_path / "x.urdf"
+    run = subprocess.run(
+        [sys.executable, "-m", "r2m2_pin.cli", "build", str(spec), "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    rows = [line.split() for line in run.stdout.splitlines()]
+    empty_tanks = [r for r in rows if len(r) > 3 and r[1] == "tank" and r[3] == "empty"]
+    assert [r[0] for r in empty_tanks] == ["fuel", "oxidizer"]
+    assert all(float(r[4]) == 0.0 for r in empty_tanks)
+    total_empty = next(r for r in rows if r[:2] == ["total", "total"] and r[2] == "empty")
+    assert float(total_empty[3]) == pytest.approx(140470.0 - 25913.0 - 66337.0)
