@@ -231,7 +231,13 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_campaign(
-            campaign, out, args.workers, args.scheduler, progress, args.connect_timeout
+            campaign,
+            out,
+            args.workers,
+            args.scheduler,
+            progress,
+            args.connect_timeout,
+            args.serial,
         )
     finally:
         if bar is not None:
@@ -466,6 +472,9 @@ def build_parser() -> argparse.ArgumentParser:
         type=positive_float,
         default=10.0,
         help="seconds to wait for the scheduler before giving up (default 10)",
+    )
+    p.add_argument(
+        "--serial", action="store_true", help="fly the runs one by one in this process (no Dask)"
     )
     p.add_argument("--runs", type=positive_int, help="override the number of runs")
     p.add_argument(

@@ -2,6 +2,9 @@
 
 Reading: a missing file, a folder, an unreadable or non-UTF-8 file, an oversized file, or a
 damaged JSON / NPZ file becomes a one-line :class:`~r2m2_pin.errors.SpecError` naming the file.
+A run can also read from memory: inside :func:`provided` every read is served from a mapping
+(absolute path -> bytes) and nothing is read from disk, which is how Monte Carlo workers fly runs
+whose files live on the client's machine only; :func:`recording` collects such a mapping.
 Writing: each file is written under a temporary name in its folder and renamed into place
 (atomic on POSIX), so a reader never sees half a file; an I/O failure (disk full, file size
 limit, permission) removes the temporary file and raises :class:`~r2m2_pin.errors.OutputError`.
@@ -9,17 +12,71 @@ limit, permission) removes the temporary file and raises :class:`~r2m2_pin.error
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import io
 import json
 import os
 import tomllib
 import uuid
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from .errors import MISSING, OutputError, SpecError
 
 MAX_INPUT_BYTES = 64 * 1024 * 1024  # no spec, table or profile is anywhere near this
+
+
+_PROVIDED: contextvars.ContextVar[dict[str, bytes] | None] = contextvars.ContextVar(
+    "r2m2_provided_files", default=None
+)
+_RECORDING: contextvars.ContextVar[dict[str, bytes] | None] = contextvars.ContextVar(
+    "r2m2_recorded_files", default=None
+)
+
+
+def _key(path: str | Path) -> str:
+    return os.path.abspath(path)
+
+
+@contextlib.contextmanager
+def provided(files: dict[str, bytes]) -> Iterator[None]:
+    """Serve every read (and :func:`is_file`) from ``files`` (absolute path -> bytes) in this
+    context; a file not in the mapping is "not found"."""
+    token = _PROVIDED.set(files)
+    try:
+        yield
+    finally:
+        _PROVIDED.reset(token)
+
+
+@contextlib.contextmanager
+def recording() -> Iterator[dict[str, bytes]]:
+    """Collect every file read in this context into the yielded mapping (for :func:`provided`)."""
+    files: dict[str, bytes] = {}
+    token = _RECORDING.set(files)
+    try:
+        yield files
+    finally:
+        _RECORDING.reset(token)
+
+
+def is_file(path: str | Path) -> bool:
+    """``Path(path).is_file()``, or whether the provided mapping holds it. While recording, a
+    file checked for is recorded too (a spec checks that its tables exist)."""
+    files = _PROVIDED.get()
+    if files is not None:
+        return _key(path) in files
+    found = Path(path).is_file()
+    if found and _RECORDING.get() is not None:
+        read_bytes(path)
+    return found
+
+
+def is_dir(path: str | Path) -> bool:
+    """``Path(path).is_dir()`` (never, when reading from a provided mapping)."""
+    return False if _PROVIDED.get() is not None else Path(path).is_dir()
 
 
 def _fail(path, message: str):
@@ -29,6 +86,19 @@ def _fail(path, message: str):
 def read_bytes(path: str | Path, what: str = "file") -> bytes:
     """The bytes of ``path``; every way of not being a readable file is a SpecError."""
     path = Path(path)
+    files = _PROVIDED.get()
+    if files is not None:
+        if _key(path) not in files:
+            _fail(path, f"{what} not found (not among the files the client sent)")
+        return files[_key(path)]
+    data = _read(path, what)
+    recorded = _RECORDING.get()
+    if recorded is not None:
+        recorded[_key(path)] = data
+    return data
+
+
+def _read(path: Path, what: str) -> bytes:
     try:
         if path.is_dir():
             _fail(path, f"is a folder, not a {what}")
@@ -78,9 +148,9 @@ def read_npz(path: str | Path, what: str = "time-series file") -> dict:
     """Arrays of an ``.npz`` file; a truncated or damaged archive names itself."""
     import numpy as np
 
-    read_bytes(path, what)  # existence, kind and size, with their messages
+    raw = read_bytes(path, what)  # existence, kind and size, with their messages
     try:
-        with np.load(Path(path), allow_pickle=False) as data:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
         _fail(path, f"damaged {what} ({type(exc).__name__}: {exc})")

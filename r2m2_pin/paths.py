@@ -12,6 +12,7 @@ from importlib.resources import files
 from pathlib import Path
 
 from .errors import MISSING, SpecError, closest
+from .fileio import is_dir, is_file
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -29,13 +30,13 @@ URDF_DIR = _shipped("urdf")
 def resolve_spec(name_or_path: str | Path, kind: str = "vehicle") -> Path:
     """A path as given if it exists; otherwise ``vehicles/<name>.toml`` (cwd, then shipped)."""
     path = Path(name_or_path)
-    if path.is_file():
+    if is_file(path):
         return path
-    if path.is_dir():
+    if is_dir(path):
         raise SpecError(str(path), "<file>", MISSING, f"is a folder, not a {kind} file")
     for folder in (Path.cwd() / "vehicles", VEHICLES_DIR):
         candidate = folder / f"{name_or_path}.toml"
-        if candidate.is_file():
+        if is_file(candidate):
             return _relative(candidate)
     shipped = sorted(p.stem for p in VEHICLES_DIR.glob("*.toml"))
     raise SpecError(

@@ -18,6 +18,7 @@ from .environment.frames import R_IE, InertialState, initial_state
 from .environment.planet import PLANETS
 from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
 from .errors import SpecError, closest
+from .fileio import is_file
 from .paths import resolve_spec
 from .propulsion import EngineDynamics
 from .results import Result
@@ -83,7 +84,7 @@ def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> Ae
     if layout.aero is not None and opt.table in layout.aero.tables:
         return load_database(layout.aero.tables[opt.table])
     path = base / opt.table
-    if path.is_file():
+    if is_file(path):
         return load_database(path)
     have = sorted(layout.aero.tables) if layout.aero else []
     raise SpecError(
@@ -181,8 +182,8 @@ def prepare(
     vehicle = s.vehicle
     vehicle_path = (
         base / vehicle
-        if (base / vehicle).is_file()
-        else (base / f"{vehicle}.toml" if (base / f"{vehicle}.toml").is_file() else vehicle)
+        if is_file(base / vehicle)
+        else (base / f"{vehicle}.toml" if is_file(base / f"{vehicle}.toml") else vehicle)
     )
     if vehicle_raw is not None:
         from .vehicle.layout import build_layout

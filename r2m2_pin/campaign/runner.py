@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MISSING, ClusterError, OutputError, SpecError, short
-from ..fileio import read_json, write_atomic, write_text_atomic
+from ..fileio import provided, read_json, recording, write_atomic, write_text_atomic
 from ..results import Result
 from .spec import Campaign, Case, draw_case, validate_cases
 
@@ -69,25 +69,44 @@ def tracking_errors(result, after: float) -> dict[str, float]:
     }
 
 
-def execute_case(case: Case, after: float = 25.0) -> tuple[dict, Result | None, str | None]:
-    """Fly one case on a worker: (campaign-table row, result or None, traceback text or None).
-
-    The worker writes nothing: the client stores what comes back (:func:`store_case`), so
-    workers need not share the client's disk. A run that raises is an "error" row with its
-    message; an I/O fault while reading its inputs is an "unstored" row, flown again on resume.
-    """
+def prepare_case(case: Case):
+    """The prepared run of a case (from the files of the current context: disk, or the
+    mapping a worker was sent)."""
     from ..run import prepare
 
+    return prepare(
+        case.scenario_path,
+        case.scenario_overrides,
+        vehicle_raw=case.vehicle_raw,
+        vehicle_dir=case.vehicle_dir,
+    )
+
+
+def case_files(case: Case) -> dict[str, bytes]:
+    """Every file a run of ``case`` reads (scenario, tables, wind profile), absolute path ->
+    bytes: what the client sends the workers, which then read nothing from disk."""
+    with recording() as files:
+        prepare_case(case)
+    return files
+
+
+def execute_case(
+    case: Case, after: float = 25.0, files: dict[str, bytes] | None = None
+) -> tuple[dict, Result | None, str | None]:
+    """Fly one case on a worker: (campaign-table row, result or None, traceback text or None).
+
+    With ``files`` (:func:`case_files`) the run reads only that mapping, never the worker's
+    disk; the worker writes nothing either: the client stores what comes back
+    (:func:`store_case`), so workers need not share the client's files. A run that raises is an
+    "error" row with its message; an I/O fault while reading its inputs is an "unstored" row,
+    flown again on resume.
+    """
     row = {"run": case.index, "status": "error", "message": ""}
     t0 = time.perf_counter()
     result, trace = None, None
     try:
-        prepared = prepare(
-            case.scenario_path,
-            case.scenario_overrides,
-            vehicle_raw=case.vehicle_raw,
-            vehicle_dir=case.vehicle_dir,
-        )
+        with provided(files) if files is not None else contextlib.nullcontext():
+            prepared = prepare_case(case)
         result = prepared.run()
         row.update(status=result.status, message=result.message)
         row.update({k: result.summary[k] for k in SUMMARY_KEYS})
@@ -212,21 +231,33 @@ class CampaignOutcome:
     wall_time: float = 0.0
 
 
-def definition(campaign: Campaign) -> dict:
-    """The resolved campaign a folder's runs were drawn from (all but the number of runs)."""
+def definition(campaign: Campaign, files: dict[str, bytes] | None = None) -> dict:
+    """The resolved campaign a folder's runs were drawn from (all but the number of runs):
+    campaign, scenario and vehicle specs, and the digests of every file a run reads."""
     spec = campaign.spec.model_dump(mode="json")
     spec.pop("runs")
-    return {"campaign": spec, "scenario": campaign.scenario_raw, "vehicle": campaign.vehicle_raw}
+    digests = sorted(
+        f"{Path(k).name}:{hashlib.sha256(v).hexdigest()[:16]}" for k, v in (files or {}).items()
+    )
+    return {
+        "campaign": spec,
+        "scenario": campaign.scenario_raw,
+        "vehicle": campaign.vehicle_raw,
+        "files": digests,
+    }
 
 
-def definition_hash(campaign: Campaign) -> str:
-    text = json.dumps(definition(campaign), sort_keys=True, default=str)
+def definition_hash(campaign: Campaign, files: dict[str, bytes] | None = None) -> str:
+    text = json.dumps(definition(campaign, files), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def check_resume(campaign: Campaign, out: str | Path) -> None:
-    """Refuse to resume ``out`` with another campaign than the one its runs were drawn from,
-    naming what differs; only the number of runs may grow. Creates and changes nothing."""
+def check_resume(campaign: Campaign, out: str | Path, files: dict | None = None) -> None:
+    """Refuse to resume ``out`` with another campaign than the one its runs were drawn from
+    (``files``: what its runs read, :func:`case_files`), naming what differs; only the number of
+    runs may grow. Creates and changes nothing."""
+    if files is None:
+        files = case_files(draw_case(campaign, 0))
     root = Path(out)
     meta = root / "campaign.json"
     if not meta.exists():
@@ -236,9 +267,9 @@ def check_resume(campaign: Campaign, out: str | Path) -> None:
     stored = read_json(meta, "campaign record")
     if not isinstance(stored, dict) or "definition_hash" not in stored:
         raise SpecError(str(meta), "<file>", MISSING, "not a campaign record of this version")
-    if stored["definition_hash"] != definition_hash(campaign):
+    if stored["definition_hash"] != definition_hash(campaign, files):
         old = _flat(stored.get("definition", {}))
-        new = _flat(json.loads(json.dumps(definition(campaign), default=str)))
+        new = _flat(json.loads(json.dumps(definition(campaign, files), default=str)))
         diffs = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
         shown = "; ".join(
             f"{k}: {short(old.get(k, '<unset>'), 30)} -> {short(new.get(k, '<unset>'), 30)}"
@@ -283,11 +314,15 @@ def run_campaign(
     scheduler: str | None = None,
     progress: Callable[[int, int, int, float], None] | None = None,
     connect_timeout: float = 10.0,
+    serial: bool = False,
 ) -> CampaignOutcome:
     """Draw, validate and fly every run not yet stored in ``out``.
 
     ``workers`` local Dask worker processes (one thread each) unless ``scheduler`` names an
-    existing cluster (waited for ``connect_timeout`` s). ``progress(done, failed, total,
+    existing cluster (waited for ``connect_timeout`` s), or in this process one after the other
+    if ``serial``. The client reads every file the runs need and sends it with them (workers read
+    no project file and write nothing); results come back and the client stores them. Run k's
+    result is bit-identical whichever way it is flown. ``progress(done, failed, total,
     rate_per_min)`` is called as runs finish. Resuming a folder checks that it holds the same
     campaign (:func:`check_resume`).
     """
@@ -295,31 +330,72 @@ def run_campaign(
     root = Path(out)
     cases = [draw_case(campaign, k) for k in range(campaign.spec.runs)]
     validate_cases(campaign, cases)
-    check_resume(campaign, root)
+    files = case_files(cases[0])
+    check_resume(campaign, root, files)
     damaged: list[tuple[str, str]] = []
     done = finished_runs(root, damaged)
     todo = [c for c in cases if c.index not in done]
     outcome = CampaignOutcome([])
-    with _quiet_dask():
-        client, cluster = _client(workers, scheduler, connect_timeout) if todo else (None, None)
-        try:
-            _start_folder(campaign, cases, root, [name for name, _ in damaged])
-            failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
-            if todo:
-                counts = (len(done), failed, len(cases))
-                _execute(client, todo, root, progress, counts, campaign, outcome)
-        finally:
-            if client is not None:
+    failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
+    counts = (len(done), failed, len(cases))
+    after = campaign.spec.criterion.after_time
+    if serial or not todo:
+        _start_folder(campaign, cases, root, [name for name, _ in damaged], files)
+        results = ((c, execute_case(c, after, files)) for c in todo)
+        _store(results, root, progress, counts, outcome)
+    else:
+        with _quiet_dask():
+            client, cluster = _client(workers, scheduler, connect_timeout)
+            try:
+                _start_folder(campaign, cases, root, [name for name, _ in damaged], files)
+                [sent] = client.scatter([files], broadcast=True, hash=False)  # once, not per run
+                by_key = {f"r2m2-run-{c.index}-{uuid.uuid4().hex[:6]}": c for c in todo}
+                futures = [
+                    client.submit(execute_case, case, after, sent, pure=False, key=key)
+                    for key, case in by_key.items()
+                ]
+                _store(_arrivals(futures, by_key), root, progress, counts, outcome)
+            finally:
                 client.close()
-            if cluster is not None:
-                cluster.close()
+                if cluster is not None:
+                    cluster.close()
     outcome.rows = list(finished_runs(root).values())
     write_table(root, outcome.rows)
     outcome.wall_time = time.perf_counter() - wall0
     return outcome
 
 
-def _start_folder(campaign: Campaign, cases: list[Case], root: Path, damaged: list[str]) -> None:
+def _arrivals(futures, by_key):
+    """(case, execute_case's answer) as runs finish on the cluster."""
+    from distributed import as_completed
+
+    for future in as_completed(futures):
+        answer = future.result()
+        future.release()
+        yield by_key[future.key], answer
+
+
+def _store(results, root, progress, counts, outcome) -> None:
+    """Store each (case, answer) as it comes (client side), counting for ``progress``."""
+    already, failed, total = counts
+    done = already
+    start = time.perf_counter()
+    for case, answer in results:
+        row = store_case(case, root, *answer)
+        if row["status"] == UNSTORED:
+            outcome.unstored.append(case.index)
+            outcome.unstored_reason = outcome.unstored_reason or row["message"]
+            continue
+        done += 1
+        if row["status"] not in ("ok", "impact"):
+            failed += 1
+        if progress is not None:
+            elapsed = time.perf_counter() - start
+            rate = (done - already) / elapsed * 60.0 if elapsed > 0 else math.nan
+            progress(done, failed, total, rate)
+
+
+def _start_folder(campaign: Campaign, cases: list[Case], root: Path, damaged: list[str], files):
     """Create the folder (once the cluster answers), drop temporary run folders of a killed
     campaign, set damaged run folders aside as ``damaged-run_NNNNN-*`` (they are flown again),
     write campaign.json (same definition as before on a resume: :func:`check_resume`)."""
@@ -336,8 +412,8 @@ def _start_folder(campaign: Campaign, cases: list[Case], root: Path, damaged: li
         "campaign": campaign.spec.model_dump(mode="json"),
         "source": campaign.source.name,
         "scenario": campaign.scenario_path.name,
-        "definition_hash": definition_hash(campaign),
-        "definition": definition(campaign),
+        "definition_hash": definition_hash(campaign, files),
+        "definition": definition(campaign, files),
         "draws": {c.index: c.draws for c in cases},
     }
     text = json.dumps(record, indent=1, default=str) + "\n"
@@ -385,33 +461,3 @@ def _quiet_dask():
     finally:
         for lg, level in zip(loggers, levels):
             lg.setLevel(level)
-
-
-def _execute(client, todo, root, progress, counts, campaign, outcome) -> None:
-    """Submit every case, store each result as it arrives (client side)."""
-    from distributed import as_completed
-
-    already, failed, total = counts
-    after = campaign.spec.criterion.after_time
-    start = time.perf_counter()
-    by_key = {f"r2m2-run-{c.index}-{uuid.uuid4().hex[:6]}": c for c in todo}
-    futures = [
-        client.submit(execute_case, case, after, pure=False, key=key)
-        for key, case in by_key.items()
-    ]
-    done = already
-    for future in as_completed(futures):
-        case = by_key[future.key]
-        row = store_case(case, root, *future.result())
-        future.release()
-        if row["status"] == UNSTORED:
-            outcome.unstored.append(case.index)
-            outcome.unstored_reason = outcome.unstored_reason or row["message"]
-            continue
-        done += 1
-        if row["status"] not in ("ok", "impact"):
-            failed += 1
-        if progress is not None:
-            elapsed = time.perf_counter() - start
-            rate = (done - already) / elapsed * 60.0 if elapsed > 0 else math.nan
-            progress(done, failed, total, rate)

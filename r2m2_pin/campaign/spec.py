@@ -244,7 +244,14 @@ def draw_case(c: Campaign, k: int) -> Case:
     overrides["navigation.seed"] = seed
     if "turbulence" in c.scenario_raw.get("wind", {}):
         overrides["wind.turbulence.seed"] = seed
-    return Case(k, draws, str(c.scenario_path), overrides, vehicle, str(c.vehicle_path.parent))
+    return Case(
+        k,
+        draws,
+        str(Path(c.scenario_path).absolute()),  # a worker's working directory is not ours
+        overrides,
+        vehicle,
+        str(c.vehicle_path.parent.absolute()),
+    )
 
 
 def validate_cases(c: Campaign, cases: list[Case]) -> None:

@@ -27,7 +27,7 @@ from pydantic import (
 )
 
 from ..errors import MISSING, SpecError
-from ..fileio import read_toml
+from ..fileio import is_file, read_toml
 
 # --------------------------------------------------------------------------- unit suffixes
 UNIT_SUFFIXES: dict[str, float] = {
@@ -609,7 +609,7 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
 
     if spec.aero is not None:
         for key, rel in spec.aero.tables.items():
-            if not (base_dir / rel).is_file():
+            if not is_file(base_dir / rel):
                 fail(f"aero.tables.{key}", rel, f"table file not found next to {source}")
 
 

@@ -117,7 +117,6 @@ def test_shipped_tables_are_the_generator_output(vehicle, regime, stage):
     shipped = (VEHICLES / "aero" / f"{vehicle}_{regime}.toml").read_text()
     assert shipped == database_to_toml(db), (
         f"vehicles/aero/{vehicle}_{regime}.toml is stale: "
-        f"r2m2 aero {vehicle} --regime {regime} --shipped"
-        + (f" --stage {stage}" if stage else "")
+        f"r2m2 aero {vehicle} --regime {regime} --shipped" + (f" --stage {stage}" if stage else "")
     )
     assert np.isfinite(db.damping["cmq"][0])
