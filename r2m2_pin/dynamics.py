@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .actuators import ActuatorBank, ServoParams
-from .aero.database import AeroDatabase, AeroTables
+from .aero.database import HEADER_SIZE, AeroDatabase, AeroTables
 from .aero.loads import ZERO_LOADS, AeroState, BodyLoads
 from .environment.atmosphere import AtmosphereState
 from .environment.frames import pci_to_geodetic
@@ -71,15 +71,28 @@ from .vehicle.layout import VehicleLayout
 
 # Placeholder body database for vehicles without one (the kernel never reads it).
 NO_AERO = AeroTables(
-    np.zeros(6),
+    np.zeros(HEADER_SIZE),
     np.zeros(1),
     np.zeros(6, np.int64),
     np.ones(6, np.int64),
     np.zeros((6, 1)),
     np.zeros((6, 1, 1)),
-    np.zeros(3, np.int64),
-    np.zeros((3, 1)),
+    np.zeros(1),
+    np.zeros((3, 1, 1)),
 )
+
+
+@dataclass(frozen=True)
+class DragModel:
+    """Drag exactly along the air-relative velocity at the CoM: C_D constant or linear in Mach
+    (``mach`` strictly increasing, ``cd`` one value per point) on ``area`` (m^2)."""
+
+    area: float
+    cd: tuple[float, ...]
+    mach: tuple[float, ...] = (0.0,)
+
+    def table(self) -> np.ndarray:
+        return np.array([self.mach, self.cd], float)
 
 
 @dataclass(frozen=True)
@@ -90,6 +103,7 @@ class PlantOptions:
     atmosphere: str = "coesa1976"  # or "vacuum"
     wind: Wind | None = None
     aero: AeroDatabase | None = None
+    drag: DragModel | None = None
     fins_aero: bool = True
     cx_scale: float = 1.0
     cn_scale: float = 1.0
@@ -266,11 +280,14 @@ class Plant:
             inertia_rate=options.inertia_rate,
             valve_time_constant=options.rcs_valve_time_constant if valves else 0.0,
             pressure_correction=options.pressure_correction,
+            drag=options.drag is not None,
+            drag_area=options.drag.area if options.drag is not None else 0.0,
         )
         prop = self.prop
         self.tables = ForceTables(
             env=np.array([float(env[k]) for k in ENV_FIELDS]),
             aero=options.aero.packed if options.aero is not None else NO_AERO,
+            drag=options.drag.table() if options.drag is not None else np.zeros((2, 1)),
             fins=fin_table(fins, self.fin_q),
             exhaust=exhaust_table(layout, self.gimbal_pitch_q, self.gimbal_yaw_q),
             fixed_wrench=fixed_wrench,

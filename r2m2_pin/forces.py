@@ -18,7 +18,7 @@ GEODETIC (3)         geodetic latitude, longitude (rad), altitude (m) of the CoM
 ATMOSPHERE (5)       temperature (K), pressure (Pa), density (kg/m^3), speed of sound (m/s),
                      viscosity (Pa s)
 AERO_STATE (9)       AeroState fields (airspeed, Mach, q, alpha, beta, alpha_tot, u, v, w);
-                     AERO_SET: 1 if the body loads were evaluated
+                     AERO_SET: 1 (the air data are always evaluated)
 LOADS (10)           BodyLoads: F_B (N), M_C_B (N m), M_O_B (N m), clamped flag
 COM_B, COM_I (3)     CoM in B and in I (m); VCOM_I (3) inertial CoM velocity in I (m/s)
 ATTITUDE (9)         R_IB, row-major
@@ -40,7 +40,7 @@ import numpy as np
 
 from .actuators import servo_accelerations
 from .aero.database import AeroTables
-from .aero.loads import aero_state, body_loads_of, fin_load
+from .aero.loads import aero_state, body_loads_of, drag_force, fin_load
 from .environment.atmosphere import coesa1976, vacuum
 from .environment.frames import pci_to_geodetic
 from .environment.gravity import gravity_xyz
@@ -56,17 +56,20 @@ M_JET, M_IDOT, F_CORIOLIS, N_SCALARS = 55, 59, 63, 67
 # ForceTables.env: plant options and planet constants, and their indices.
 ENV_FIELDS = (
     "gm radius_equatorial j2 j3 e2 rate rotation_angle0 coesa aero fins_aero cx_scale cn_scale "
-    "jet_damping coriolis inertia_rate valve_time_constant pressure_correction"
+    "jet_damping coriolis inertia_rate valve_time_constant pressure_correction drag drag_area"
 ).split()
 (GM, RADIUS, J2, J3, E2, RATE, ANGLE0, COESA, AERO, FINS_AERO, CX_SCALE, CN_SCALE) = range(12)
-(JET_DAMPING, CORIOLIS, INERTIA_RATE, VALVE_TAU, PRESSURE_CORRECTION) = range(12, 17)
+(JET_DAMPING, CORIOLIS, INERTIA_RATE, VALVE_TAU, PRESSURE_CORRECTION, DRAG, DRAG_AREA) = range(
+    12, 19
+)
 
 
 class ForceTables(NamedTuple):
     """Constant data of one plant for :func:`applied_forces`.
 
     ``env`` (len(ENV_FIELDS),) options and planet constants; ``aero`` the packed body database
-    (a placeholder when there is none); ``fins`` the :func:`fin_table`; ``exhaust`` the
+    (a placeholder when there is none); ``drag`` (2, n) Mach and C_D of the exact drag model
+    (:func:`~r2m2_pin.aero.loads.drag_force`); ``fins`` the :func:`fin_table`; ``exhaust`` the
     variable-mass exhaust table; ``fixed_wrench``
     (n_engines, 6) base wrench per newton of a fixed engine (zero rows for gimballed ones);
     ``g0_isp`` (n_engines,) m/s; ``exit_area`` (n_engines,) m^2; ``feed`` (n_tanks, n_engines);
@@ -76,6 +79,7 @@ class ForceTables(NamedTuple):
 
     env: np.ndarray
     aero: AeroTables
+    drag: np.ndarray
     fins: np.ndarray
     exhaust: np.ndarray
     fixed_wrench: np.ndarray
@@ -198,18 +202,23 @@ def applied_forces(
     wbx, wby, wbz = v[3], v[4], v[5]
 
     # ------------------------------------------------------------ body aerodynamics
+    # The air data are properties of the flight: always evaluated (zero in vacuum).
     fx = fy = fz = mx = my = mz = 0.0
     rho = atm.density
     for i in range(AERO_STATE, COM_B):
         sc[i] = 0.0
+    state = aero_state(
+        r00 * vax + r10 * vay + r20 * vaz,
+        r01 * vax + r11 * vay + r21 * vaz,
+        r02 * vax + r12 * vay + r22 * vaz,
+        rho,
+        atm.speed_of_sound,
+    )
+    for i in range(9):
+        sc[AERO_STATE + i] = state[i]
+    sc[AERO_SET] = 1.0
+    mcx = mcy = mcz = 0.0
     if env[AERO] != 0.0 and rho > 0.0:
-        state = aero_state(
-            r00 * vax + r10 * vay + r20 * vaz,
-            r01 * vax + r11 * vay + r21 * vaz,
-            r02 * vax + r12 * vay + r22 * vaz,
-            rho,
-            atm.speed_of_sound,
-        )
         loads = body_loads_of(
             tb.aero,
             state,
@@ -220,13 +229,17 @@ def applied_forces(
         )
         fx, fy, fz = loads.F_B
         mx, my, mz = loads.M_O_B
-        for i in range(9):
-            sc[AERO_STATE + i] = state[i]
-        sc[AERO_SET] = 1.0
-        _set3(sc, LOADS, fx, fy, fz)
-        _set3(sc, LOADS + 3, loads.M_C_B[0], loads.M_C_B[1], loads.M_C_B[2])
-        _set3(sc, LOADS + 6, mx, my, mz)
+        mcx, mcy, mcz = loads.M_C_B
         sc[LOADS + 9] = 1.0 if loads.clamped else 0.0
+    if env[DRAG] != 0.0 and rho > 0.0:  # exact drag at the CoM: no moment about it
+        dx, dy, dz = drag_force(tb.drag, env[DRAG_AREA], state)
+        fx, fy, fz = fx + dx, fy + dy, fz + dz
+        mx += cby * dz - cbz * dy
+        my += cbz * dx - cbx * dz
+        mz += cbx * dy - cby * dx
+    _set3(sc, LOADS, fx, fy, fz)
+    _set3(sc, LOADS + 3, mcx, mcy, mcz)
+    _set3(sc, LOADS + 6, mx, my, mz)
 
     _set3(sc, WRENCH, fx, fy, fz)  # more is added below
     _set3(sc, WRENCH + 3, mx, my, mz)

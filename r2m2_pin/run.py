@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 
 from .actuators import ServoParams
-from .aero.database import AeroDatabase, drag_only_database, load_database
+from .aero.database import AeroDatabase, load_database
 from .api import load_vehicle
-from .dynamics import Plant, PlantOptions
+from .dynamics import DragModel, Plant, PlantOptions
 from .environment.frames import R_IE, InertialState, initial_state
 from .environment.planet import PLANETS
 from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
-from .errors import SpecError, closest
+from .errors import MISSING, SpecError, closest
 from .fileio import is_file
 from .paths import resolve_spec
 from .propulsion import EngineDynamics
@@ -68,17 +68,6 @@ class Prepared:
 
 def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> AeroDatabase | None:
     opt = s.aero
-    if opt.drag_coefficient is not None:
-        if layout.aero is None:
-            raise SpecError(
-                source,
-                "aero.drag_coefficient",
-                opt.drag_coefficient,
-                "the vehicle spec needs an [aero] reference_area",
-            )
-        return drag_only_database(
-            opt.drag_coefficient, layout.aero.reference_area, layout.aero.reference_length
-        )
     if opt.table == "none":
         return None
     if layout.aero is not None and opt.table in layout.aero.tables:
@@ -93,6 +82,43 @@ def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> Ae
         opt.table,
         f"neither a table of the vehicle ({', '.join(have) or 'none'}) nor a file",
     )
+
+
+def _drag(s: ScenarioSpec, layout: VehicleLayout, source: str) -> DragModel | None:
+    """The exact drag model of ``[aero]`` (constant C_D, or C_D against Mach), or None."""
+    opt = s.aero
+    given = [k for k in ("drag_coefficient", "drag_mach", "drag_cd") if getattr(opt, k) is not None]
+    if not given:
+        return None
+    if opt.drag_coefficient is not None and len(given) > 1:
+        raise SpecError(
+            source,
+            "aero.drag_mach",
+            opt.drag_mach,
+            "give drag_coefficient or drag_mach with drag_cd, not both",
+        )
+    if opt.drag_coefficient is not None:
+        cd, mach = (opt.drag_coefficient,), (0.0,)
+    else:
+        if opt.drag_mach is None or opt.drag_cd is None or len(opt.drag_mach) != len(opt.drag_cd):
+            raise SpecError(
+                source,
+                "aero.drag_cd",
+                opt.drag_cd,
+                "drag_mach and drag_cd need the same, non-zero length",
+            )
+        if any(b <= a for a, b in zip(opt.drag_mach, opt.drag_mach[1:])):
+            raise SpecError(source, "aero.drag_mach", opt.drag_mach, "must increase strictly")
+        cd, mach = tuple(opt.drag_cd), tuple(opt.drag_mach)
+    area = opt.drag_area or (layout.aero.reference_area if layout.aero is not None else None)
+    if area is None:
+        raise SpecError(
+            source,
+            "aero.drag_area",
+            MISSING,
+            "give drag_area, or an [aero] reference_area in the vehicle spec",
+        )
+    return DragModel(area, cd, mach)
 
 
 def _wind(s: ScenarioSpec, base: Path, source: str) -> Wind | None:
@@ -142,6 +168,7 @@ def plant_options(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: st
         atmosphere=s.atmosphere.model,
         wind=_wind(s, base, source),
         aero=_aero(s, layout, base, source),
+        drag=_drag(s, layout, source),
         fins_aero=s.aero.fins,
         cx_scale=s.aero.cx_scale,
         cn_scale=s.aero.cn_scale,

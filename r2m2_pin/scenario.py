@@ -78,8 +78,15 @@ class WindSpec(_Spec):
 
 
 class AeroOptions(_Spec):
+    """``table`` the coefficient database; ``drag_coefficient`` (constant C_D) or ``drag_mach``
+    with ``drag_cd`` (C_D linear in Mach) a drag force exactly along -v_air at the CoM, on
+    ``drag_area`` (default: the vehicle's reference area), alone or added to the table."""
+
     table: str = "none"
     drag_coefficient: Pos | None = None
+    drag_mach: Annotated[list[NonNeg], Field(min_length=1, max_length=1000)] | None = None
+    drag_cd: Annotated[list[NonNeg], Field(min_length=1, max_length=1000)] | None = None
+    drag_area: Pos | None = None
     fins: bool = True
     cx_scale: float = 1.0
     cn_scale: float = 1.0

@@ -1,6 +1,6 @@
 """Aerodynamics: coefficient database, semi-empirical generator, body and fin loads."""
 
-from .database import AeroDatabase, Coefficients, drag_only_database, load_database
+from .database import AeroDatabase, Coefficients, load_database
 from .generator import BodyGeometry, body_geometry, generate_database
 from .loads import AeroState, BodyLoads, FinLoad, aero_state, body_loads, fin_load
 
@@ -14,7 +14,6 @@ __all__ = [
     "aero_state",
     "body_geometry",
     "body_loads",
-    "drag_only_database",
     "fin_load",
     "generate_database",
     "load_database",

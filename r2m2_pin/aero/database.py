@@ -6,8 +6,9 @@ A database is a TOML file::
     name = "benchmark ascent"
     source = "how the numbers were made"
     reference_area = 10.7521        # m^2
-    reference_length = 3.7          # m
+    reference_length = 3.7          # m (or reference_lengths = [l_roll, l_pitch, l_yaw])
     moment_reference = [11.1, 0, 0] # m, assembly frame A; or "com" (moments about the current CoM)
+    damping_min_airspeed = 0.0      # m/s, optional floor of V in the rate terms' L / (2 V)
     axes = "body"                   # F_B = -q S [cx cy cz], M = q S L [cl cm cn] (paper eq. 6)
     mach = [0.0, 0.5, ...]          # strictly increasing
 
@@ -16,10 +17,14 @@ A database is a TOML file::
     angle_deg = [0.0, 5.0, ...]     # strictly increasing, degrees in the file
     values = [[...], ...]
 
-    [damping]                       # optional, per mach: clp, cmq, cnr (per unit p L/2V, ...)
-    clp = [...]
-    cmq = [...]
-    cnr = [...]
+    [damping]                       # optional: clp, cmq, cnr (per unit p L/2V, ...), each one
+    clp = [...]                     # value, one per Mach, or rows per Mach of values per
+    cmq = [[...], ...]              # alpha_tot_deg (then the axis is given):
+    cnr = [[...], ...]
+    alpha_tot_deg = [0.0, 10.0, ...]
+
+Reference lengths per axis follow aircraft and missile databases: roll and yaw moments use
+the span-like length, pitch the chord-like one; one ``reference_length`` serves all three.
 
 Angles: alpha = atan2(w, u) in (-180, 180] deg, beta = asin(v / V) in [-90, 90] deg,
 alpha_tot = acos(cos alpha cos beta) in [0, 180] deg, with (u, v, w) the air-relative velocity
@@ -87,8 +92,16 @@ class AeroDatabase:
     moment_reference: tuple[float, float, float] | None  # None: about the instantaneous CoM
     mach: tuple[float, ...]
     tables: dict[str, Table2D]
-    damping: dict[str, tuple[float, ...]]
+    damping: dict[str, tuple]  # name -> (value,), per-Mach values, or per-Mach rows over alpha
     path: str = "<memory>"
+    reference_lengths: tuple[float, float, float] | None = None  # roll, pitch, yaw (m)
+    damping_alpha: tuple[float, ...] | None = None  # alpha_tot axis of 2-D damping rows, rad
+    damping_min_airspeed: float = 0.0  # m/s
+
+    @property
+    def lengths(self) -> tuple[float, float, float]:
+        """Reference lengths of the roll, pitch and yaw moments (m)."""
+        return self.reference_lengths or (self.reference_length,) * 3
 
     # -------------------------------------------------------------- lookup
     def __post_init__(self):
@@ -102,12 +115,14 @@ class AeroDatabase:
 class AeroTables(NamedTuple):
     """A database as arrays for the compiled kernels.
 
-    ``header`` (6,): reference area (m^2), reference length (m), 1 if a fixed moment reference
-    point is given (else moments are about the CoM), its coordinates in A (m). ``mach`` (n_mach,);
+    ``header`` (HEADER_SIZE,): reference area (m^2), reference lengths of roll, pitch, yaw (m),
+    1 if a fixed moment reference point is given (else moments are about the CoM), its
+    coordinates in A (m), the airspeed floor of the damping terms (m/s). ``mach`` (n_mach,);
     ``kinds`` (6,) angle of each coefficient cx cy cz cl cm cn (0 alpha, 1 beta, 2 alpha_tot);
     ``n_angles`` (6,) grid lengths; ``angles`` (6, n_max) rad, zero-padded; ``values``
-    (6, n_mach, n_max); ``n_damping`` (3,) entries of clp cmq cnr (0 absent, 1 constant, n_mach
-    per Mach); ``damping`` (3, n_mach).
+    (6, n_mach, n_max); ``damping_angles`` (n_da,) alpha_tot axis of the damping tables (rad;
+    one point when they do not depend on it); ``damping`` (3, n_mach, n_da) clp cmq cnr, zero
+    where absent.
     """
 
     header: np.ndarray
@@ -116,11 +131,12 @@ class AeroTables(NamedTuple):
     n_angles: np.ndarray
     angles: np.ndarray
     values: np.ndarray
-    n_damping: np.ndarray
+    damping_angles: np.ndarray
     damping: np.ndarray
 
 
 _KIND_CODE = {"alpha": 0, "beta": 1, "alpha_tot": 2}
+HEADER_SIZE = 9
 
 
 def pack_tables(db: AeroDatabase) -> AeroTables:
@@ -135,16 +151,22 @@ def pack_tables(db: AeroDatabase) -> AeroTables:
         na = len(table.angles)
         angles[c, :na] = table.angles
         values[c, :, :na] = np.asarray(table.values, float).reshape(nm, na)
-    damping = np.zeros((3, nm))
-    n_damping = np.zeros(3, np.int64)
+    damping_angles = np.asarray(db.damping_alpha or (0.0,), float)
+    damping = np.zeros((3, nm, damping_angles.size))
     for c, key in enumerate(DAMPING):
-        row = db.damping.get(key)
-        if row is not None:
-            n_damping[c] = len(row)
-            damping[c, : len(row)] = row
+        rows = db.damping.get(key)
+        if rows is not None:  # (value,), per-Mach values or per-Mach rows: broadcast to the grid
+            grid = np.asarray(rows, float)
+            damping[c] = grid.reshape(-1, 1) if grid.ndim == 1 and grid.size == nm else grid
     ref = db.moment_reference
     header = np.array(
-        [db.reference_area, db.reference_length, 0.0 if ref is None else 1.0, *(ref or (0.0,) * 3)]
+        [
+            db.reference_area,
+            *db.lengths,
+            0.0 if ref is None else 1.0,
+            *(ref or (0.0,) * 3),
+            db.damping_min_airspeed,
+        ]
     )
     return AeroTables(
         header,
@@ -153,7 +175,7 @@ def pack_tables(db: AeroDatabase) -> AeroTables:
         np.array([len(db.tables[k].angles) for k in keys], np.int64),
         angles,
         values,
-        n_damping,
+        damping_angles,
         damping,
     )
 
@@ -192,10 +214,12 @@ def _coefficient(tables: AeroTables, c: int, i: int, i1: int, wm: float, angle: 
 
 
 @kernel
-def _damping(tables: AeroTables, c: int, i: int, i1: int, wm: float) -> float:
-    n = tables.n_damping[c]
-    row = tables.damping[c]
-    return 0.0 if n == 0 else (row[0] if n == 1 else row[i] + wm * (row[i1] - row[i]))
+def _damping(tables: AeroTables, c: int, i: int, i1: int, wm: float, j: int, j1: int, wa: float):
+    """Damping derivative ``c`` (0..2 = clp cmq cnr), bilinear in (Mach, alpha_tot)."""
+    r0, r1 = tables.damping[c, i], tables.damping[c, i1]
+    lo = r0[j] + wa * (r0[j1] - r0[j])
+    hi = r1[j] + wa * (r1[j1] - r1[j])
+    return lo + wm * (hi - lo)
 
 
 @kernel
@@ -214,6 +238,9 @@ def lookup_tables(
     cl, c3 = _coefficient(tables, 3, i, i1, wm, angle_of[k[3]])
     cm, c4 = _coefficient(tables, 4, i, i1, wm, angle_of[k[4]])
     cn, c5 = _coefficient(tables, 5, i, i1, wm, angle_of[k[5]])
+    nd = tables.damping_angles.shape[0]
+    j, wa, _ = locate(tables.damping_angles, nd, alpha_tot)  # clamped silently: a flat edge
+    j1 = j + 1 if nd > 1 else j
     return Coefficients(
         cx,
         cy,
@@ -221,9 +248,9 @@ def lookup_tables(
         cl,
         cm,
         cn,
-        _damping(tables, 0, i, i1, wm),
-        _damping(tables, 1, i, i1, wm),
-        _damping(tables, 2, i, i1, wm),
+        _damping(tables, 0, i, i1, wm, j, j1, wa),
+        _damping(tables, 1, i, i1, wm, j, j1, wa),
+        _damping(tables, 2, i, i1, wm, j, j1, wa),
         clamped or c0 or c1 or c2 or c3 or c4 or c5,
     )
 
@@ -251,6 +278,15 @@ def _axis(path, field, raw, scale=1.0) -> tuple[float, ...]:
     return tuple(values)
 
 
+def _positive(value) -> bool:
+    return (
+        isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and value > 0
+    )
+
+
 def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
     """Validate a parsed database mapping; errors name the file, field and value."""
     allowed = {"header", "damping", *COEFFICIENTS}
@@ -266,15 +302,34 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
             "source",
             "reference_area",
             "reference_length",
+            "reference_lengths",
             "moment_reference",
             "axes",
             "mach",
+            "damping_min_airspeed",
         ):
             _fail(path, f"header.{key}", header[key], "unknown header field")
+    lengths = header.get("reference_lengths")
+    if lengths is not None:
+        if (
+            not isinstance(lengths, list)
+            or len(lengths) != 3
+            or not all(_positive(v) for v in lengths)
+        ):
+            _fail(
+                path,
+                "header.reference_lengths",
+                lengths,
+                "must be [l_roll, l_pitch, l_yaw], positive numbers (m)",
+            )
+        header.setdefault("reference_length", lengths[1])
     for key in ("reference_area", "reference_length"):
         value = header.get(key, MISSING)
-        if not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
+        if not _positive(value):
             _fail(path, f"header.{key}", value, "must be a positive number")
+    v_min = header.get("damping_min_airspeed", 0.0)
+    if not (_positive(v_min) or v_min == 0.0) or isinstance(v_min, bool):
+        _fail(path, "header.damping_min_airspeed", v_min, "must be a number >= 0 (m/s)")
     if header.get("axes", "body") != "body":
         _fail(path, "header.axes", header["axes"], "only body axes (paper eq. 6) are supported")
     ref = header.get("moment_reference", MISSING)
@@ -329,16 +384,7 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
             rows.append(tuple(float(v) for v in row))
         tables[key] = Table2D(kind, angles, tuple(rows))
 
-    damping = {}
-    for key, row in (raw.get("damping") or {}).items():
-        if key not in DAMPING:
-            _fail(path, f"damping.{key}", row, f"unknown damping derivative ({', '.join(DAMPING)})")
-        if not isinstance(row, list) or len(row) not in (1, len(mach)):
-            _fail(path, f"damping.{key}", row, f"needs 1 or {len(mach)} values")
-        for c, v in enumerate(row):
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                _fail(path, f"damping.{key}[{c}]", v, "must be a finite number")
-        damping[key] = tuple(float(v) for v in row)
+    damping, damping_alpha = _damping_tables(path, raw.get("damping") or {}, len(mach))
     return AeroDatabase(
         str(header.get("name", Path(path).stem)),
         str(header.get("source", "")),
@@ -349,7 +395,54 @@ def database_from_dict(raw: dict, path: str = "<memory>") -> AeroDatabase:
         tables,
         damping,
         str(path),
+        tuple(float(v) for v in lengths) if lengths is not None else None,
+        damping_alpha,
+        float(v_min),
     )
+
+
+def _damping_tables(path, raw: dict, n_mach: int):
+    """(damping dict, alpha_tot axis or None) of a [damping] table: each derivative one value,
+    one per Mach, or rows per Mach of values per ``alpha_tot_deg``."""
+    axis = None
+    if "alpha_tot_deg" in raw:
+        axis = _axis(path, "damping.alpha_tot_deg", raw["alpha_tot_deg"], math.pi / 180.0)
+    damping = {}
+    for key, rows in raw.items():
+        if key == "alpha_tot_deg":
+            continue
+        if key not in DAMPING:
+            _fail(
+                path, f"damping.{key}", rows, f"unknown damping derivative ({', '.join(DAMPING)})"
+            )
+        if not isinstance(rows, list) or not rows:
+            _fail(path, f"damping.{key}", rows, "must be a list of numbers")
+        if all(isinstance(r, list) for r in rows):
+            if axis is None:
+                _fail(path, f"damping.{key}", "...", "rows per Mach need damping.alpha_tot_deg")
+            if len(rows) != n_mach or any(len(r) != len(axis) for r in rows):
+                _fail(
+                    path,
+                    f"damping.{key}",
+                    f"{len(rows)} rows",
+                    f"needs {n_mach} rows (one per Mach) of {len(axis)} values (one per alpha)",
+                )
+            values = [v for r in rows for v in r]
+        else:
+            if len(rows) not in (1, n_mach):
+                _fail(path, f"damping.{key}", rows, f"needs 1 or {n_mach} values")
+            values = rows
+        for c, v in enumerate(values):
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                _fail(path, f"damping.{key}[{c}]", v, "must be a finite number")
+        if all(isinstance(r, list) for r in rows):
+            damping[key] = tuple(tuple(float(v) for v in r) for r in rows)
+        elif axis is not None:  # 1-D beside a 2-D one: constant in alpha
+            per_mach = rows * n_mach if len(rows) == 1 else rows
+            damping[key] = tuple((float(v),) * len(axis) for v in per_mach)
+        else:
+            damping[key] = tuple(float(v) for v in rows)
+    return damping, axis
 
 
 def load_database(path: str | Path) -> AeroDatabase:
@@ -371,6 +464,12 @@ def database_to_toml(db: AeroDatabase) -> str:
         f"source = {db.source!r}".replace("'", '"'),
         f"reference_area = {db.reference_area:.6g}",
         f"reference_length = {db.reference_length:.6g}",
+        *([f"reference_lengths = {fmt(db.reference_lengths)}"] if db.reference_lengths else []),
+        *(
+            [f"damping_min_airspeed = {db.damping_min_airspeed:.6g}"]
+            if db.damping_min_airspeed
+            else []
+        ),
         f"moment_reference = {ref}",
         'axes = "body"',
         f"mach = {fmt(db.mach)}",
@@ -387,41 +486,11 @@ def database_to_toml(db: AeroDatabase) -> str:
         lines += [f"  {fmt(row)}," for row in t.values] + ["]", ""]
     if db.damping:
         lines.append("[damping]")
-        lines += [f"{k} = {fmt(v)}" for k, v in db.damping.items()]
+        if db.damping_alpha is not None:
+            lines.append(f"alpha_tot_deg = {fmt(np.degrees(db.damping_alpha))}")
+        for k, v in db.damping.items():
+            if v and isinstance(v[0], tuple):
+                lines += [f"{k} = ["] + [f"  {fmt(row)}," for row in v] + ["]"]
+            else:
+                lines.append(f"{k} = {fmt(v)}")
     return "\n".join(lines) + "\n"
-
-
-def drag_only_database(
-    cd: float, reference_area: float, reference_length: float = 1.0, cmq: float = 0.0
-) -> AeroDatabase:
-    """A body whose aerodynamic force is pure drag of constant coefficient ``cd`` (a sphere):
-    cx = cd cos(alpha_tot), cy = cd sin(beta), cz = cd sin(alpha), no moment about the CoM.
-
-    F = -q S cd v/|v| exactly when alpha or beta is zero; in general |F| is off by at most the
-    factor cos(beta) on the z-component (the paper's table structure has cz(Ma, alpha) only).
-    """
-    alpha = np.radians(np.linspace(-180.0, 180.0, 145))
-    beta = np.radians(np.linspace(-90.0, 90.0, 73))
-    tot = np.radians(np.linspace(0.0, 180.0, 73))
-
-    def t(kind, grid, row):
-        return Table2D(kind, tuple(grid), (tuple(row), tuple(row)))
-
-    tables = {
-        "cx": t("alpha_tot", tot, cd * np.cos(tot)),
-        "cy": t("beta", beta, cd * np.sin(beta)),
-        "cz": t("alpha", alpha, cd * np.sin(alpha)),
-        "cl": t("alpha_tot", tot, np.zeros(tot.size)),
-        "cm": t("alpha", alpha, np.zeros(alpha.size)),
-        "cn": t("beta", beta, np.zeros(beta.size)),
-    }
-    return AeroDatabase(
-        "drag only",
-        f"constant drag coefficient {cd}",
-        reference_area,
-        reference_length,
-        None,
-        (0.0, 50.0),
-        tables,
-        {"clp": (cmq,), "cmq": (cmq,), "cnr": (cmq,)} if cmq else {},
-    )

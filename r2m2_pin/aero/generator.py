@@ -267,7 +267,8 @@ def generate_database(
         (x_ref, 0.0, 0.0),
         MACH_GRID,
         tables,
-        {"clp": (0.0,), "cmq": (damp,), "cnr": (damp,)},
+        # per Mach: slender-body pitch/yaw damping does not depend on Mach (the rows are flat)
+        {k: (v,) * len(MACH_GRID) for k, v in (("clp", 0.0), ("cmq", damp), ("cnr", damp))},
     )
 
 

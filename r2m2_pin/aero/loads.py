@@ -11,7 +11,7 @@ import math
 from typing import NamedTuple
 
 from ..jit import kernel
-from .database import AeroDatabase, AeroTables, lookup_tables
+from .database import AeroDatabase, AeroTables, locate, lookup_tables
 
 
 class AeroState(NamedTuple):
@@ -99,28 +99,29 @@ def body_loads_of(
     """Eq. 6 loads plus damping, referred exactly to the CoM and to the body origin.
 
     ``tables`` the packed database, ``com_B`` CoM in body axes from the body origin (m);
-    ``omega_air_B`` body rate relative to the air (the rotating atmosphere), rad/s; the damping
-    moment is q S L [clp p, cmq q, cnr r] L/(2V). ``cx_scale`` scales the axial and ``cn_scale``
-    the normal/side coefficients (dispersions).
+    ``omega_air_B`` body rate relative to the air (the rotating atmosphere), rad/s. Roll, pitch
+    and yaw moments use their own reference lengths L_l, L_m, L_n; the damping moment is
+    q S [L_l clp p L_l, L_m cmq q L_m, L_n cnr r L_n] / (2 max(V, V_min)). ``cx_scale`` scales
+    the axial and ``cn_scale`` the normal/side coefficients (dispersions).
     """
     zero = (0.0, 0.0, 0.0)
     if state.q_dyn == 0.0:
         return BodyLoads(zero, zero, zero, False)
     c = lookup_tables(tables, state.mach, state.alpha, state.beta, state.alpha_tot)
-    area, length = tables.header[0], tables.header[1]
+    h = tables.header
+    area, l_roll, l_pitch, l_yaw = h[0], h[1], h[2], h[3]
     qs = state.q_dyn * area
-    qsl = qs * length
     fx, fy, fz = -qs * c.cx * cx_scale, -qs * c.cy * cn_scale, -qs * c.cz * cn_scale
-    k = 0.5 * length / state.airspeed
+    k = 0.5 / max(state.airspeed, h[8])
     p, q, r = omega_air_B
-    mx = qsl * (c.cl + c.clp * p * k)
-    my = qsl * (c.cm * cn_scale + c.cmq * q * k)
-    mz = qsl * (c.cn * cn_scale + c.cnr * r * k)
+    mx = qs * l_roll * (c.cl + c.clp * p * l_roll * k)
+    my = qs * l_pitch * (c.cm * cn_scale + c.cmq * q * l_pitch * k)
+    mz = qs * l_yaw * (c.cn * cn_scale + c.cnr * r * l_yaw * k)
     cx_, cy_, cz_ = com_B
-    if tables.header[2] == 0.0:  # moments given about the CoM
+    if h[4] == 0.0:  # moments given about the CoM
         rx, ry, rz = cx_, cy_, cz_
     else:
-        rx, ry, rz = tables.header[3], tables.header[4], tables.header[5]
+        rx, ry, rz = h[5], h[6], h[7]
     # About the origin: M_O = M_ref + r_ref x F; about the CoM: M_C = M_O - r_com x F.
     mox = mx + ry * fz - rz * fy
     moy = my + rz * fx - rx * fz
@@ -131,6 +132,20 @@ def body_loads_of(
         (mox, moy, moz),
         c.clamped,
     )
+
+
+@kernel
+def drag_force(drag, area: float, state: AeroState) -> tuple[float, float, float]:
+    """Drag exactly along the air-relative velocity: F_B = -q S C_D(Mach) (u, v, w) / V (N,
+    body axes), acting at the CoM. ``drag`` (2, n): Mach grid and C_D, linear in Mach and held
+    beyond the ends (one column: constant C_D)."""
+    if state.q_dyn == 0.0:
+        return 0.0, 0.0, 0.0
+    n = drag.shape[1]
+    i, w, _ = locate(drag[0], n, state.mach)
+    cd = drag[1, i] if n == 1 else drag[1, i] + w * (drag[1, i + 1] - drag[1, i])
+    k = -state.q_dyn * area * cd / state.airspeed
+    return k * state.u, k * state.v, k * state.w
 
 
 class FinLoad(NamedTuple):
