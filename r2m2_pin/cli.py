@@ -12,7 +12,7 @@ import argparse
 import os
 import sys
 
-from .errors import R2M2Error
+from .errors import OutputError, R2M2Error
 
 EXIT_RUN_ABNORMAL = 1
 EXIT_INTERNAL = 4
@@ -526,6 +526,10 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # the reader went away (``r2m2 build x | head``): not an error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # the machine, e.g. a full disk while caching compiled kernels
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"r2m2: error: I/O error{where}: {exc.strerror or exc}", file=sys.stderr)
+        return OutputError.exit_code
     except Exception as exc:  # noqa: BLE001 - a bug: still one line, the traceback on request
         if os.environ.get("R2M2_DEBUG"):
             raise

@@ -147,10 +147,23 @@ def _wind(s: ScenarioSpec, base: Path, source: str) -> Wind | None:
 
 def plant_options(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> PlantOptions:
     p = s.planet
+    constants = {
+        field: value
+        for field, value in (
+            ("gm", p.gm),
+            ("radius_equatorial", p.radius_equatorial),
+            ("flattening", p.flattening),
+            ("omega", p.rotation_rate),
+            ("j2", p.j2),
+            ("j3", p.j3),
+        )
+        if value is not None
+    }
     planet = PLANETS[p.body].with_options(
         shape=p.shape,
         rotating=p.rotating,
         gravity_terms="point" if p.gravity == "none" else p.gravity,
+        **constants,
     )
     if p.gravity == "none":
         planet = planet.with_options(gm=0.0)

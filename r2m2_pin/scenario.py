@@ -41,11 +41,20 @@ def _within(low_deg: float, high_deg: float, what: str):
 
 
 class PlanetSpec(_Spec):
+    """The central body and its options; any of its constants may be set to match another
+    reference exactly (SI: m^3/s^2, m, -, rad/s; unnormalised zonal coefficients)."""
+
     body: Literal["earth", "moon", "mars"] = "earth"
     shape: Literal["ellipsoid", "sphere"] = "ellipsoid"
     rotating: bool = True
     gravity: Literal["none", "point", "j2", "j2j3"] = "j2j3"
     gravity_gradient: bool = False
+    gm: Pos | None = None
+    radius_equatorial: Pos | None = None
+    flattening: Annotated[float, Field(ge=0.0, lt=1.0)] | None = None
+    rotation_rate: float | None = None
+    j2: float | None = None
+    j3: float | None = None
 
 
 class AtmosphereSpec(_Spec):

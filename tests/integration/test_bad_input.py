@@ -459,6 +459,17 @@ def test_disk_full_leaves_no_half_written_result(tmp_path, flown):
     out = tmp_path / "out"
     cmd = [*R2M2, "simulate", "dropped-sphere", "--set", "end.time=20"]
     cmd += ["--set", "integrator.output_dt=0.02", "--out", str(out), "--no-plots", "--quiet"]
+    warm = [
+        *R2M2,
+        "simulate",
+        "dropped-sphere",
+        "--set",
+        "end.time=1",
+        "--out",
+        str(tmp_path / "w"),
+    ]
+    subprocess.run([*warm, "--no-plots", "--quiet"], check=True, capture_output=True)  # cached
+    shutil.rmtree(tmp_path / "w")
     run = subprocess.run(
         cmd, cwd=tmp_path, capture_output=True, text=True, preexec_fn=_limit_file_size(16384)
     )
