@@ -7,11 +7,13 @@ rho = p M0 / (R* T_M) (eq. 42), the speed of sound sqrt(gamma R* T_M / M0) (eq. 
 temperature T = T_M M/M0, with the standard's molecular-weight ratio M/M0 (Table 8) between 80
 and 86 km. Dynamic viscosity follows Sutherland's law (eq. 51).
 
-Above 86 km (beyond the standard's well-mixed region) this model continues isothermally at the
-86 km molecular temperature: pressure and density decay exponentially with the 86 km scale height
-(about 5.5 km), so they stay positive and tend to zero, never going negative. This
-underestimates the real thermosphere's density (by 20 % at 100 km and orders of magnitude above
-150 km) where aerodynamic loads on a launcher are far below 1 Pa of dynamic pressure anyway.
+From 86 to 1000 km the standard's upper atmosphere (:mod:`.upper_atmosphere`): its kinetic
+temperature in closed form and its species number densities (N2, O, O2, Ar, He, H) integrated
+once at import and interpolated log-linearly every 100 m in the kernel; pressure is n k T,
+density sum(n_i M_i)/N_A, the speed of sound sqrt(gamma R* T / M) with the local mean molecular
+weight. The upper tables are scaled by the ratio of the two models at 86 km (3e-4) so that
+pressure and density are continuous there. Above 1000 km the last interval's exponential
+decay continues.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ import math
 from typing import NamedTuple
 
 from ..jit import kernel
+from .upper_atmosphere import BOLTZMANN, N_AVOGADRO, T7
+from .upper_atmosphere import lookup_tables as _upper_tables
 
 G0 = 9.80665  # m/s^2
 R_STAR = 8.31432  # J/(mol K), the standard's gas constant
@@ -92,25 +96,66 @@ def _molecular_weight_ratio(z: float) -> float:
     return _M_RATIO[k] + w * (_M_RATIO[k + 1] - _M_RATIO[k])
 
 
+# The upper atmosphere: ln n and ln rho every 100 m from 86 km, scaled for continuity at 86 km.
+UPPER_STEP = 100.0  # m
+_LN_N, _LN_RHO = _upper_tables(UPPER_STEP / 1000.0)
+_P_86 = _P_BASE[-1]  # the layered model at its top (geopotential 84 852 m = 86 km geometric)
+_LN_N += math.log(_P_86 / (BOLTZMANN * T7)) - _LN_N[0]
+_LN_RHO += math.log(_P_86 * M0 / (R_STAR * _T_BASE[-1])) - _LN_RHO[0]
+_N_UPPER = _LN_N.size
+_T_TC, _T_A, _T_a = 263.1905, -76.3232, -19.9429
+_T_INF, _T_10, _LAMBDA = 1000.0, 360.0, 12.0 / 640.0
+
+
+@kernel
+def _upper_kinetic_temperature(zk: float) -> float:
+    """Kinetic temperature (K) above 86 km, geometric altitude ``zk`` in km (see module)."""
+    if zk <= 91.0:
+        return T7
+    if zk <= 110.0:
+        u = (zk - 91.0) / _T_a
+        return _T_TC + _T_A * math.sqrt(max(1.0 - u * u, 0.0))
+    if zk <= 120.0:
+        return 240.0 + 12.0 * (zk - 110.0)
+    xi = (zk - 120.0) * (R0 / 1000.0 + 120.0) / (R0 / 1000.0 + zk)
+    return _T_INF - (_T_INF - _T_10) * math.exp(-_LAMBDA * xi)
+
+
+@kernel
+def _upper(z: float) -> AtmosphereState:
+    t = _upper_kinetic_temperature(z / 1000.0)
+    x = min((z - Z_TOP) / UPPER_STEP, 1.0e9)  # finite: never an undefined index
+    k = min(max(int(x), 0), _N_UPPER - 2)
+    w = x - k  # beyond 1000 km: the last interval's decay continues
+    ln_n = _LN_N[k] + w * (_LN_N[k + 1] - _LN_N[k])
+    ln_rho = _LN_RHO[k] + w * (_LN_RHO[k + 1] - _LN_RHO[k])
+    molar = math.exp(ln_rho - ln_n) * N_AVOGADRO / 1000.0  # kg/mol
+    return AtmosphereState(
+        t,
+        math.exp(ln_n) * BOLTZMANN * t,
+        math.exp(ln_rho),
+        math.sqrt(GAMMA * R_STAR * t / molar),
+        SUTHERLAND_BETA * t * math.sqrt(t) / (t + SUTHERLAND_S),
+    )
+
+
 @kernel
 def coesa1976(z: float) -> AtmosphereState:
-    """Atmosphere at geometric altitude z (m). Valid from -5 km; above 86 km see module notes."""
+    """Atmosphere at geometric altitude z (m). Valid from -5 km to 1000 km (module notes)."""
+    if z >= Z_TOP:
+        return _upper(z)
     h = R0 * z / (R0 + z)
-    if h < H_TOP:
-        i = 0
-        while i < 6 and h >= _H[i + 1]:  # layer index (seven layers below H_TOP)
-            i += 1
-        lapse, tb, pb = _LAPSE[i], _T[i], _P[i]
-        dh = h - _H[i]
-        if lapse == 0.0:
-            tm = tb
-            p = pb * math.exp(-GMR * dh / tb)
-        else:
-            tm = tb + lapse * dh
-            p = pb * (tb / tm) ** (GMR / lapse)
+    i = 0
+    while i < 6 and h >= _H[i + 1]:  # layer index (seven layers below H_TOP)
+        i += 1
+    lapse, tb, pb = _LAPSE[i], _T[i], _P[i]
+    dh = h - _H[i]
+    if lapse == 0.0:
+        tm = tb
+        p = pb * math.exp(-GMR * dh / tb)
     else:
-        tm = _T[-1]
-        p = _P[-1] * math.exp(-GMR * (h - H_TOP) / tm)
+        tm = tb + lapse * dh
+        p = pb * (tb / tm) ** (GMR / lapse)
     t = tm * _molecular_weight_ratio(z)
     return AtmosphereState(
         t,

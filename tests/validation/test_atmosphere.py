@@ -13,6 +13,7 @@ from fluids.atmosphere import ATMOSPHERE_1976
 
 from r2m2_pin.environment.atmosphere import (
     H_TOP,
+    Z_TOP,
     R0,
     coesa1976,
     geopotential_height,
@@ -94,3 +95,44 @@ def test_above_86_km_positive_and_decaying():
 def test_vacuum_switch():
     s = vacuum(1000.0)
     assert s.density == 0.0 and s.pressure == 0.0 and 300.0 / s.speed_of_sound == 0.0
+
+
+# Table I of the standard above 86 km (geometric km: density kg/m^3), 4 significant digits.
+UPPER_DENSITY = {
+    100: 5.604e-7,
+    150: 2.076e-9,
+    200: 2.541e-10,
+    230: 1.029e-10,
+    300: 1.916e-11,
+    400: 2.803e-12,
+    500: 5.215e-13,
+    600: 1.137e-13,
+    700: 3.070e-14,
+    800: 1.136e-14,
+    900: 5.759e-15,
+    1000: 3.561e-15,
+}
+# Kinetic temperature (K): 110 and 120 km are the standard's defining values, the rest Table I.
+UPPER_TEMPERATURE = {91: 186.87, 110: 240.0, 120: 360.0, 150: 634.39, 300: 976.01, 1000: 1000.0}
+
+
+@pytest.mark.parametrize("z_km", sorted(UPPER_DENSITY))
+def test_upper_atmosphere_density_against_the_standard(z_km):
+    """Four-digit table: 1e-3 relative covers its rounding (measured within 3e-4)."""
+    assert coesa1976(z_km * 1e3).density == pytest.approx(UPPER_DENSITY[z_km], rel=1e-3)
+
+
+@pytest.mark.parametrize("z_km", sorted(UPPER_TEMPERATURE))
+def test_upper_atmosphere_temperature_against_the_standard(z_km):
+    assert coesa1976(z_km * 1e3).temperature == pytest.approx(UPPER_TEMPERATURE[z_km], abs=0.006)
+
+
+def test_upper_atmosphere_is_continuous_at_86_km_and_consistent():
+    below, above = coesa1976(Z_TOP - 1e-6), coesa1976(Z_TOP + 1e-6)
+    for name in ("temperature", "pressure", "density", "speed_of_sound", "viscosity"):
+        assert getattr(above, name) == pytest.approx(getattr(below, name), rel=1e-6), name
+    # p = rho R* T / M with the mean molecular weight falling from 28.95 to ~4 kg/kmol (He, H)
+    s = coesa1976(1.0e6)
+    molar = s.density * 8.31432 * s.temperature / s.pressure  # kg/mol
+    assert 0.0025 < molar < 0.006
+    assert s.speed_of_sound == pytest.approx((1.4 * 8.31432 * s.temperature / molar) ** 0.5)
