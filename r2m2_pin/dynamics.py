@@ -258,6 +258,7 @@ class Plant:
             force = -t.R_A_T[:, 2]
             w.append(np.r_[force, np.cross(t.position_A, force)] * t.thrust_max)
         self.rcs_wrench = np.array(w).reshape(-1, 6)
+        self.rcs_thrust_max = np.array([t.thrust_max for t in layout.thrusters], float)
 
         # Constant tables of the compiled force kernel (r2m2_pin.forces).
         planet = options.planet

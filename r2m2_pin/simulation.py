@@ -607,6 +607,14 @@ def _transfer(run: _Run, new: Plant) -> None:
     run.plant, run.q, run.v, run.x = new, q, v, x
 
 
+def _rcs_applied(plant: Plant, x, held_in) -> np.ndarray:
+    """Fraction of full thrust each RCS thruster applies: its valve state (first-order valves)
+    or open/closed, zero when stuck closed."""
+    if plant.state_layout.n_valves:
+        return x[plant.state_layout.valves] * held_in.rcs_ok
+    return np.asarray(held_in.rcs_open, float)
+
+
 class _Recorder:
     def __init__(self):
         self.rows: dict[str, list] = {}
@@ -653,7 +661,9 @@ class _Recorder:
             "tvc_cmd": tvc_cmd.ravel(),
             "fins": run.q[plant.fin_q].copy(),
             "fins_cmd": np.asarray(cmd.fins, float),
-            "rcs": np.asarray(cmd.rcs, float) * ~run.failures.rcs_stuck,
+            "rcs": _rcs_applied(plant, run.x, held_in),
+            "rcs_cmd": np.asarray(cmd.rcs, float),
+            "rcs_thrust": _rcs_applied(plant, run.x, held_in) * plant.rcs_thrust_max,
             "hinge_torque": val["hinge"][plant.joint_v - 6],
             "propellant": run.x[plant.state_layout.tanks].copy(),
             "F_aero_B": np.array(loads.F_B),

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from r2m2_pin.gnc import Reference
+from r2m2_pin.navigation import navigation
 from r2m2_pin.run import prepare, run_scenario
+from r2m2_pin.simulation import initial_configuration
 
 SHORT = {"end.time": 30.0, "events": []}
 
@@ -84,13 +86,61 @@ def test_adaptive_rejects_a_discrete_controller():
         prepare("benchmark-ascent", overrides={"integrator.method": "adaptive"})
 
 
-@pytest.mark.parametrize("option", [{"allocation.tvc": "weighted"}, {"allocation.fins": "share"}])
-def test_allocation_options_fly_the_benchmark(option):
-    nominal = prepare("benchmark-ascent", overrides=SHORT).run()
-    result = prepare("benchmark-ascent", overrides={**SHORT, **option}).run()
-    err = np.degrees(result["euler_cmd"] - result["euler_G"])
-    assert result.status == "ok" and np.abs(err[result["t"] > 25, 1]).max() < 1.0
-    assert not np.allclose(result["tvc"], nominal["tvc"])
+@pytest.mark.parametrize("tvc", ["equal", "weighted"])
+def test_tvc_allocation_in_flight_delivers_the_commanded_moment(tvc):
+    """At every output sample with the gimbals inside their limits, the recorded TVC commands
+    give the commanded moment through the linearised TVC model the allocator inverts (built
+    here from the recorded CoM and throttle): all three axes for "weighted" (minimum norm),
+    pitch and yaw for "equal", whose every engine deflects alike (1e-8 of the moment)."""
+    prepared = prepare("benchmark-ascent", overrides={**SHORT, "allocation.tvc": tvc})
+    r = prepared.run()
+    err = np.degrees(r["euler_cmd"] - r["euler_G"])
+    assert r.status == "ok" and np.abs(err[r["t"] > 25, 1]).max() < 1.0
+    engines = prepared.layout.engines
+    limit = np.repeat([e.gimbal_max for e in engines], 2)
+    checked = 0
+    for k in np.flatnonzero(r["t"] > 1.0):
+        g = r["tvc_cmd"][k]
+        if np.any(np.abs(g) > limit - 1e-9) or not np.any(g):
+            continue
+        B = np.zeros((3, g.size))
+        for e, eng in enumerate(engines):
+            arm = eng.pivot_A - r["com_B"][k]
+            thrust = r["throttle"][k, e] * eng.thrust_max
+            B[:, 2 * e] = [-arm[1] * thrust, arm[0] * thrust, 0.0]
+            B[:, 2 * e + 1] = [-arm[2] * thrust, 0.0, arm[0] * thrust]
+        moment = r["M_cmd_B"][k]
+        axes = slice(0, 3) if tvc == "weighted" else slice(1, 3)
+        scale = np.abs(moment).max()
+        assert np.abs((B @ g - moment)[axes]).max() < 1e-8 * scale, (r["t"][k], B @ g, moment)
+        if tvc == "equal":
+            assert np.ptp(g[0::2]) == 0.0 and np.ptp(g[1::2]) == 0.0
+        checked += 1
+    assert checked > 50
+
+
+def test_fin_share_allocation_delivers_half_the_commanded_moment():
+    """allocation.fins = "share": the fins' extra deflections beyond nulling their local angle
+    of attack give half the commanded moment through dF/d delta = -q c_N A (1e-9)."""
+    prepared = prepare("benchmark-ascent", overrides={**SHORT, "allocation.fins": "share"})
+    plant, gnc = prepared.plant, prepared.controller
+    from r2m2_pin.environment import initial_state
+
+    state = initial_state(
+        plant.options.planet, 0.0, 0.1, -0.9, 9000.0, (60.0, -40.0, -350.0), (0.2, 1.3, 0.1)
+    )
+    nav = navigation(plant, 1.0, *initial_configuration(plant, state))
+    demand = np.array([2.0e3, -4.0e3, 3.0e3])
+    throttle = np.full(plant.ne, 0.84)
+    alloc = type(gnc.allocator)
+    _, share, _ = alloc(fins="share")(1.0, nav, demand, plant, throttle)
+    _, null, _ = alloc(fins="null_alpha")(1.0, nav, demand, plant, throttle)
+    assert np.abs(share).max() < plant.actuators.angle_max[len(plant.gimbal_q) :].min()
+    moment = np.zeros(3)
+    for f, extra in zip(plant.layout.fins, share - null):
+        arm = f.hinge_A + f.R_A_F @ f.cp_F - nav.com_B
+        moment += np.cross(arm, f.R_A_F[:, 2]) * (-nav.q_dyn * f.cn_max * f.area) * extra
+    np.testing.assert_allclose(moment, 0.5 * demand, rtol=1e-9)
 
 
 def test_weighted_tvc_delivers_roll_equal_tvc_leaves_it_to_the_rcs():

@@ -236,3 +236,11 @@ def test_bench_command_reports_breakdown_rtf_and_convergence():
     report = json.loads(out[out.index("{") :])
     assert report["rhs_us"]["rhs_total"] > report["rhs_us"]["pinocchio"] > 0
     assert len(report["convergence"]) == 3 and report["convergence"][-1]["d_position_m"] == 0.0
+
+
+def test_readme_documents_every_channel():
+    from r2m2_pin.results import channel_table
+
+    from ..conftest import ROOT
+
+    assert channel_table() in (ROOT / "README.md").read_text(), "README channel table is stale"

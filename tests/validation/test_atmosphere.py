@@ -13,8 +13,8 @@ from fluids.atmosphere import ATMOSPHERE_1976
 
 from r2m2_pin.environment.atmosphere import (
     H_TOP,
-    Z_TOP,
     R0,
+    Z_TOP,
     coesa1976,
     geopotential_height,
     vacuum,
