@@ -263,7 +263,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .campaign.report import DEFAULT_OUTPUTS, campaign_report
+    from .campaign.report import DEFAULT_OUTPUTS, campaign_report, display
     from .errors import MISSING, SpecError
 
     folder = Path(args.folder)
@@ -300,14 +300,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
     for run, reason in damaged:
         print(f"damaged: {run}: {reason}")
     print(
-        f"{'output':<24}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
+        f"{'output':<24}{'unit':<6}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
         f"{'min':>13}{'max':>13}"
     )
     for name, s in report["statistics"].items():
         if s.get("n"):
+            unit, k = display(name)
             print(
-                f"{name:<24}{s['mean']:>13.5g}{s['std']:>12.4g}{s['p5']:>13.5g}"
-                f"{s['p50']:>13.5g}{s['p95']:>13.5g}{s['min']:>13.5g}{s['max']:>13.5g}"
+                f"{name:<24}{unit:<6}{s['mean'] * k:>13.5g}{s['std'] * k:>12.4g}"
+                f"{s['p5'] * k:>13.5g}{s['p50'] * k:>13.5g}{s['p95'] * k:>13.5g}"
+                f"{s['min'] * k:>13.5g}{s['max'] * k:>13.5g}"
             )
     return 0
 

@@ -29,11 +29,25 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _names(r: Result, kind: str, n: int, prefix: str) -> list[str]:
+    """Part names of a run for legends (``summary["parts"]``), or numbered ones."""
+    names = r.summary.get("parts", {}).get(kind, [])
+    return list(names) if len(names) == n else [f"{prefix} {k}" for k in range(n)]
+
+
+def _legend(ax, n: int) -> None:
+    if n:
+        ax.legend(fontsize=7, ncol=min(n, 5), loc="best")
+
+
 def reference_profiles(r: Result, path: Path) -> Path:
-    """Fig. 20: throttle and commanded roll, pitch, yaw against time."""
+    """Fig. 20: throttle per engine and commanded roll, pitch, yaw against time."""
     t = r["t"]
     fig, ax = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
-    ax[0].plot(t, r["throttle"])
+    names = _names(r, "engines", r["throttle"].shape[1], "engine")
+    for k, name in enumerate(names):
+        ax[0].plot(t, r["throttle"][:, k], label=name)
+    _legend(ax[0], len(names))
     ax[0].set_ylabel("throttle [-]")
     if "euler_cmd" in r.channels:
         for k, name in enumerate(("roll", "pitch", "yaw")):
@@ -45,7 +59,8 @@ def reference_profiles(r: Result, path: Path) -> Path:
 
 
 def mass_properties(r: Result, path: Path) -> Path:
-    """Fig. 23: mass, CoM position and moments of inertia against time."""
+    """Fig. 23: mass, CoM position and moments of inertia against time (I_yy solid, I_zz
+    dashed on top of it, so both show when they coincide)."""
     t = r["t"]
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     ax[0].plot(t, r["mass"] / 1000.0)
@@ -53,8 +68,8 @@ def mass_properties(r: Result, path: Path) -> Path:
     ax[1].plot(t, r["com_B"][:, 0])
     ax[1].set_ylabel("CoM x [m]")
     inertia = r["inertia_C_B"]
-    for k, name in enumerate(("I_xx", "I_yy", "I_zz")):
-        ax[2].plot(t, inertia[:, k, k], label=name)
+    for k, (name, style) in enumerate((("I_xx", "-"), ("I_yy", "-"), ("I_zz", "--"))):
+        ax[2].plot(t, inertia[:, k, k], style, lw=2.5 if name == "I_yy" else 1.2, label=name)
     ax[2].set_yscale("log")
     ax[2].set_ylabel("MoI [kg m^2]")
     ax[2].legend()
@@ -81,28 +96,56 @@ def tracking(r: Result, path: Path) -> Path:
 
 
 def actuators(r: Result, path: Path) -> Path:
-    """Fig. 25: TVC deflections (centre engine), fin deflections, RCS on/off."""
+    """Fig. 25: TVC of the first gimballed engine, fins (command dashed, actual solid), each
+    fin's local angle of attack (what nulling drives to zero), RCS thrust per thruster."""
     t = r["t"]
-    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    tvc = r["tvc"]
+    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    tvc, tvc_cmd = r["tvc"], r["tvc_cmd"]
     if tvc.size:
-        ax[0].plot(t, tvc[:, 0] * DEG, label="delta_Y (pitch)")
-        ax[0].plot(t, tvc[:, 1] * DEG, label="delta_Z (yaw)")
-        ax[0].legend()
-    ax[0].set_ylabel("TVC engine 0 [deg]")
-    if r["fins"].size:
-        ax[1].plot(t, r["fins"] * DEG)
-    ax[1].set_ylabel("fins [deg]")
-    if r["rcs"].size:
-        ax[2].step(t, r["rcs"] + np.arange(r["rcs"].shape[1]) * 1.2, where="post")
-    ax[2].set_ylabel("RCS on/off (stacked)")
+        gimballed = r.summary.get("parts", {}).get("gimballed") or [True] * (tvc.shape[1] // 2)
+        e = gimballed.index(True) if True in gimballed else 0
+        name = _names(r, "engines", tvc.shape[1] // 2, "engine")[e]
+        for c, axis in enumerate(("pitch", "yaw")):
+            line = ax[0].plot(t, tvc[:, 2 * e + c] * DEG, label=f"{axis} actual")[0]
+            ax[0].plot(
+                t,
+                tvc_cmd[:, 2 * e + c] * DEG,
+                "--",
+                color=line.get_color(),
+                label=f"{axis} command",
+            )
+        ax[0].legend(fontsize=7, ncol=2)
+        ax[0].set_ylabel(f"TVC {name} [deg]")
+    fins = r["fins"]
+    names = _names(r, "fins", fins.shape[1] if fins.ndim == 2 else 0, "fin")
+    for k, name in enumerate(names):
+        line = ax[1].plot(t, fins[:, k] * DEG, label=f"{name}")[0]
+        ax[1].plot(t, r["fins_cmd"][:, k] * DEG, "--", color=line.get_color())
+        if "fin_alpha" in r.channels:  # where the fins are in an airflow (q > 100 Pa)
+            shown = np.where(r["q_dyn"] > 100.0, r["fin_alpha"][:, k] * DEG, np.nan)
+            ax[2].plot(t, shown, color=line.get_color(), label=name)
+    _legend(ax[1], len(names))
+    _legend(ax[2], len(names))
+    ax[1].set_ylabel("fins [deg]\n(-- command)")
+    ax[2].set_ylabel("fin local AoA [deg]\n(q > 100 Pa)")
+    rcs = r["rcs_thrust"] if "rcs_thrust" in r.channels else r["rcs"]
+    names = _names(r, "thrusters", rcs.shape[1] if rcs.ndim == 2 else 0, "RCS")
+    for k, name in enumerate(names):
+        ax[3].step(
+            t,
+            rcs[:, k] / 1000.0 + 1.2 * k * max(rcs.max() / 1000.0, 1e-9),
+            where="post",
+            label=name,
+        )
+    _legend(ax[3], len(names))
+    ax[3].set_ylabel("RCS thrust [kN]\n(stacked)")
     ax[-1].set_xlabel("time [s]")
     fig.suptitle("Actuator actions")
     return _save(fig, path)
 
 
 def trajectory(r: Result, path: Path) -> Path:
-    """Altitude, speeds, Mach, dynamic pressure and angle of attack."""
+    """Altitude, speeds, Mach, dynamic pressure, angle of attack and sideslip, thrust."""
     t = r["t"]
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     ax[0, 0].plot(t, r["altitude"] / 1000.0)
@@ -117,7 +160,7 @@ def trajectory(r: Result, path: Path) -> Path:
     ax[1, 1].set_ylabel("dynamic pressure [kPa]")
     ax[2, 0].plot(t, r["alpha"] * DEG, label="alpha")
     ax[2, 0].plot(t, r["beta"] * DEG, label="beta")
-    ax[2, 0].set_ylabel("[deg]")
+    ax[2, 0].set_ylabel("angle of attack,\nsideslip [deg]")
     ax[2, 0].legend()
     ax[2, 1].plot(t, r["thrust"].sum(axis=1) / 1000.0 if r["thrust"].size else 0 * t)
     ax[2, 1].set_ylabel("total thrust [kN]")
@@ -128,15 +171,15 @@ def trajectory(r: Result, path: Path) -> Path:
 
 
 def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
-    """All figures that the recorded channels allow; returns the files written."""
+    """All figures that the recorded channels allow; returns the files written (a vehicle
+    without engines or actuators gets no reference-profile or actuator figure)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    out = [
-        trajectory(r, folder / "trajectory.png"),
-        mass_properties(r, folder / "mci.png"),
-        reference_profiles(r, folder / "reference_profiles.png"),
-        actuators(r, folder / "actuators.png"),
-    ]
+    out = [trajectory(r, folder / "trajectory.png"), mass_properties(r, folder / "mci.png")]
+    if r["throttle"].size or "euler_cmd" in r.channels:
+        out.append(reference_profiles(r, folder / "reference_profiles.png"))
+    if r["tvc"].size or r["fins"].size or r["rcs"].size:
+        out.append(actuators(r, folder / "actuators.png"))
     if "euler_cmd" in r.channels and "euler_G" in r.channels:
         out.append(tracking(r, folder / "tracking.png"))
     return out

@@ -24,6 +24,26 @@ DEFAULT_OUTPUTS = (
 )
 
 
+#: how an output is shown (figures, printed tables): unit and factor from SI; angles in degrees
+DISPLAY = {
+    "altitude": ("m", 1.0),
+    "speed_relative": ("m/s", 1.0),
+    "speed_inertial": ("m/s", 1.0),
+    "mass": ("kg", 1.0),
+    "max_q_dyn": ("Pa", 1.0),
+    "max_mach": ("-", 1.0),
+    "t_final": ("s", 1.0),
+    "max_pitch_error": ("deg", 180.0 / np.pi),
+    "max_roll_error": ("deg", 180.0 / np.pi),
+    "max_yaw_error": ("deg", 180.0 / np.pi),
+}
+
+
+def display(name: str) -> tuple[str, float]:
+    """(unit, factor from SI) to show output ``name`` in."""
+    return DISPLAY.get(name, ("", 1.0))
+
+
 def statistics(values: np.ndarray) -> dict[str, float]:
     """Mean, standard deviation (ddof = 1), percentiles 1/5/50/95/99, min and max."""
     v = np.asarray(values, float)
@@ -102,6 +122,15 @@ def campaign_report(
     return report
 
 
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    try:
+        write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
+    finally:
+        plt.close(fig)
+
+
 def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Path]:
     import matplotlib
 
@@ -132,8 +161,7 @@ def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Pat
     fig.suptitle(f"Envelopes of {len(rows)} runs")
     fig.tight_layout()
     path = folder / "envelopes.png"
-    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
-    plt.close(fig)
+    _save(fig, path)
     written.append(path)
 
     names = [n for n in outputs if any(np.isfinite(r.get(n, np.nan) or np.nan) for r in rows)]
@@ -141,14 +169,16 @@ def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Pat
     rows_n = max(1, int(np.ceil(len(names) / cols)))
     fig, axes = plt.subplots(rows_n, cols, figsize=(11, 3 * rows_n))
     for a, name in zip(np.ravel(axes), names):
-        a.hist([r.get(name, np.nan) for r in rows], bins=20)
-        a.set_title(name, fontsize=9)
+        unit, factor = display(name)
+        values = np.array([r.get(name, np.nan) for r in rows], float) * factor
+        a.hist(values[np.isfinite(values)], bins=20)
+        a.set_title(f"{name} [{unit}]" if unit else name, fontsize=9)
+        a.set_ylabel("runs", fontsize=8)
     for a in np.ravel(axes)[len(names) :]:
         a.axis("off")
     fig.tight_layout()
     path = folder / "histograms.png"
-    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
-    plt.close(fig)
+    _save(fig, path)
     written.append(path)
 
     fig, a = plt.subplots(figsize=(6, 5))
@@ -169,7 +199,6 @@ def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Pat
     a.set_title("Final states")
     fig.tight_layout()
     path = folder / "final_states.png"
-    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
-    plt.close(fig)
+    _save(fig, path)
     written.append(path)
     return written
