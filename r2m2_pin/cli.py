@@ -87,12 +87,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     prepared = prepare(args.scenario, _overrides(args.set))
     out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
+    compile_time = _compile_kernels(prepared)
     t_end = prepared.config.t_end
     bar = None
     if not args.quiet and sys.stderr.isatty() or args.progress:
         from tqdm import tqdm
 
-        bar = tqdm(
+        bar = tqdm(  # created after the kernels are compiled: its estimate is the flight's
             total=round(t_end, 3),
             unit="s sim",
             desc=prepared.scenario.name,
@@ -115,11 +116,24 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from .plots import plot_result
 
         figures = plot_result(result, out, prepared)
+    result.summary["startup_time"] = max(result.summary.get("startup_time", 0.0), compile_time)
     _print_summary(result, out, figures)
     if result.status not in ("ok", "impact"):
         print(f"r2m2: run {result.status}: {result.message}", file=sys.stderr)
         return EXIT_RUN_ABNORMAL
     return 0
+
+
+def _compile_kernels(prepared) -> float:
+    """Compile (first run on a machine) or load the kernels before the clock and the progress
+    bar start, saying so first when compiling; seconds taken."""
+    from .jit import kernels_cached
+    from .simulation import warm_up
+
+    if not kernels_cached():
+        print("r2m2: compiling the kernels (once per installation, about 20 s)", file=sys.stderr)
+        sys.stderr.flush()
+    return warm_up(prepared.plant, prepared.initial)
 
 
 def _print_summary(result, out, figures) -> None:
@@ -212,11 +226,17 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     from .campaign.runner import check_resume, run_campaign
     from .campaign.spec import load_campaign
     from .fileio import ensure_folder
+    from .jit import kernels_cached
 
     campaign = load_campaign(args.campaign, args.runs, _overrides(args.set))
     out = Path(args.out) if args.out else Path("results") / campaign.spec.name
     check_resume(campaign, out)  # before anything is created or changed
     ensure_folder(out, "campaign folder", create=False)  # created once the cluster answers
+    if not kernels_cached() and args.scheduler is None:
+        print(
+            "r2m2: the kernels are compiled on the first run (once per installation, about 20 s)",
+            file=sys.stderr,
+        )
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -485,11 +505,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PATH=VALUE",
         help="override a campaign field, e.g. --set overrides.end.time=30",
     )
-    p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--no-plots", action="store_true", help="skip the campaign figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_montecarlo)
     p = sub.add_parser("montecarlo-report", help="statistics and figures of a campaign folder")
-    p.add_argument("folder")
+    p.add_argument("folder", help="campaign folder of r2m2 montecarlo")
     p.add_argument("--output", action="append", help="summary field to analyse (repeatable)")
     p.add_argument(
         "--criterion",
@@ -497,11 +517,16 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=LIMIT",
         help="failure criterion, e.g. max_pitch_error_deg=1 (or _error in rad)",
     )
-    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_cmd_report)
     p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
-    p.add_argument("scenario", nargs="?", default="benchmark-ascent")
-    p.add_argument("--set", action="append", metavar="PATH=VALUE")
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default="benchmark-ascent",
+        help="scenario (default benchmark-ascent)",
+    )
+    p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a scenario field")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
     p.add_argument(
         "--flights", type=positive_int, default=3, help="flights for the real-time factor"

@@ -19,6 +19,7 @@ hash is kept beside the cache).
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 import numba
@@ -46,3 +47,16 @@ def _purge_stale_cache(root: Path | None = None) -> None:
 
 
 _purge_stale_cache()
+
+
+def kernels_cached() -> bool:
+    """Whether the compiled force kernel is in numba's on-disk cache, i.e. a run will load the
+    kernels rather than compile them (True when JIT is disabled: nothing to compile)."""
+    if numba.config.DISABLE_JIT:
+        return True
+    from .forces import applied_forces
+
+    try:
+        return os.path.exists(applied_forces._cache._cache_file._index_path)
+    except AttributeError:  # another numba layout: say nothing rather than guess
+        return True

@@ -59,6 +59,7 @@ class Prepared:
             "engines": [e.name for e in lay.engines],
             "gimballed": [e.gimballed for e in lay.engines],
             "exit_offset": [e.exit_offset for e in lay.engines],
+            "exit_radius": [e.exit_radius for e in lay.engines],
             "fins": [f.name for f in lay.fins],
             "thrusters": [t.name for t in lay.thrusters],
         }

@@ -161,7 +161,7 @@ class _Run:
     rhs_calls: int = 0
 
 
-def _warm_up(plant: Plant, initial: InertialState) -> float:
+def warm_up(plant: Plant, initial: InertialState) -> float:
     """Compile or load every kernel a flight calls (dynamics and navigation) before the clock
     starts; seconds taken."""
     t0 = _time.perf_counter()
@@ -198,7 +198,7 @@ def simulate(
     """
     if config.method == "adaptive":
         return simulate_adaptive(plant, initial, controller, config)
-    startup = _warm_up(plant, initial)
+    startup = warm_up(plant, initial)
     wall0 = _time.perf_counter()
     q, v, x = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
@@ -739,7 +739,7 @@ def simulate_adaptive(
     and ground are terminal solver events located by scipy's root finder."""
     from scipy.integrate import solve_ivp
 
-    startup = _warm_up(plant, initial)
+    startup = warm_up(plant, initial)
     wall0 = _time.perf_counter()
     q0, v0, x0 = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr

@@ -186,9 +186,10 @@ def animate(
     exits = parts["exit_offset"]
     joints = _joint_setter(model, parts)
     thrust_max = float(np.nanmax(result["thrust"])) if result["thrust"].size else 0.0
+    exit_radii = parts.get("exit_radius", [0.45] * len(engines))
     for k in range(len(engines)):
         world[f"plume/{k}"].set_object(
-            g.Cylinder(1.0, radiusTop=0.05, radiusBottom=1.0),
+            g.Cylinder(1.0, radiusTop=PLUME_RADIUS_NOZZLE, radiusBottom=PLUME_RADIUS_TAIL),
             g.MeshBasicMaterial(color=0xFFA040, opacity=0.7, transparent=True),
         )
     thruster_ids = [model.getFrameId(n) for n in parts["thrusters"]]
@@ -242,7 +243,9 @@ def animate(
             for e, fid in enumerate(engines):
                 frac = result["thrust"][k, e] / thrust_max if thrust_max > 0 else 0.0
                 M = data.oMf[fid]
-                fv[f"{root}/world/plume/{e}"].set_transform(_plume(M, frac, exit_x=exits[e]))
+                fv[f"{root}/world/plume/{e}"].set_transform(
+                    _plume(M, frac, exits[e], exit_radii[e])
+                )
             for j, fid in enumerate(thruster_ids):
                 on = result["rcs"][k, j] > 0 if result["rcs"].size else False
                 fv[f"{root}/world/rcs/{j}"].set_transform(_jet(data.oMf[fid], on))
@@ -314,14 +317,20 @@ def _along(centre, direction, length: float, radius_scale: float):
     return T
 
 
-def _plume(M: pin.SE3, fraction: float, exit_x: float):
-    """Plume below the nozzle exit, along -x of the engine frame, length ~ thrust."""
+# The plume cone (meshcat cylinder of height 1, axis y): its top (+y) sits on the nozzle exit
+# with the exit's radius, its tail tapers downstream.
+PLUME_RADIUS_NOZZLE, PLUME_RADIUS_TAIL = 1.0, 0.15
+
+
+def _plume(M: pin.SE3, fraction: float, exit_x: float, exit_radius: float = 0.45):
+    """Plume from the nozzle exit (``exit_x`` along x_E from the pivot, radius ``exit_radius``
+    m) downstream along -x of the engine frame, length ~ thrust."""
     if fraction <= 1e-3:
         return np.diag([1e-6, 1e-6, 1e-6, 1.0])
     length = 20.0 * fraction
     direction = -M.rotation[:, 0]
     exit_point = M.translation + M.rotation @ np.array([exit_x, 0.0, 0.0])
-    return _along(exit_point + 0.5 * length * direction, -direction, length, 0.45)
+    return _along(exit_point + 0.5 * length * direction, -direction, length, exit_radius)
 
 
 def _jet(M: pin.SE3, on: bool):

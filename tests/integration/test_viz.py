@@ -169,3 +169,23 @@ def test_live_server_on_loopback(tmp_path):
     finally:
         vis.window.server_proc.kill()
         vis.window.server_proc.wait()
+
+
+def test_the_plume_starts_at_the_nozzle_exit_with_its_radius():
+    """The cone's wide end (meshcat cylinder top, +y) lies on the nozzle exit and has the exit's
+    radius; its tail is downstream along -x of the engine frame (1e-12)."""
+    import pinocchio as pin
+
+    from r2m2_pin.viz import PLUME_RADIUS_NOZZLE, PLUME_RADIUS_TAIL, _plume
+
+    M = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([1.0, 2.0, 3.0]))
+    exit_x, exit_radius, fraction = -2.3, 0.6, 0.5
+    T = _plume(M, fraction, exit_x, exit_radius)
+    exit_point = M.translation + M.rotation @ np.array([exit_x, 0.0, 0.0])
+    top = T[:3, :3] @ np.array([0.0, 0.5, 0.0]) + T[:3, 3]  # cylinder's +y end
+    tail = T[:3, :3] @ np.array([0.0, -0.5, 0.0]) + T[:3, 3]
+    np.testing.assert_allclose(top, exit_point, atol=1e-12)
+    np.testing.assert_allclose((tail - exit_point) @ M.rotation[:, 0], -20.0 * fraction)
+    radial = T[:3, :3] @ np.array([1.0, 0.0, 0.0])
+    assert np.linalg.norm(radial) * PLUME_RADIUS_NOZZLE == pytest.approx(exit_radius)
+    assert PLUME_RADIUS_TAIL < PLUME_RADIUS_NOZZLE

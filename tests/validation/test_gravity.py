@@ -94,3 +94,42 @@ def test_gravity_gradient_torque_against_point_masses():
     direct = sum(np.cross(p, m * gravity(planet, R + p)) for m, p in zip(masses, pts))
     formula = gravity_gradient_torque(EARTH.gm, R, inertia)
     assert np.linalg.norm(direct - formula) < 1e-4 * np.linalg.norm(formula)
+
+
+def test_planet_constants_from_the_scenario_reach_the_kernel():
+    """[planet] constants replace the body's: the same values fly bit-identically, others
+    reach the compiled force kernel (GM, a, f via e^2, rotation, J2, J3)."""
+    from r2m2_pin.forces import E2, GM, J2, J3, RADIUS, RATE
+    from r2m2_pin.run import prepare
+
+    base = {"end.time": 20.0, "atmosphere.model": "vacuum", "aero.drag_coefficient": None}
+    nominal = prepare("dropped-sphere", base)
+    p = nominal.plant.options.planet
+    same = {
+        "planet.gm": p.gm,
+        "planet.radius_equatorial": p.radius_equatorial,
+        "planet.flattening": p.flattening,
+        "planet.rotation_rate": p.omega,
+        "planet.j2": p.j2,
+        "planet.j3": p.j3,
+    }
+    a, b = nominal.run(), prepare("dropped-sphere", {**base, **same}).run()
+    np.testing.assert_array_equal(a["r_I"], b["r_I"])
+    other = prepare(
+        "dropped-sphere",
+        {
+            **base,
+            "planet.gm": 3.9860e14,
+            "planet.radius_equatorial": 6378000.0,
+            "planet.flattening": 0.0,
+            "planet.rotation_rate": 7.0e-5,
+            "planet.j2": 1.0e-3,
+            "planet.j3": 0.0,
+        },
+    )
+    env = other.plant.tables.env
+    assert env[GM] == 3.9860e14 and env[RADIUS] == 6378000.0 and env[E2] == 0.0
+    assert env[RATE] == 7.0e-5 and env[J3] == 0.0
+    assert env[J2] == 1.0e-3
+    c = other.run()
+    assert np.abs(c["r_I"][-1] - a["r_I"][-1]).max() > 1.0  # a different planet, another fall
