@@ -24,7 +24,10 @@ from pathlib import Path
 
 import numba
 
-kernel = numba.njit(cache=True, nogil=True)
+# error_model="numpy": a division by zero gives inf/NaN as in NumPy instead of raising, so a
+# state that blows up propagates to the simulation's divergence check (which names it) rather
+# than stopping the run inside a kernel.
+kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 def _purge_stale_cache(root: Path | None = None) -> None:

@@ -126,10 +126,14 @@ def _upper(z: float) -> AtmosphereState:
     t = _upper_kinetic_temperature(z / 1000.0)
     x = min((z - Z_TOP) / UPPER_STEP, 1.0e9)  # finite: never an undefined index
     k = min(max(int(x), 0), _N_UPPER - 2)
-    w = x - k  # beyond 1000 km: the last interval's decay continues
+    w = x - k  # beyond 1000 km: the last interval's decay continues ...
     ln_n = _LN_N[k] + w * (_LN_N[k + 1] - _LN_N[k])
     ln_rho = _LN_RHO[k] + w * (_LN_RHO[k + 1] - _LN_RHO[k])
-    molar = math.exp(ln_rho - ln_n) * N_AVOGADRO / 1000.0  # kg/mol
+    wm = min(w, 1.0)  # ... with the composition (mean molecular weight) of 1000 km
+    ln_m = (_LN_RHO[k] - _LN_N[k]) + wm * (
+        (_LN_RHO[k + 1] - _LN_N[k + 1]) - (_LN_RHO[k] - _LN_N[k])
+    )
+    molar = math.exp(ln_m) * N_AVOGADRO / 1000.0  # kg/mol
     return AtmosphereState(
         t,
         math.exp(ln_n) * BOLTZMANN * t,

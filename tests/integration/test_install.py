@@ -80,36 +80,23 @@ def test_the_installed_package_is_the_wheel_not_the_checkout(installed):
     assert (package / "data" / "urdf" / "benchmark.urdf").is_file()
 
 
+def _r2m2(bin_dir: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    run = subprocess.run(
+        [str(bin_dir / "r2m2"), *args], cwd=cwd, capture_output=True, text=True, timeout=600
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    return run
+
+
 def test_shipped_scenario_and_build_work_from_an_empty_folder(installed, tmp_path):
     data = _package_dir(installed) / "data"
     before = _tree_digest(data)
-    run = subprocess.run(
-        [str(installed / "r2m2"), "simulate", "dropped-sphere", "--out", "out", "--no-plots"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert run.returncode == 0, run.stderr[-3000:]
+    run = _r2m2(installed, tmp_path, "simulate", "dropped-sphere", "--out", "out", "--no-plots")
     assert "impact" in run.stdout and (tmp_path / "out" / "summary.json").is_file()
-    build = subprocess.run(
-        [str(installed / "r2m2"), "build", "benchmark"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert build.returncode == 0, build.stderr[-3000:]
+    _r2m2(installed, tmp_path, "build", "benchmark")
     written = (tmp_path / "benchmark.urdf").read_text()
     assert written == (ROOT / "urdf" / "benchmark.urdf").read_text()
-    aero = subprocess.run(
-        [str(installed / "r2m2"), "aero", "benchmark"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert aero.returncode == 0, aero.stderr[-3000:]
+    _r2m2(installed, tmp_path, "aero", "benchmark")
     assert (tmp_path / "benchmark_ascent.toml").is_file()
     assert _tree_digest(data) == before, "a command wrote into the installed package's data"
     assert sorted(p.name for p in tmp_path.iterdir()) == [

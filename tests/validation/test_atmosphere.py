@@ -136,3 +136,13 @@ def test_upper_atmosphere_is_continuous_at_86_km_and_consistent():
     molar = s.density * 8.31432 * s.temperature / s.pressure  # kg/mol
     assert 0.0025 < molar < 0.006
     assert s.speed_of_sound == pytest.approx((1.4 * 8.31432 * s.temperature / molar) ** 0.5)
+
+
+def test_far_above_the_table_the_state_stays_finite():
+    """A blown-up trajectory may ask for any altitude: the air stays physical (density >= 0,
+    the 1000 km composition, a finite speed of sound), never an exception."""
+    top = coesa1976(1.0e6)
+    for z in (2.0e6, 1.0e8, 1.0e30):
+        s = coesa1976(z)
+        assert 0.0 <= s.density <= top.density and s.pressure >= 0.0
+        assert s.speed_of_sound == pytest.approx(top.speed_of_sound, rel=1e-6)
