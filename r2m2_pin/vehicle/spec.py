@@ -68,7 +68,7 @@ def normalize_units(raw: Any, path: tuple = (), provenance: dict | None = None):
                     provenance[path + (si_key,)] = (key, value)
                     if si_key in raw:
                         loc = _fmt_loc(path + (key,))
-                        raise _DuplicateUnit(loc, value, f"given twice, also as '{si_key}'")
+                        raise _RawValueError(loc, value, f"given twice, also as '{si_key}'")
                     value = _scale(value, factor)
                     break
             out[si_key] = normalize_units(value, path + (si_key,), provenance)[0]
@@ -77,10 +77,19 @@ def normalize_units(raw: Any, path: tuple = (), provenance: dict | None = None):
         return [
             normalize_units(v, path + (i,), provenance)[0] for i, v in enumerate(raw)
         ], provenance
+    if isinstance(raw, (int, float)) and not isinstance(raw, bool) and abs(raw) > MAX_MAGNITUDE:
+        raise _RawValueError(
+            _fmt_loc(path), raw, f"magnitude above {MAX_MAGNITUDE:.0e} is not a physical value"
+        )
     return raw, provenance
 
 
-class _DuplicateUnit(Exception):
+#: no number in a spec is larger (GM of the Earth is 4e14 m^3/s^2): products of a few of them
+#: stay far from floating-point overflow
+MAX_MAGNITUDE = 1.0e15
+
+
+class _RawValueError(Exception):
     def __init__(self, loc: str, value: Any, message: str):
         self.loc, self.value, self.message = loc, value, message
 
@@ -389,7 +398,7 @@ def parse_spec(raw: dict, source: str, model: type[BaseModel]) -> BaseModel:
     """Validate a raw TOML mapping against a schema, after unit-suffix conversion."""
     try:
         converted, provenance = normalize_units(raw)
-    except _DuplicateUnit as dup:
+    except _RawValueError as dup:
         raise SpecError(source, dup.loc, dup.value, dup.message) from None
     try:
         return model.model_validate(converted)

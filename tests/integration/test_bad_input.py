@@ -306,6 +306,11 @@ CASES = {
         benchmark_text(("dry_mass = 2750.0", 'dry_mass = "2750"')),
         ("stages[0].dry_mass", "number"),
     ),
+    "number-too-large": _spec_case(  # 1e300 squared overflowed to inf in the URDF
+        benchmark_text(("dry_mass = 2750.0", "dry_mass = 1e300")),
+        ("stages[0].dry_mass", "not a physical value"),
+    ),
+    "set-number-too-large": _simulate("initial.altitude=1e20", words=("initial.altitude",)),
     "misspelt-required": _spec_case(
         benchmark_text(("dry_mass = 2750.0", "dry_mas = 2750.0")),
         ("stages[0].dry_mas", "did you mean dry_mass"),
