@@ -385,6 +385,25 @@ class Plant:
 
         ``held`` keeps the base still (on the pad); ``detail`` collects every intermediate
         quantity for outputs."""
+        xdot, m_gg, mass = self.applied(t, q, v, x, held_in)
+        model, data, a, fext = self.model, self.data, self.a_full, self.fext
+        ql = self.q_local
+        if not held:
+            tau = pin.rnea(model, data, ql, v, a, fext)
+            pin.crba(model, data, ql)
+            a[:6] = -(data.Ycrb[BASE_JOINT].inverse() @ tau[:6])
+        a_out = a.copy()
+        if detail is not None:
+            sc, eng, fins_out = self._sc, self._engines_out, self._fins_out
+            self._detail(detail, v, sc, eng, fins_out, a_out, xdot, m_gg, mass)
+        return a_out, xdot
+
+    def applied(self, t: float, q, v, x, held_in: HeldInputs, wind_N=None):
+        """Everything the multibody solve takes, at state (t, q, v, x): Pinocchio's kinematics
+        and CoM set up with the base at the origin, the force kernel's outputs (base wrench,
+        gravity, joint accelerations in ``a_full[6:]``, loads), ``fext`` and ``model.gravity``
+        set. Returns (xdot, gravity-gradient couple or None, mass). ``wind_N`` (m/s, NED)
+        replaces the scenario's wind at the CoM (linearization)."""
         model, data, opts, vm = self.model, self.data, self.options, self.vm
         vm.set_tank_masses(x[: self.nt])
         ql = self.q_local
@@ -397,14 +416,15 @@ class Plant:
         dv = data.v
         for k, (j, _) in enumerate(self._fins):
             fin_v[k] = dv[j].vector
-        wind_N = self._no_wind
-        if opts.wind is not None:  # the wind profile needs the CoM altitude first
+        if wind_N is None and opts.wind is not None:  # the profile needs the CoM altitude
             p = opts.planet
             r = q[:3] + com_W
             a, e2, rate, angle0 = p.radius_equatorial, p.e2, p.rate, p.rotation_angle0
             alt = pci_to_geodetic(a, e2, rate, angle0, t, r[0], r[1], r[2])[2]
             wind_N = self._wind
             wind_N[:] = opts.wind(alt, t)
+        elif wind_N is None:
+            wind_N = self._no_wind
         sc, eng, fins_out, a = self._sc, self._engines_out, self._fins_out, self.a_full
         xdot = np.zeros(self._x_size)
         applied_forces(
@@ -455,15 +475,7 @@ class Plant:
             )
             sc[WRENCH + 3 : WRENCH + 6] += m_gg
         fext[BASE_JOINT] = pin.Force(sc[WRENCH : WRENCH + 6])
-
-        if not held:
-            tau = pin.rnea(model, data, ql, v, a, fext)
-            pin.crba(model, data, ql)
-            a[:6] = -(data.Ycrb[BASE_JOINT].inverse() @ tau[:6])
-        a_out = a.copy()
-        if detail is not None:
-            self._detail(detail, v, sc, eng, fins_out, a_out, xdot, m_gg, mass)
-        return a_out, xdot
+        return xdot, m_gg, mass
 
     def _detail(self, detail: Detail, v, sc, eng, fins_out, a_out, xdot, m_gg, mass) -> None:
         """Fill ``detail`` from the kernel outputs (Pinocchio is still set up by :meth:`rhs`)."""
