@@ -174,6 +174,47 @@ def _print_summary(result, out, figures) -> None:
     print(f"{'results':<{width}}  {out}" + (f" ({len(figures)} figures)" if figures else ""))
 
 
+def _cmd_linearize(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from .errors import SpecError
+    from .fileio import ensure_folder
+    from .linear import linearize, save_models
+    from .run import prepare
+
+    try:
+        times = [float(t) for t in args.times.split(",") if t.strip()]
+    except ValueError:
+        raise SpecError("--times", "times", args.times, "expected seconds, e.g. 10,30,60") from None
+    if not times or any(not (t >= 0.0) for t in times):
+        raise SpecError("--times", "times", args.times, "expected times >= 0 s, e.g. 10,30,60")
+    prepared = prepare(args.scenario, _overrides(args.set))
+    out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
+    _compile_kernels(prepared)
+    try:
+        models = linearize(prepared, times)
+    except ValueError as exc:
+        raise SpecError("--times", "times", args.times, str(exc)) from None
+    files = save_models(models, out)
+    print(
+        f"{'t [s]':>8}{'Mach':>7}{'q [kPa]':>9}{'mass [t]':>10}  "
+        "fastest unstable / slowest poles [1/s]"
+    )
+    for m in models:
+        poles = np.linalg.eigvals(m.A)
+        unstable = poles[poles.real > 1e-9]
+        worst = max(unstable.real) if unstable.size else 0.0
+        c = m.condition
+        print(
+            f"{m.time:8.2f}{c['mach']:7.2f}{c['q_dyn'] / 1e3:9.2f}{c['mass'] / 1e3:10.2f}  "
+            f"{worst:.4g} / {min(abs(poles)):.3g}  ({len(m.states)} states, {len(m.inputs)} inputs)"
+        )
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
@@ -519,6 +560,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_cmd_report)
+    p = sub.add_parser("linearize", help="frozen-time linear models along the nominal flight")
+    p.add_argument("scenario", help="scenario file or shipped name")
+    p.add_argument("--times", required=True, help="frozen times in s, e.g. 10,30,60,90")
+    p.add_argument("--out", help="folder for linear_models.npz/.mat (default results/<scenario>)")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field")
+    p.set_defaults(func=_cmd_linearize)
     p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
     p.add_argument(
         "scenario",

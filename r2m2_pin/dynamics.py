@@ -380,12 +380,13 @@ class Plant:
         held_in: HeldInputs,
         held: bool = False,
         detail: Detail | None = None,
+        wind_N=None,
     ):
         """(a, xdot): joint-space acceleration (nv,) and extra-state derivative at time t (s).
 
         ``held`` keeps the base still (on the pad); ``detail`` collects every intermediate
-        quantity for outputs."""
-        xdot, m_gg, mass = self.applied(t, q, v, x, held_in)
+        quantity for outputs; ``wind_N`` replaces the scenario's wind (see :meth:`applied`)."""
+        xdot, m_gg, mass = self.applied(t, q, v, x, held_in, wind_N)
         model, data, a, fext = self.model, self.data, self.a_full, self.fext
         ql = self.q_local
         if not held:

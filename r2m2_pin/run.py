@@ -39,8 +39,12 @@ class Prepared:
     controller: Any
     config: RunConfig
 
-    def run(self, progress: Callable[[float], None] | None = None) -> Result:
-        result = simulate(self.plant, self.initial, self.controller, self.config, progress)
+    def run(
+        self, progress: Callable[[float], None] | None = None, observer: Callable | None = None
+    ) -> Result:
+        result = simulate(
+            self.plant, self.initial, self.controller, self.config, progress, observer=observer
+        )
         result.summary["scenario"] = self.scenario.name
         result.summary["vehicle"] = self.layout.name
         result.summary["site"] = {

@@ -188,13 +188,16 @@ def simulate(
     config: RunConfig,
     progress: Callable[[float], None] | None = None,
     plant_factory: Callable | None = None,
+    observer: Callable | None = None,
 ) -> Result:
     """Fly ``plant`` from ``initial`` under ``controller`` until ``config.t_end`` or an end event.
 
     Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "diverged", "aborted"
     past an abort limit, "error" if anything inside the run raised); a normal termination is
     not an exception, and neither is a failed one. ``plant_factory(layout)`` rebuilds a plant
-    after a separation that continues the run (default: same options).
+    after a separation that continues the run (default: same options). ``observer(t, plant, q,
+    v, x, held_in, held)`` is called at every controller sample with the state the plant then
+    integrates from (to linearize about the flight, for one).
     """
     if config.method == "adaptive":
         return simulate_adaptive(plant, initial, controller, config)
@@ -301,6 +304,8 @@ def simulate(
                     )
                     held_in = run.plant.hold(cmd, run.failures)
                     before = None
+                    if observer is not None:
+                        observer(t, run.plant, run.q, run.v, run.x, held_in, run.held)
                 if step % n_out == 0 or finished:
                     sample = recorder.record(run, t, cmd, held_in, controller)
                     reason = config.abort and config.abort.violated(sample)
