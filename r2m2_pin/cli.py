@@ -194,10 +194,29 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
     out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
     _compile_kernels(prepared)
     try:
-        models = linearize(prepared, times)
+        if args.analysis:
+            from .linear.analysis import analyse, write_margins_csv
+
+            models, margins = analyse(prepared, times, args.delay)
+        else:
+            models = linearize(prepared, times)
     except ValueError as exc:
         raise SpecError("--times", "times", args.times, str(exc)) from None
     files = save_models(models, out)
+    if args.analysis:
+        write_margins_csv(margins, out / "margins.csv")
+        files.append(out / "margins.csv")
+        print(
+            f"{'t [s]':>8} {'axis':<6}{'GM low dB':>10}{'GM high dB':>11}{'PM deg':>8}"
+            f"{'DM s':>8}{'wc rad/s':>9}{'M_alpha':>9}{'SM cal':>8}"
+        )
+        for r in margins:
+            print(
+                f"{r.time:8.2f} {r.axis:<6}{r.gain_margin_low_db:10.2f}"
+                f"{r.gain_margin_high_db:11.2f}"
+                f"{r.phase_margin_deg:8.1f}{r.delay_margin_s:8.3f}{r.crossover_rad_s:9.2f}"
+                f"{r.m_alpha:9.3f}{r.static_margin_cal:8.2f}"
+            )
     print(
         f"{'t [s]':>8}{'Mach':>7}{'q [kPa]':>9}{'mass [t]':>10}  "
         "fastest unstable / slowest poles [1/s]"
@@ -565,6 +584,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--times", required=True, help="frozen times in s, e.g. 10,30,60,90")
     p.add_argument("--out", help="folder for linear_models.npz/.mat (default results/<scenario>)")
     p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field")
+    p.add_argument(
+        "--analysis",
+        action="store_true",
+        help="also tabulate M_alpha, M_delta, static margin and loop margins (margins.csv)",
+    )
+    p.add_argument(
+        "--delay",
+        type=int,
+        default=0,
+        help="computation delay of the controller in samples for the margins (default 0)",
+    )
     p.set_defaults(func=_cmd_linearize)
     p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
     p.add_argument(

@@ -339,9 +339,8 @@ class Gnc:
     navigation: object | None = None
     telemetry: dict = field(default_factory=dict)
 
-    def __call__(self, t: float, nav, plant: Plant) -> Commands:
-        if self.navigation is not None:
-            nav = self.navigation(nav)
+    def moment_command(self, t: float, nav, plant: Plant):
+        """(M_cmd_B N m, attitude error rad, reference, R_GB, throttle) from navigation."""
         planet = plant.options.planet
         theta = planet.rotation_angle0 + planet.rate * t
         c, s = math.cos(theta), math.sin(theta)
@@ -350,6 +349,12 @@ class Gnc:
         ref = self.guidance(t, nav, plant)
         M_cmd, err = self.controller(t, nav, ref, R_GB)
         throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
+        return M_cmd, err, ref, R_GB, throttle
+
+    def __call__(self, t: float, nav, plant: Plant) -> Commands:
+        if self.navigation is not None:
+            nav = self.navigation(nav)
+        M_cmd, err, ref, R_GB, throttle = self.moment_command(t, nav, plant)
         gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
         actual = attitude_G(R_GB)
         self.telemetry = {

@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from ..dynamics import BASE_JOINT, HeldInputs, Plant
 from ..environment.planet import G0
-from ..forces import AERO_STATE
+from ..forces import AERO_STATE, COM_B
 
 STEP = 1e-6
 
@@ -277,6 +277,7 @@ def linearize_state(
         "beta": float(nominal[-5]),
         "mass": float(pin.computeTotalMass(model)),
         "load_factor": float(np.linalg.norm(nominal[-3:]) / G0),
+        "com_x": float(sc[COM_B]),
     }
     return LinearModel(A, B, E, C, D, F, states, inputs, disturbances, outputs, t, condition)
 

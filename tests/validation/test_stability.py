@@ -1,0 +1,68 @@
+"""Frozen-time stability analysis: margins against python-control on a known loop, and the
+benchmark's rigid-body figures against closed forms.
+
+- The margin computation (frequency response of L(z), python-control's FRD margins) on a
+  discretized third-order loop: gain and phase margins equal python-control's own state-space
+  answer for this small, well-conditioned system (1e-3: the 4000-point grid's interpolation).
+- Aerodynamically unstable benchmark at max q: the open-loop pitch divergence rate lies within
+  5 % of sqrt(M_alpha) (the rigid-body pole; lift and pitch damping shift it by ~3 %), and the
+  TVC effectiveness (engine held at its angle: the servo's tail-wags-dog reaction removed)
+  equals T l / I_yy from the recorded thrust, the pivot-to-CoM lever and the centroidal inertia
+  (2 %: the thrust's own moment is all the closed form knows).
+- The shipped controller closes every loop: finite phase margins above 30 deg in pitch and yaw
+  and only the slow trajectory drift left growing (< 0.05 1/s).
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from r2m2_pin.linear.analysis import _margins, analyse
+from r2m2_pin.run import prepare
+
+
+def test_margins_match_python_control_on_a_known_loop():
+    T = 0.04
+    L = control.c2d(control.ss(control.tf([2.0], [1.0, 3.0, 2.0, 0.0])), T, "zoh")
+    mine = _margins(L, T)
+    gm, pm, _, _, wc, _ = control.stability_margins(L)
+    assert mine["gain_margin_high_db"] == pytest.approx(20 * math.log10(gm), rel=1e-3)
+    assert mine["phase_margin_deg"] == pytest.approx(pm, rel=1e-3)
+    assert mine["crossover_rad_s"] == pytest.approx(wc, rel=1e-3)
+    assert mine["delay_margin_s"] == pytest.approx(math.radians(pm) / wc, rel=2e-3)
+
+
+@pytest.fixture(scope="module")
+def max_q():
+    prepared = prepare("benchmark-ascent", {"end.time": 46.0})
+    models, rows = analyse(prepared, [45.0])
+    return prepared, models[0], rows
+
+
+def test_unstable_pitch_pole_and_tvc_effectiveness_closed_forms(max_q):
+    prepared, lm, rows = max_q
+    pitch = next(r for r in rows if r.axis == "pitch")
+    assert pitch.m_alpha > 0 and pitch.static_margin_cal < 0, "the benchmark is unstable"
+    divergence = np.linalg.eigvals(lm.A).real.max()
+    assert divergence == pytest.approx(math.sqrt(pitch.m_alpha), rel=0.05)
+    engines = prepared.layout.engines
+    result = prepare("benchmark-ascent", {"end.time": 46.0}).run()
+    k = int(np.argmin(np.abs(result["t"] - lm.time)))
+    thrust = result["thrust"][k]
+    lever = result["com_B"][k, 0] - np.array([e.pivot_A[0] for e in engines])
+    inertia = lm.condition["inertia_yy"]
+    closed = float((thrust * lever).sum() / inertia)
+    assert abs(pitch.m_delta_tvc) == pytest.approx(closed, rel=0.02)
+
+
+def test_the_shipped_controller_closes_the_loops(max_q):
+    _, _, rows = max_q
+    for r in rows:
+        assert r.closed_loop_growth < 0.05
+        if r.axis in ("pitch", "yaw"):
+            assert 30.0 < r.phase_margin_deg < 90.0 and r.crossover_rad_s > 1.0
+            assert r.gain_margin_low_db < 0.0 and r.delay_margin_s > 0.1
