@@ -179,6 +179,16 @@ class PdInversion:
     mass_full: float
     mass_empty: float
     max_rate: float = 0.2
+    schedule: tuple | None = None  # (times (n,), kp (n, 3), kd (n, 3)): gains against time
+
+    def gains(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(kp, kd) at flight time t: the schedule interpolated linearly, else the constants."""
+        if self.schedule is None:
+            return self.kp, self.kd
+        times, kp, kd = self.schedule
+        kp_t = np.array([np.interp(t, times, kp[:, k]) for k in range(3)])
+        kd_t = np.array([np.interp(t, times, kd[:, k]) for k in range(3)])
+        return kp_t, kd_t
 
     def inertia(self, mass: float) -> np.ndarray:
         """Diagonal inertia estimate, linear in mass between the empty and full vehicle."""
@@ -194,9 +204,10 @@ class PdInversion:
             err *= math.atan2(s, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)) / s
         rate_ref = R_GB.T @ ref.rate
         omega_rel = nav.omega_B - nav.omega_planet_B
-        rate_cmd = _clip(self.kp / np.maximum(self.kd, 1e-12) * err, self.max_rate)
+        kp, kd = self.gains(t)
+        rate_cmd = _clip(kp / np.maximum(kd, 1e-12) * err, self.max_rate)
         inertia = self.inertia(nav.mass)
-        alpha = self.kd * (rate_cmd + rate_ref - omega_rel)
+        alpha = kd * (rate_cmd + rate_ref - omega_rel)
         wx, wy, wz = nav.omega_B.tolist()
         hx, hy, hz = (inertia * nav.omega_B).tolist()
         gyro = np.array((wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx))
@@ -372,6 +383,20 @@ def _profile(spec, scale: float = 1.0) -> Profile | None:
     return Profile(tuple(spec.time), tuple(v * scale for v in spec.value))
 
 
+def _schedule(spec, scenario, source: str):
+    """(times, kp, kd) arrays of a gain schedule, checked; None without one."""
+    if spec is None:
+        return None
+    n = len(spec.time)
+    if len(spec.kp) != n or len(spec.kd) != n:
+        raise SpecError(
+            source, "controller.schedule.kp", len(spec.kp), f"needs one row per time ({n})"
+        )
+    if any(b <= a for a, b in zip(spec.time, spec.time[1:])):
+        raise SpecError(source, "controller.schedule.time", spec.time, "must increase strictly")
+    return np.asarray(spec.time, float), np.asarray(spec.kp, float), np.asarray(spec.kd, float)
+
+
 def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
     """GNC of a scenario (controller type "pd")."""
     g = scenario.guidance
@@ -423,6 +448,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
         full.mass,
         empty.mass,
         c.max_rate,
+        _schedule(c.schedule, scenario, source),
     )
     a = scenario.allocation
     allocator = Allocator(a.tvc, a.fins, a.rcs_deadband, a.rcs_hysteresis, a.tvc_min_effectiveness)

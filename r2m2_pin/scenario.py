@@ -192,13 +192,24 @@ class GuidanceSpec(_Spec):
     roll: ProfileSpec | None = None
 
 
+class GainScheduleSpec(_Spec):
+    """Gains against flight time (s), linearly interpolated and held beyond the ends: one
+    [roll, pitch, yaw] row of ``kp`` and ``kd`` per time."""
+
+    time: Annotated[list[float], Field(min_length=1, max_length=MAX_PROFILE_POINTS)]
+    kp: Annotated[list[Vec3], Field(min_length=1, max_length=MAX_PROFILE_POINTS)]
+    kd: Annotated[list[Vec3], Field(min_length=1, max_length=MAX_PROFILE_POINTS)]
+
+
 class ControllerSpec(_Spec):
-    """``open_loop``: constant throttle, no control. ``pd``: PD with dynamic inversion."""
+    """``open_loop``: constant throttle, no control. ``pd``: PD with dynamic inversion, gains
+    ``kp``, ``kd`` or a ``schedule`` of them along the flight."""
 
     type: Literal["open_loop", "pd"] = "open_loop"
     throttle: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
     kp: Vec3 = (1.0, 1.0, 1.0)  # roll, pitch, yaw: rad/s^2 per rad
     kd: Vec3 = (1.4, 1.4, 1.4)  # rad/s^2 per rad/s
+    schedule: GainScheduleSpec | None = None
     inertia_full: Vec3 | None = None  # kg m^2 at lift-off mass (None: from the model)
     inertia_empty: Vec3 | None = None
     max_rate: Pos = 0.2  # rad/s, saturation of the rate command

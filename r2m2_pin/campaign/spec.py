@@ -151,8 +151,10 @@ def _nominal(c: Campaign, path: str) -> list[float]:
 
 
 def _scenario_with_defaults(c: Campaign) -> dict:
-    """The scenario as a raw mapping with every default filled in (for nominal values)."""
-    spec = parse_spec(copy.deepcopy(c.scenario_raw), str(c.scenario_path), ScenarioSpec)
+    """The campaign's base scenario (the scenario file with the campaign's ``overrides``) as a
+    raw mapping with every default filled in: the nominal values of the dispersions."""
+    raw = apply_overrides(copy.deepcopy(c.scenario_raw), paths.flatten(c.spec.overrides))
+    spec = parse_spec(raw, str(c.scenario_path), ScenarioSpec)
     return spec.model_dump()
 
 

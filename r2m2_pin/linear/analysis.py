@@ -19,8 +19,9 @@ is discretized with the controller's zero-order hold (period T) and ``delay`` wh
 computation delay are added. From L_i(z) = -K_i (zI - Phi_cl)^-1 Gamma F_M e_i: gain margins
 below and above (dB, the gain reduction and increase that reach -1), phase margin (deg), delay
 margin (s) = phase margin / crossover, crossover frequency and closed-loop bandwidth (rad/s,
-where |L/(1+L)| falls below -3 dB above a tenth of the crossover), and the fastest growth rate
-of the full closed loop (1/s: the attitude loops are stable when only the slow drift of the
+where |L/(1+L)| falls below -3 dB above a tenth of the crossover), all NaN on an axis without a
+linear actuator (roll on RCS alone, any axis after cut-off), and the fastest growth rate of the
+full closed loop (1/s: the attitude loops are stable when only the slow drift of the
 trajectory, which guidance and not the attitude loop corrects, remains above zero).
 """
 
@@ -172,6 +173,14 @@ def loop_margins(lm, K, F_x, F_M, period: float, delay: int = 0) -> list[dict]:
     growth = float(np.log(np.abs(np.linalg.eigvals(closed(K)))).max() / period)  # 1/s
     rows = []
     for i, axis in enumerate(AXES):
+        if not np.any(F_M[:, i]):  # no linear actuator on this axis (RCS only, engines off)
+            nan = math.nan
+            margins = dict.fromkeys(
+                ("gain_margin_low_db", "gain_margin_high_db", "phase_margin_deg"), nan
+            )
+            margins.update(delay_margin_s=nan, crossover_rad_s=nan, bandwidth_rad_s=nan)
+            rows.append(dict(axis=axis, closed_loop_growth=growth, **margins))
+            continue
         K_closed = K.copy()
         K_closed[i] = 0.0
         Ad = closed(K_closed)

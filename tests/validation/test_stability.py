@@ -66,3 +66,37 @@ def test_the_shipped_controller_closes_the_loops(max_q):
         if r.axis in ("pitch", "yaw"):
             assert 30.0 < r.phase_margin_deg < 90.0 and r.crossover_rad_s > 1.0
             assert r.gain_margin_low_db < 0.0 and r.delay_margin_s > 0.1
+
+
+def test_the_scheduled_benchmark_autopilot_keeps_its_margins_along_the_flight():
+    """The shipped gain schedule (kp = 3^2 + M_alpha, kd = 4.8): at every frozen point while
+    the engines burn, gain margins of at least 6 dB both ways and 30 deg of phase in pitch and
+    yaw (measured: >= 10.5 dB reduction, >= 24 dB increase, >= 44 deg)."""
+    _, rows = analyse(prepare("benchmark-ascent", {"end.time": 91.0}), [10.0, 45.0, 60.0, 90.0])
+    for r in rows:
+        if r.axis == "roll":
+            assert math.isnan(r.phase_margin_deg)  # RCS only: no linear loop to measure
+            continue
+        assert -r.gain_margin_low_db >= 6.0 and r.gain_margin_high_db >= 6.0, r
+        assert r.phase_margin_deg >= 30.0, r
+
+
+def test_gain_schedule_interpolates_and_holds():
+    prepared = prepare("benchmark-ascent", {"end.time": 1.0})
+    ctl = prepared.controller.controller
+    times, kp, kd = ctl.schedule
+    mid = 0.5 * (times[8] + times[9])
+    np.testing.assert_allclose(ctl.gains(mid)[0], 0.5 * (kp[8] + kp[9]))
+    np.testing.assert_allclose(ctl.gains(-5.0)[1], kd[0])
+    np.testing.assert_allclose(ctl.gains(500.0)[0], kp[-1])
+    from r2m2_pin.errors import SpecError
+
+    bad = {
+        "controller.schedule": {
+            "time": [0.0, 1.0],
+            "kp": [[1.0, 1.0, 1.0]],
+            "kd": [[1.0, 1.0, 1.0]] * 2,
+        }
+    }
+    with pytest.raises(SpecError, match=r"controller\.schedule\.kp.*one row per time"):
+        prepare("benchmark-ascent", bad)
