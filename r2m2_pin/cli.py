@@ -197,15 +197,26 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
         if args.analysis:
             from .linear.analysis import analyse, write_margins_csv
 
-            models, margins = analyse(prepared, times, args.delay)
+            laws: list = []
+            models, margins = analyse(prepared, times, args.delay, laws)
         else:
             models = linearize(prepared, times)
     except ValueError as exc:
         raise SpecError("--times", "times", args.times, str(exc)) from None
     files = save_models(models, out)
     if args.analysis:
+        from .linear.analysis import loop_response
+        from .plots import stability_figures
+
         write_margins_csv(margins, out / "margins.csv")
         files.append(out / "margins.csv")
+        k = int(np.argmax([m.condition["q_dyn"] for m in models]))  # Nichols chart at max q
+        w, resp = loop_response(
+            models[k], *laws[k], prepared.config.controller_dt, "pitch", args.delay
+        )
+        label = f"pitch loop, t = {models[k].time:.1f} s"
+        if not args.no_plots:
+            files += stability_figures(margins, out, (label, w, resp))
         print(
             f"{'t [s]':>8} {'axis':<6}{'GM low dB':>10}{'GM high dB':>11}{'PM deg':>8}"
             f"{'DM s':>8}{'wc rad/s':>9}{'M_alpha':>9}{'SM cal':>8}"
@@ -595,6 +606,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="computation delay of the controller in samples for the margins (default 0)",
     )
+    p.add_argument("--no-plots", action="store_true", help="skip margins.png and nichols.png")
     p.set_defaults(func=_cmd_linearize)
     p = sub.add_parser("bench", help="cost of the dynamics and real-time factor of a scenario")
     p.add_argument(

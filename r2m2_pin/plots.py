@@ -183,3 +183,44 @@ def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
     if "euler_cmd" in r.channels and "euler_G" in r.channels:
         out.append(tracking(r, folder / "tracking.png"))
     return out
+
+
+def stability_figures(rows, folder: Path, nichols=None) -> list[Path]:
+    """``margins.png``: gain margins (reduction and increase, dB), phase and delay margins of
+    the pitch and yaw loops against flight time; ``nichols.png``: the Nichols chart of one loop
+    (``nichols`` = (label, frequency rad/s, complex L)) with the -1 point."""
+    folder = Path(folder)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    for axis, style in (("pitch", "-o"), ("yaw", "--s")):
+        sel = [r for r in rows if r.axis == axis]
+        t = [r.time for r in sel]
+        ax[0].plot(t, [-r.gain_margin_low_db for r in sel], style, label=f"{axis}: reduction")
+        ax[0].plot(
+            t, [r.gain_margin_high_db for r in sel], style, alpha=0.5, label=f"{axis}: increase"
+        )
+        ax[1].plot(t, [r.phase_margin_deg for r in sel], style, label=axis)
+        ax[2].plot(t, [r.delay_margin_s for r in sel], style, label=axis)
+    ax[0].axhline(6.0, color="k", lw=0.8, ls=":")
+    ax[1].axhline(30.0, color="k", lw=0.8, ls=":")
+    ax[0].set_ylabel("gain margin [dB]")
+    ax[1].set_ylabel("phase margin [deg]")
+    ax[2].set_ylabel("delay margin [s]")
+    ax[0].legend(fontsize=7, ncol=2)
+    ax[1].legend(fontsize=7)
+    ax[-1].set_xlabel("flight time [s]")
+    fig.suptitle("Attitude-loop stability margins (frozen time)")
+    out = [_save(fig, folder / "margins.png")]
+    if nichols is not None:
+        label, w, resp = nichols
+        fig, a = plt.subplots(figsize=(7, 6))
+        phase = np.degrees(np.unwrap(np.angle(resp)))
+        phase -= 360.0 * np.round((phase[-1] + 180.0) / 360.0)  # the -180 deg line in view
+        a.plot(phase, 20 * np.log10(np.abs(resp)), label=label)
+        a.plot([-180.0], [0.0], "r+", ms=14, mew=2, label="-1")
+        a.set_xlabel("open-loop phase [deg]")
+        a.set_ylabel("open-loop gain [dB]")
+        a.grid(True, lw=0.4)
+        a.legend()
+        a.set_title("Nichols chart")
+        out.append(_save(fig, folder / "nichols.png"))
+    return out

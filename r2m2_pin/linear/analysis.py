@@ -144,8 +144,10 @@ def control_law(gnc, plant, t, q, v, x, held_in):
     return K, F_x, F_M
 
 
-def loop_margins(lm, K, F_x, F_M, period: float, delay: int = 0) -> list[dict]:
-    """Margins of the roll, pitch and yaw loops (module notes), with ``delay`` samples."""
+def loop_margins(lm, K, F_x, F_M, period: float, delay: int = 0, loops=None) -> list[dict]:
+    """Margins of the roll, pitch and yaw loops (module notes), with ``delay`` samples;
+    ``loops`` (a dict), if given, receives each loop's python-control system L(z)."""
+    loops = {} if loops is None else loops
     import control
     from scipy.linalg import expm
 
@@ -193,7 +195,16 @@ def loop_margins(lm, K, F_x, F_M, period: float, delay: int = 0) -> list[dict]:
         Cd[0, :n] = -K[i]  # L = -K_i (...) : negative feedback convention
         L = control.ss(Ad, Bd, Cd, 0.0, dt=period)
         rows.append(dict(axis=axis, closed_loop_growth=growth, **_margins(L, period)))
+        loops[axis] = L
     return rows
+
+
+def loop_response(lm, K, F_x, F_M, period: float, axis: str, delay: int = 0):
+    """(frequency rad/s, complex L(e^{j w T})) of one attitude loop, for Bode/Nichols plots."""
+    loops: dict = {}
+    loop_margins(lm, K, F_x, F_M, period, delay, loops)
+    w = np.logspace(-2, math.log10(math.pi / period) - 1e-3, 800)
+    return w, np.squeeze(loops[axis](np.exp(1j * w * period)))
 
 
 def _margins(L, period: float) -> dict:
@@ -227,9 +238,10 @@ def _margins(L, period: float) -> dict:
     }
 
 
-def analyse(prepared, times, delay: int = 0) -> tuple[list, list[AxisMargins]]:
+def analyse(prepared, times, delay: int = 0, laws: list | None = None):
     """Fly the nominal run, linearize at ``times`` and tabulate margins per time and axis:
-    (models, margins)."""
+    (models, margins). ``laws``, if given, receives the linearized controller (K, F_x, F_M)
+    of each time (for :func:`loop_response`)."""
     wanted = sorted(float(t) for t in times)
     captured = []
 
@@ -250,6 +262,8 @@ def analyse(prepared, times, delay: int = 0) -> tuple[list, list[AxisMargins]]:
         lm = linearize_state(plant, t, q, v, x, held_in)
         lm.condition["inertia_yy"] = _iyy(plant, q, v, x)
         models.append(lm)
+        if laws is not None:
+            laws.append((K, F_x, F_M))
         figures = rigid_body_figures(lm, plant)
         for row in loop_margins(lm, K, F_x, F_M, period, delay):
             table.append(

@@ -100,3 +100,24 @@ def test_gain_schedule_interpolates_and_holds():
     }
     with pytest.raises(SpecError, match=r"controller\.schedule\.kp.*one row per time"):
         prepare("benchmark-ascent", bad)
+
+
+def test_cli_analysis_writes_margins_and_figures(tmp_path):
+    import csv
+
+    from r2m2_pin.cli import main
+
+    argv = ["linearize", "benchmark-ascent", "--times", "20,45", "--analysis"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    rows = list(csv.DictReader((tmp_path / "margins.csv").open()))
+    assert [(round(float(r["time"])), r["axis"]) for r in rows] == [
+        (20, "roll"),
+        (20, "pitch"),
+        (20, "yaw"),
+        (45, "roll"),
+        (45, "pitch"),
+        (45, "yaw"),
+    ]
+    assert float(rows[4]["phase_margin_deg"]) > 30.0
+    for name in ("margins.png", "nichols.png", "linear_models.npz"):
+        assert (tmp_path / name).stat().st_size > 0
