@@ -122,3 +122,68 @@ def test_cli_writes_models_that_load_back(tmp_path):
     mat = loadmat(tmp_path / "linear_models.mat")
     np.testing.assert_array_equal(mat["A"], data["A"])
     assert main(["linearize", "benchmark-ascent", "--times", "x", "--out", str(tmp_path)]) == 2
+
+
+def _frozen_response(plant, t, q, v, x, held_in, du, dw, lm, horizon=1.0, dt=0.005):
+    """Nonlinear and linear responses to an input step ``du`` and a wind step ``dw`` at a point
+    frozen in time and mass, as perturbations about it: d(dz)/dt = f(z0 (+) dz, u0 + du) -
+    f(z0, u0), the nonlinear system whose linearization the model is (RK4, both)."""
+    nv = plant.nv
+    dyn = slice(plant.state_layout.n_tanks, plant.state_layout.size)
+    loads = _Loads(plant, t, q, v, x, held_in)
+    plant.applied(t, q, v, x, held_in)
+    wind0 = plant._wind.copy() if plant.options.wind is not None else np.zeros(3)
+
+    def f(z, du_, dw_):
+        qq = pin.integrate(plant.model, q, z[:nv])
+        vv, xx = v + z[nv : 2 * nv], x.copy()
+        xx[dyn] += z[2 * nv :]
+        a, xdot = plant.rhs(t, qq, vv, xx, loads._inputs(du_), wind_N=wind0 + dw_)
+        J = pin.dIntegrate(plant.model, q, z[:nv], pin.ArgumentPosition.ARG1)
+        return np.concatenate((np.linalg.solve(J, vv), a, xdot[dyn]))
+
+    n = lm.A.shape[0]
+    zero_u, zero_w = np.zeros_like(du), np.zeros(3)
+    f0 = f(np.zeros(n), zero_u, zero_w)
+
+    def nonlinear(z):
+        return f(z, du, dw) - f0
+
+    def linear(z):
+        return lm.A @ z + lm.B @ du + lm.E @ dw
+
+    out = []
+    for rhs in (nonlinear, linear):
+        z = np.zeros(n)
+        for _ in range(int(round(horizon / dt))):
+            k1 = rhs(z)
+            k2 = rhs(z + 0.5 * dt * k1)
+            k3 = rhs(z + 0.5 * dt * k2)
+            k4 = rhs(z + dt * k3)
+            z = z + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out.append(z)
+    return out
+
+
+def test_small_steps_match_the_nonlinear_plant_and_the_error_is_quadratic(flight_points):
+    """A gimbal-command step and a wind step at max-q-like conditions (t = 60 s): the linear
+    response matches the nonlinear one, and the mismatch falls 100x for 10x smaller steps (a
+    second-order error: the Jacobians are right)."""
+    t, plant, q, v, x, held_in = flight_points[1]
+    lm = linearize_state(plant, t, q, v, x, held_in)
+    pitch = [k for k, name in enumerate(lm.inputs) if name.endswith("_pitch_cmd")]
+    iq = lm.states.index("q")
+    for kind in ("gimbal", "wind"):
+        errors = []
+        for amplitude in (2e-3, 2e-4):
+            du, dw = np.zeros(len(lm.inputs)), np.zeros(3)
+            if kind == "gimbal":
+                du[pitch] = amplitude  # rad on every engine
+            else:
+                dw[1] = 2000.0 * amplitude  # m/s east: 4 and 0.4 m/s
+            nl, li = _frozen_response(plant, t, q, v, x, held_in, du, dw, lm)
+            assert abs(nl[iq]) > 0.0
+            errors.append((np.abs(nl - li).max(), np.abs(nl).max()))
+        (big, size), (small, _) = errors
+        assert big < 1e-2 * size, (kind, errors)  # the linear response is the response
+        assert small < big / 50.0, (kind, errors)  # the mismatch is quadratic: ~1/100
