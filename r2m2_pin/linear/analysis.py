@@ -48,6 +48,8 @@ class AxisMargins:
     axis: str
     gain_margin_low_db: float  # reduction that destabilises (negative dB), -inf if none
     gain_margin_high_db: float  # increase that destabilises, inf if none
+    phase_crossover_low_rad_s: float  # where the loop crosses -180 deg for each gain margin
+    phase_crossover_high_rad_s: float
     phase_margin_deg: float
     delay_margin_s: float
     crossover_rad_s: float
@@ -178,7 +180,14 @@ def loop_margins(lm, K, F_x, F_M, period: float, delay: int = 0, loops=None) -> 
         if not np.any(F_M[:, i]):  # no linear actuator on this axis (RCS only, engines off)
             nan = math.nan
             margins = dict.fromkeys(
-                ("gain_margin_low_db", "gain_margin_high_db", "phase_margin_deg"), nan
+                (
+                    "gain_margin_low_db",
+                    "gain_margin_high_db",
+                    "phase_crossover_low_rad_s",
+                    "phase_crossover_high_rad_s",
+                    "phase_margin_deg",
+                ),
+                nan,
             )
             margins.update(delay_margin_s=nan, crossover_rad_s=nan, bandwidth_rad_s=nan)
             rows.append(dict(axis=axis, closed_loop_growth=growth, **margins))
@@ -215,10 +224,11 @@ def _margins(L, period: float) -> dict:
 
     w = np.logspace(-3, math.log10(math.pi / period) - 1e-3, 4000)
     resp = np.squeeze(L(np.exp(1j * w * period)))
-    gm, pm, _, _, wc, _ = control.stability_margins(control.frd(resp, w), returnall=True)
+    gm, pm, _, w180, wc, _ = control.stability_margins(control.frd(resp, w), returnall=True)
     gm, pm, wc = np.atleast_1d(gm), np.atleast_1d(pm), np.atleast_1d(wc)
-    low = [g for g in gm if 0 < g < 1.0]
-    high = [g for g in gm if g > 1.0]
+    w180 = np.atleast_1d(w180)
+    low = [(g, f) for g, f in zip(gm, w180) if 0 < g < 1.0]
+    high = [(g, f) for g, f in zip(gm, w180) if g > 1.0]
     if pm.size:
         k = int(np.argmin(pm))
         phase, cross = float(pm[k]), float(wc[k])
@@ -228,9 +238,13 @@ def _margins(L, period: float) -> dict:
     below = np.flatnonzero(
         (w > cross / 10 if cross == cross else w > 0) & (closed < 1 / math.sqrt(2))
     )
+    g_low, w_low = max(low) if low else (0.0, math.nan)
+    g_high, w_high = min(high) if high else (math.inf, math.nan)
     return {
-        "gain_margin_low_db": 20 * math.log10(max(low)) if low else -math.inf,
-        "gain_margin_high_db": 20 * math.log10(min(high)) if high else math.inf,
+        "gain_margin_low_db": 20 * math.log10(g_low) if low else -math.inf,
+        "gain_margin_high_db": 20 * math.log10(g_high) if high else math.inf,
+        "phase_crossover_low_rad_s": float(w_low),
+        "phase_crossover_high_rad_s": float(w_high),
         "phase_margin_deg": phase,
         "delay_margin_s": math.radians(phase) / cross if cross and cross > 0 else math.inf,
         "crossover_rad_s": cross,

@@ -121,3 +121,91 @@ def test_cli_analysis_writes_margins_and_figures(tmp_path):
     assert float(rows[4]["phase_margin_deg"]) > 30.0
     for name in ("margins.png", "nichols.png", "linear_models.npz"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def _frozen_closed_loop(prepared, lm, state, axis: int, gain: float, horizon=12.0, dt=0.01):
+    """The frozen nonlinear plant under the scenario's own (nonlinear) controller, with the
+    moment command of ``axis`` scaled by ``gain`` about its value at the point: perturbation
+    dynamics d(dz)/dt = f(z0 (+) dz, u(z)) - f(z0, u0), zero-order hold at the controller's
+    period, from a 1 mrad attitude error. Returns the time series of the body rate of ``axis``.
+    """
+    import pinocchio as pin
+
+    from r2m2_pin.dynamics import Commands, Failures
+    from r2m2_pin.navigation import navigation
+
+    t, plant, q, v, x, _ = state
+    gnc = prepared.controller
+    gnc.allocator.rcs_deadband = 1e12  # a linear loop: no on/off thrusters
+    nv = plant.nv
+    dyn = slice(plant.state_layout.n_tanks, plant.state_layout.size)
+    failures = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))
+
+    def held(z, M0):
+        qq = pin.integrate(plant.model, q, z[:nv])
+        xx = x.copy()
+        xx[dyn] += z[2 * nv :]
+        nav = navigation(plant, t, qq, v + z[nv : 2 * nv], xx)
+        M, _, _, _, throttle = gnc.moment_command(t, nav, plant)
+        if M0 is not None:
+            M = M.copy()
+            M[axis] = M0[axis] + gain * (M[axis] - M0[axis])
+        gimbal, fins, _ = gnc.allocator(t, nav, M, plant, throttle)
+        return plant.hold(Commands(throttle, gimbal, fins, np.zeros(plant.nr, bool)), failures), M
+
+    def f(z, h):
+        qq = pin.integrate(plant.model, q, z[:nv])
+        vv, xx = v + z[nv : 2 * nv], x.copy()
+        xx[dyn] += z[2 * nv :]
+        a, xdot = plant.rhs(t, qq, vv, xx, h)
+        J = pin.dIntegrate(plant.model, q, z[:nv], pin.ArgumentPosition.ARG1)
+        return np.concatenate((np.linalg.solve(J, vv), a, xdot[dyn]))
+
+    n = lm.A.shape[0]
+    h0, M0 = held(np.zeros(n), None)
+    f0 = f(np.zeros(n), h0)
+    z = np.zeros(n)
+    z[3 + axis] = 1e-3
+    rate = lm.states.index(("p", "q", "r")[axis])
+    period = prepared.config.controller_dt
+    steps = int(round(period / dt))
+    out = []
+    for _ in range(int(round(horizon / period))):
+        h, _ = held(z, M0)
+        for _ in range(steps):
+            k1 = f(z, h) - f0
+            k2 = f(z + 0.5 * dt * k1, h) - f0
+            k3 = f(z + 0.5 * dt * k2, h) - f0
+            k4 = f(z + dt * k3, h) - f0
+            z = z + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out.append(z[rate])
+    return np.array(out), period
+
+
+def test_reducing_the_loop_gain_by_its_margin_destabilises_the_nonlinear_loop():
+    """At max q, the nonlinear frozen loop under the real controller: with the pitch loop gain
+    reduced to 1.1x the reported limit it stays stable, at 1/1.1x it diverges, oscillating at
+    the reported phase-crossover frequency (within 25 %; measured: the boundary lies within
+    5 % of the reported margin)."""
+    prepared = prepare("benchmark-ascent", {"end.time": 46.0})
+    states = []
+
+    def observer(t, plant, q, v, x, held_in, held):
+        if not states and t >= 45.0 - 1e-9:
+            states.append((t, plant, q.copy(), v.copy(), x.copy(), held_in))
+
+    prepared.run(observer=observer)
+    laws: list = []
+    models, rows = analyse(prepare("benchmark-ascent", {"end.time": 46.0}), [45.0], 0, laws)
+    pitch = next(r for r in rows if r.axis == "pitch")
+    g_low = 10 ** (pitch.gain_margin_low_db / 20.0)
+    lm = models[0]
+    horizon = 4.0 * 2.0 * math.pi / pitch.phase_crossover_low_rad_s  # four periods
+    stable, period = _frozen_closed_loop(prepared, lm, states[0], 1, 1.1 * g_low, horizon)
+    unstable, _ = _frozen_closed_loop(prepared, lm, states[0], 1, g_low / 1.1, horizon)
+    half = len(stable) // 2
+    assert np.abs(stable[half:]).max() < 0.8 * np.abs(stable[:half]).max()  # decays
+    assert np.abs(unstable[half:]).max() > 1.5 * np.abs(unstable[:half]).max()  # grows
+    crossings = np.flatnonzero(np.diff(np.sign(unstable)) != 0)[1:]  # after the first swing
+    frequency = math.pi / (np.diff(crossings).mean() * period)
+    assert frequency == pytest.approx(pitch.phase_crossover_low_rad_s, rel=0.25)
