@@ -387,6 +387,15 @@ def _schedule(spec, scenario, source: str):
     """(times, kp, kd) arrays of a gain schedule, checked; None without one."""
     if spec is None:
         return None
+    given = scenario.controller.model_fields_set & {"kp", "kd"}
+    if given:
+        key = sorted(given)[0]
+        raise SpecError(
+            source,
+            f"controller.{key}",
+            list(getattr(scenario.controller, key)),
+            "not used with controller.schedule: set the schedule's gains instead",
+        )
     n = len(spec.time)
     if len(spec.kp) != n or len(spec.kd) != n:
         raise SpecError(

@@ -59,6 +59,7 @@ class AxisMargins:
     q_dyn: float
     m_alpha: float
     n_beta: float
+    time_to_double_s: float  # of the uncontrolled pitch divergence, ln 2 / sqrt(M_alpha)
     m_delta_tvc: float
     static_margin_cal: float
 
@@ -287,6 +288,7 @@ def analyse(prepared, times, delay: int = 0, laws: list | None = None):
                     q_dyn=lm.condition["q_dyn"],
                     m_alpha=figures["m_alpha"],
                     n_beta=figures["n_beta"],
+                    time_to_double_s=figures["time_to_double"],
                     m_delta_tvc=figures["m_delta_tvc"],
                     static_margin_cal=figures["static_margin_cal"],
                     **row,

@@ -339,6 +339,9 @@ CASES = {
     "set-bad-path": _simulate("end..time=5", words=("--set", "end..time")),
     "set-quoted-number": _simulate('end.time="30"', words=("end.time", "number")),
     "set-bool-as-number": _simulate("end.time=true", words=("end.time", "number")),
+    "gains-beside-a-schedule": _simulate(
+        "controller.kp=[1,1,1]", words=("controller.kp", "not used with controller.schedule")
+    ),
     "set-misspelt-table": _simulate(
         "controler.kp=[1,1,1]", words=("controler", "did you mean controller")
     ),
@@ -538,7 +541,7 @@ def test_a_tumbling_vehicle_is_aborted_with_the_limit_named(tmp_path):
     the benchmark's abort limits end it as "aborted", exit 1, results written."""
     out = tmp_path / "out"
     argv = ["simulate", "benchmark-ascent", "--out", str(out), "--no-plots", "--quiet"]
-    argv += ["--set", "controller.kp=[1e6,1e6,1e6]", "--set", "controller.kd=[1e4,1e4,1e4]"]
+    argv += ["--set", "controller.schedule={time=[0.0], kp=[[1e6,1e6,1e6]], kd=[[1e4,1e4,1e4]]}"]
     code, _, err = run_cli(argv, tmp_path)
     assert code == 1, err
     lines = err.strip().splitlines()
