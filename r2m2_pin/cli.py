@@ -191,6 +191,13 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
     if not times or any(not (t >= 0.0) for t in times):
         raise SpecError("--times", "times", args.times, "expected times >= 0 s, e.g. 10,30,60")
     prepared = prepare(args.scenario, _overrides(args.set))
+    if args.analysis and prepared.scenario.controller.type != "pd":
+        raise SpecError(
+            str(prepared.source),
+            "controller.type",
+            prepared.scenario.controller.type,
+            "--analysis closes the attitude loops: it needs the pd controller",
+        )
     out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
     _compile_kernels(prepared)
     try:
@@ -498,6 +505,16 @@ def _positive(kind):
 positive_int, positive_float = _positive(int), _positive(float)
 
 
+def nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="r2m2",
@@ -602,7 +619,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--delay",
-        type=int,
+        type=nonnegative_int,
         default=0,
         help="computation delay of the controller in samples for the margins (default 0)",
     )

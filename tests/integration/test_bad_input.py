@@ -357,6 +357,21 @@ CASES = {
         ("--max-frames",),
     ),
     "flights-zero": lambda tmp: (["bench", "--flights", "0"], 2, ("--flights",)),
+    "linearize-negative-delay": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", "5", "--analysis", "--delay", "-1"],
+        2,
+        ("--delay",),
+    ),
+    "linearize-bad-times": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", "5,x", "--out", str(tmp / "o")],
+        2,
+        ("--times",),
+    ),
+    "linearize-analysis-open-loop": lambda tmp: (
+        ["linearize", "dropped-sphere", "--times", "5", "--analysis", "--out", str(tmp / "o")],
+        2,
+        ("controller.type", "pd"),
+    ),
     # resource limits, checked before anything is built
     "engine-ring-million": _spec_case(
         benchmark_text(('pattern = "cross5"', 'pattern = "ring"\ncount = 1000000')),
