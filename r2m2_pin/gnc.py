@@ -186,9 +186,16 @@ class PdInversion:
         if self.schedule is None:
             return self.kp, self.kd
         times, kp, kd = self.schedule
-        kp_t = np.array([np.interp(t, times, kp[:, k]) for k in range(3)])
-        kd_t = np.array([np.interp(t, times, kd[:, k]) for k in range(3)])
-        return kp_t, kd_t
+        i = bisect_right(self._times, t) - 1  # on the hot path: no per-axis np.interp
+        if i < 0:
+            return kp[0], kd[0]
+        if i >= len(self._times) - 1:
+            return kp[-1], kd[-1]
+        w = (t - self._times[i]) / (self._times[i + 1] - self._times[i])
+        return kp[i] + w * (kp[i + 1] - kp[i]), kd[i] + w * (kd[i + 1] - kd[i])
+
+    def __post_init__(self):
+        self._times = tuple(self.schedule[0].tolist()) if self.schedule is not None else ()
 
     def inertia(self, mass: float) -> np.ndarray:
         """Diagonal inertia estimate, linear in mass between the empty and full vehicle."""
