@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..navigation import navigation
-from .linearize import LinearModel, linearize_state
+from .linearize import LinearModel, flight_points, linearize_state
 
 AXES = ("roll", "pitch", "yaw")
 STEP = 1e-6
@@ -257,20 +257,11 @@ def analyse(prepared, times, delay: int = 0, laws: list | None = None):
     """Fly the nominal run, linearize at ``times`` and tabulate margins per time and axis:
     (models, margins). ``laws``, if given, receives the linearized controller (K, F_x, F_M)
     of each time (for :func:`loop_response`)."""
-    wanted = sorted(float(t) for t in times)
-    captured = []
 
-    def observer(t, plant, q, v, x, held_in, held):
-        if len(captured) < len(wanted) and t >= wanted[len(captured)] - 1e-9 and not held:
-            K = control_law(prepared.controller, plant, t, q, v, x, held_in)
-            captured.append((t, plant, q.copy(), v.copy(), x.copy(), held_in, K))
+    def law(t, plant, q, v, x, held_in):  # the controller as it is at that sample
+        return control_law(prepared.controller, plant, t, q, v, x, held_in)
 
-    result = prepared.run(observer=observer)
-    if len(captured) < len(wanted):
-        raise ValueError(
-            f"the nominal flight ended at t = {result.summary['t_final']:g} s ({result.status}): "
-            f"no state at t = {wanted[len(captured)]:g} s"
-        )
+    captured = flight_points(prepared, times, law)
     period = prepared.config.controller_dt
     models, table = [], []
     for t, plant, q, v, x, held_in, (K, F_x, F_M) in captured:

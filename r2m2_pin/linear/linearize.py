@@ -282,15 +282,18 @@ def linearize_state(
     return LinearModel(A, B, E, C, D, F, states, inputs, disturbances, outputs, t, condition)
 
 
-def linearize(prepared, times, wind: bool = True) -> list[LinearModel]:
-    """Fly the nominal run of ``prepared`` and linearize it at the first controller sample at
-    or after each of ``times`` (s); the models come in the order of ``times``."""
+def flight_points(prepared, times, extra=None) -> list[tuple]:
+    """Fly the nominal run of ``prepared``; for each of ``times`` (s, ascending order out) the
+    first controller sample at or after it, off the pad: (t, plant, q, v, x, held_in) plus
+    ``extra(t, plant, q, v, x, held_in)`` when given (what must be evaluated during the flight,
+    e.g. the controller's state)."""
     wanted = sorted(float(t) for t in times)
     captured = []
 
     def observer(t, plant, q, v, x, held_in, held):
         if len(captured) < len(wanted) and t >= wanted[len(captured)] - 1e-9 and not held:
-            captured.append((t, plant, q.copy(), v.copy(), x.copy(), held_in))
+            point = (t, plant, q.copy(), v.copy(), x.copy(), held_in)
+            captured.append(point + ((extra(*point),) if extra is not None else ()))
 
     result = prepared.run(observer=observer)
     if len(captured) < len(wanted):
@@ -298,9 +301,18 @@ def linearize(prepared, times, wind: bool = True) -> list[LinearModel]:
             f"the nominal flight ended at t = {result.summary['t_final']:g} s ({result.status}): "
             f"no state at t = {wanted[len(captured)]:g} s"
         )
-    models = {}
-    for t_req, (t, plant, q, v, x, held_in) in zip(wanted, captured):
-        models[t_req] = linearize_state(plant, t, q, v, x, held_in, None if wind else np.zeros(3))
+    return captured
+
+
+def linearize(prepared, times, wind: bool = True) -> list[LinearModel]:
+    """Fly the nominal run of ``prepared`` and linearize it at the first controller sample at
+    or after each of ``times`` (s); the models come in the order of ``times``."""
+    points = flight_points(prepared, times)
+    wind_N = None if wind else np.zeros(3)
+    models = {
+        t_req: linearize_state(plant, t, q, v, x, held_in, wind_N)
+        for t_req, (t, plant, q, v, x, held_in) in zip(sorted(float(t) for t in times), points)
+    }
     return [models[float(t)] for t in times]
 
 
