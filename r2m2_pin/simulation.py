@@ -541,6 +541,7 @@ class _Recorder:
         for slot, k in enumerate(plant.gimballed_index):
             tvc[k] = run.q[plant.gimbal_q[2 * slot : 2 * slot + 2]]
             tvc_cmd[k] = cmd.gimbal[2 * slot : 2 * slot + 2]
+        rcs = _rcs_applied(plant, run.x, held_in)
         row = {
             "t": t,
             "latitude": nav.lat,
@@ -569,9 +570,9 @@ class _Recorder:
             "tvc_cmd": tvc_cmd.ravel(),
             "fins": run.q[plant.fin_q].copy(),
             "fins_cmd": np.asarray(cmd.fins, float),
-            "rcs": _rcs_applied(plant, run.x, held_in),
+            "rcs": rcs,
             "rcs_cmd": np.asarray(cmd.rcs, float),
-            "rcs_thrust": _rcs_applied(plant, run.x, held_in) * plant.rcs_thrust_max,
+            "rcs_thrust": rcs * plant.rcs_thrust_max,
             "hinge_torque": val["hinge"][plant.joint_v - 6],
             "propellant": run.x[plant.state_layout.tanks].copy(),
             "F_aero_B": np.array(loads.F_B),

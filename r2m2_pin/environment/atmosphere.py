@@ -22,7 +22,7 @@ import math
 from typing import NamedTuple
 
 from ..jit import kernel
-from .upper_atmosphere import BOLTZMANN, N_AVOGADRO, T7
+from .upper_atmosphere import BOLTZMANN, N_AVOGADRO, T7, kinetic_temperature
 from .upper_atmosphere import lookup_tables as _upper_tables
 
 G0 = 9.80665  # m/s^2
@@ -103,27 +103,11 @@ _P_86 = _P_BASE[-1]  # the layered model at its top (geopotential 84 852 m = 86 
 _LN_N += math.log(_P_86 / (BOLTZMANN * T7)) - _LN_N[0]
 _LN_RHO += math.log(_P_86 * M0 / (R_STAR * _T_BASE[-1])) - _LN_RHO[0]
 _N_UPPER = _LN_N.size
-_T_TC, _T_A, _T_a = 263.1905, -76.3232, -19.9429
-_T_INF, _T_10, _LAMBDA = 1000.0, 360.0, 12.0 / 640.0
-
-
-@kernel
-def _upper_kinetic_temperature(zk: float) -> float:
-    """Kinetic temperature (K) above 86 km, geometric altitude ``zk`` in km (see module)."""
-    if zk <= 91.0:
-        return T7
-    if zk <= 110.0:
-        u = (zk - 91.0) / _T_a
-        return _T_TC + _T_A * math.sqrt(max(1.0 - u * u, 0.0))
-    if zk <= 120.0:
-        return 240.0 + 12.0 * (zk - 110.0)
-    xi = (zk - 120.0) * (R0 / 1000.0 + 120.0) / (R0 / 1000.0 + zk)
-    return _T_INF - (_T_INF - _T_10) * math.exp(-_LAMBDA * xi)
 
 
 @kernel
 def _upper(z: float) -> AtmosphereState:
-    t = _upper_kinetic_temperature(z / 1000.0)
+    t = kinetic_temperature(z / 1000.0)[0]
     x = min((z - Z_TOP) / UPPER_STEP, 1.0e9)  # finite: never an undefined index
     k = min(max(int(x), 0), _N_UPPER - 2)
     w = x - k  # beyond 1000 km: the last interval's decay continues ...

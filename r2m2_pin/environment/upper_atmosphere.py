@@ -22,7 +22,11 @@ evaluated by the trapezoidal rule on a 10 m grid (their error is below 1e-6 rela
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from ..jit import kernel
 
 R0_KM = 6356.766  # effective Earth radius of the standard, km
 G0 = 9.80665
@@ -49,24 +53,29 @@ LK9, LAMBDA = 12.0, 12.0 / (1000.0 - 360.0)  # K/km, 1/km
 K7 = 120.0  # m^2/s
 
 
+@kernel
+def kinetic_temperature(zk: float) -> tuple[float, float]:
+    """Kinetic temperature (K) and dT/dZ (K/km) at geometric altitude ``zk`` (km, >= 86)."""
+    if zk <= 91.0:
+        return T7, 0.0
+    if zk <= 110.0:
+        u = (zk - 91.0) / a_ELL
+        root = math.sqrt(max(1.0 - u * u, 1e-300))
+        return TC + A_ELL * root, -A_ELL * u / (a_ELL * root)
+    if zk <= 120.0:
+        return T9 + LK9 * (zk - 110.0), LK9
+    ratio = (R0_KM + 120.0) / (R0_KM + zk)
+    e = math.exp(-LAMBDA * (zk - 120.0) * ratio)
+    return T_INF - (T_INF - T10) * e, LAMBDA * (T_INF - T10) * e * ratio * ratio
+
+
+@kernel
 def temperature(z_km):
-    """Kinetic temperature (K) and dT/dZ (K/km) at geometric altitudes 86-1000 km."""
-    z = np.asarray(z_km, float)
-    t = np.full_like(z, T7)
-    dt = np.zeros_like(z)
-    ell = (z > 91.0) & (z <= 110.0)
-    u = (z[ell] - 91.0) / a_ELL
-    root = np.sqrt(np.maximum(1.0 - u * u, 1e-300))
-    t[ell] = TC + A_ELL * root
-    dt[ell] = -A_ELL * u / (a_ELL * root)
-    lin = (z > 110.0) & (z <= 120.0)
-    t[lin] = T9 + LK9 * (z[lin] - 110.0)
-    dt[lin] = LK9
-    top = z > 120.0
-    xi = (z[top] - 120.0) * (R0_KM + 120.0) / (R0_KM + z[top])
-    e = np.exp(-LAMBDA * xi)
-    t[top] = T_INF - (T_INF - T10) * e
-    dt[top] = LAMBDA * (T_INF - T10) * e * ((R0_KM + 120.0) / (R0_KM + z[top])) ** 2
+    """:func:`kinetic_temperature` on an array of altitudes (km): (T K, dT/dZ K/km)."""
+    t = np.empty(z_km.shape[0])
+    dt = np.empty(z_km.shape[0])
+    for k in range(z_km.shape[0]):
+        t[k], dt[k] = kinetic_temperature(z_km[k])
     return t, dt
 
 
