@@ -30,7 +30,7 @@ CoM (a force F at c contributes the moment c x F about the base origin).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -322,6 +322,15 @@ class Plant:
         self._wind = np.zeros(3)
 
     # ------------------------------------------------------------------ helpers
+    def set_aero(self, aero: AeroDatabase | None) -> None:
+        """Fly on another aerodynamic table from now on (a mission phase changes regime)."""
+        self.options = replace(self.options, aero=aero)
+        env = self.tables.env.copy()
+        env[ENV_FIELDS.index("aero")] = float(aero is not None)
+        self.tables = self.tables._replace(
+            env=env, aero=aero.packed if aero is not None else NO_AERO
+        )
+
     def warm_up(self) -> float:
         """Compile the kernels (first run on a machine) or load them from the cache, by one
         evaluation at rest 1 km above the equator with everything off; returns the seconds it

@@ -20,10 +20,12 @@ from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
 from .errors import MISSING, SpecError, closest
 from .fileio import is_file
 from .paths import resolve_spec
+from .phases import build_phases
 from .propulsion import EngineDynamics
 from .results import Result
 from .scenario import ScenarioSpec, load_scenario
 from .simulation import AbortLimits, OpenLoop, RunConfig, TimeEvent, simulate
+from .touchdown import Touchdown
 from .vehicle.layout import VehicleLayout, with_mounting_errors
 
 
@@ -38,6 +40,7 @@ class Prepared:
     initial: InertialState
     controller: Any
     config: RunConfig
+    site: tuple | None = None  # landing site (lat rad, lon rad, alt m) of a mission
 
     def run(
         self, progress: Callable[[float], None] | None = None, observer: Callable | None = None
@@ -68,23 +71,35 @@ class Prepared:
             "thrusters": [t.name for t in lay.thrusters],
         }
         result.vehicle_urdf = self.plant.vm.urdf
+        guidance = getattr(self.controller, "guidance", None)
+        if hasattr(guidance, "ignitions"):
+            result.summary["relights"] = dict(guidance.ignitions)
+            if guidance.refused:
+                result.summary["relights_refused"] = dict(guidance.refused)
+        if self.site is not None:
+            lat, lon, alt = self.site
+            result.summary["landing_site"] = {"latitude": lat, "longitude": lon, "altitude": alt}
         return result
 
 
 def _aero(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: str) -> AeroDatabase | None:
-    opt = s.aero
-    if opt.table == "none":
+    if s.aero.table == "none":
         return None
-    if layout.aero is not None and opt.table in layout.aero.tables:
-        return load_database(layout.aero.tables[opt.table])
-    path = base / opt.table
+    return _table(s.aero.table, "aero.table", layout, base, source)
+
+
+def _table(name: str, field: str, layout: VehicleLayout, base: Path, source: str) -> AeroDatabase:
+    """A coefficient table by the vehicle's name for it, or a file relative to the scenario."""
+    if layout.aero is not None and name in layout.aero.tables:
+        return load_database(layout.aero.tables[name])
+    path = base / name
     if is_file(path):
         return load_database(path)
     have = sorted(layout.aero.tables) if layout.aero else []
     raise SpecError(
         source,
-        "aero.table",
-        opt.table,
+        field,
+        name,
         f"neither a table of the vehicle ({', '.join(have) or 'none'}) nor a file",
     )
 
@@ -276,6 +291,20 @@ def prepare(
             omega = omega + R_IB.T @ np.array([0.0, 0.0, options.planet.rate])
         initial = InertialState(initial.r_I, initial.v_I, R_IB, omega)
     end = s.end
+    phases = build_phases(
+        s, layout, lambda name, field: _table(name, field, layout, base, str(path)), str(path)
+    )
+    touchdown, site = None, None
+    if s.mission is not None:
+        m = s.mission
+        site = (
+            i.latitude if m.target_latitude is None else m.target_latitude,
+            i.longitude if m.target_longitude is None else m.target_longitude,
+            i.altitude if m.target_altitude is None else m.target_altitude,
+        )
+        touchdown = Touchdown.build(
+            options.planet, *site, layout, list(m.touchdown_points), m.touchdown.model_dump()
+        )
     try:
         config = RunConfig(
             t_end=end.time,
@@ -291,6 +320,8 @@ def prepare(
             rtol=s.integrator.rtol,
             atol=s.integrator.atol,
             abort=AbortLimits(**s.abort.model_dump()),
+            phases=phases,
+            touchdown=touchdown,
         )
     except ValueError as exc:
         raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None
@@ -306,7 +337,11 @@ def prepare(
             "(controller.type = open_loop) that start in flight",
         )
     controller = build_controller(s, plant, str(path))
-    return Prepared(s, path, layout, plant, initial, controller, config)
+    if phases and s.controller.type != "pd":
+        raise SpecError(
+            str(path), "controller.type", s.controller.type, "mission phases need the pd controller"
+        )
+    return Prepared(s, path, layout, plant, initial, controller, config, site)
 
 
 def fastest_modes(

@@ -217,10 +217,13 @@ class ControllerSpec(_Spec):
 
 class AllocationSpec(_Spec):
     tvc: Literal["equal", "weighted"] = "equal"
-    fins: Literal["null_alpha", "share"] = "null_alpha"
+    fins: Literal["null_alpha", "share", "moment", "locked"] = "null_alpha"
     rcs_deadband: NonNeg = 500.0  # N m of unmet moment before the RCS fires
     rcs_hysteresis: NonNeg = 200.0
     tvc_min_effectiveness: NonNeg = 0.05  # fraction of full-thrust control moment
+    # RCS selection: least-squares fit of the moment (N m) or of the angular acceleration
+    # (each axis weighted by 1 / its inertia, so a slender stage's small roll inertia counts)
+    rcs_fit: Literal["moment", "acceleration"] = "moment"
 
 
 class NavigationSpec(_Spec):
@@ -241,6 +244,116 @@ class AbortSpec(_Spec):
     load_factor: Pos | None = None
     q_alpha: Pos | None = None
     after_time: NonNeg = 0.0  # s; limits apply from this time on
+
+
+CONDITIONS = (
+    "time", "elapsed", "event",
+    "altitude_below", "altitude_above", "speed_below", "speed_above",
+    "vertical_speed_below", "vertical_speed_above", "q_dyn_below", "q_dyn_above",
+    "mach_below", "propellant_below", "ignition_margin_below", "time_to_ignition_below",
+    "impact_error_below", "attitude_error_below",
+)  # fmt: skip
+
+
+class WhenSpec(_Spec):
+    """Entry condition of a phase, exactly one of: ``time`` (s of flight), ``elapsed`` (s since
+    the previous phase began), ``event`` (liftoff, separation, depletion), or a state crossing:
+    CoM geodetic altitude (m), planet-relative speed (m/s), vertical speed (m/s, up), dynamic
+    pressure (Pa), Mach, propellant left in all tanks (kg), the landing guidance's ignition
+    margin (m) or time to ignition (s), the boostback guidance's predicted impact error along
+    the launch azimuth (m, past the target), or the attitude error (rad, ``_deg`` in files)."""
+
+    time: NonNeg | None = None
+    elapsed: NonNeg | None = None
+    event: Literal["liftoff", "separation", "depletion"] | None = None
+    altitude_below: float | None = None
+    altitude_above: float | None = None
+    speed_below: NonNeg | None = None
+    speed_above: NonNeg | None = None
+    vertical_speed_below: float | None = None
+    vertical_speed_above: float | None = None
+    q_dyn_below: NonNeg | None = None
+    q_dyn_above: NonNeg | None = None
+    mach_below: NonNeg | None = None
+    propellant_below: NonNeg | None = None
+    ignition_margin_below: float | None = None
+    time_to_ignition_below: float | None = None
+    impact_error_below: float | None = None
+    attitude_error_below: Pos | None = None
+
+    def condition(self) -> tuple[str, Any]:
+        given = [(k, getattr(self, k)) for k in CONDITIONS if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                f"needs exactly one condition (one of {', '.join(CONDITIONS)}), got "
+                f"{', '.join(k for k, _ in given) or 'none'}"
+            )
+        return given[0]
+
+
+GUIDANCE_MODES = (
+    "profile", "hold", "vertical", "retrograde", "boostback", "aero_descent", "landing",
+    "terminal",
+)  # fmt: skip
+
+
+class PhaseSpec(_Spec):
+    """One mission phase: when it begins and what it sets. ``guidance`` the law (profile: the
+    [guidance] tables; hold: the attitude at entry; vertical: upright; retrograde: engines first along the
+    air-relative velocity; boostback: thrust against the predicted impact error; aero_descent:
+    fin-steered lift towards the target; landing: the powered-descent law; terminal: constant
+    vertical speed to touchdown); ``engines`` the engines that run (names, or "all"; the others
+    are shut down); ``throttle`` for the burn phases (the landing laws set their own);
+    ``kp``/``kd`` gains for the phase; ``rcs`` on/off; ``fins`` the fin allocation (or
+    "locked" at zero); ``aero_table`` the coefficient table from here on; ``separate`` the
+    structures dropped on entry (the run goes on with the rest)."""
+
+    name: Annotated[str, Field(min_length=1, max_length=64)]
+    when: WhenSpec | None = None
+    guidance: Literal[GUIDANCE_MODES]  # type: ignore[valid-type]
+    engines: Annotated[list[str], Field(max_length=64)] | Literal["all"] = "all"
+    throttle: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
+    kp: Vec3 | None = None
+    kd: Vec3 | None = None
+    rcs: bool = True
+    fins: Literal["null_alpha", "share", "moment", "locked"] | None = None
+    aero_table: str | None = None
+    separate: str | None = None
+
+
+class TouchdownLimits(_Spec):
+    """Touchdown within these is "landed", otherwise "crashed" (SI; tilt in rad, ``_deg``)."""
+
+    vertical_speed: Pos = 2.0
+    horizontal_speed: Pos = 1.0
+    tilt: Pos = 0.03490658503988659  # 2 deg
+    angular_rate: Pos = 0.08726646259971647  # 5 deg/s
+    miss_distance: Pos = 5.0
+
+
+class MissionSpec(_Spec):
+    """The return: landing site (geodetic, default the launch site), the touchdown points (the
+    engine exits, or points given in the assembly frame, m), the limits, the return guidance
+    parameters (SI, angles rad with ``_deg`` in files) and the engine relight budget."""
+
+    target_latitude: Annotated[float, _within(-90.0, 90.0, "latitude")] | None = None
+    target_longitude: Annotated[float, _within(-180.0, 180.0, "longitude")] | None = None
+    target_altitude: float | None = None
+    touchdown_points: Annotated[list[Vec3], Field(max_length=64)] = []
+    touchdown: TouchdownLimits = TouchdownLimits()
+    max_ignitions: Annotated[int, Field(ge=0, le=100)] = 0  # per engine after lift-off, 0: any
+    boostback_elevation: Annotated[float, _within(-30.0, 60.0, "boostback elevation")] = (
+        0.17453292519943295  # 10 deg
+    )
+    aero_max_tilt: Annotated[float, _within(0.0, 30.0, "aero_max_tilt")] = 0.13962634015954636
+    aero_time_constant: Pos = 8.0  # s, horizontal error correction of the aerodynamic descent
+    landing_throttle: Annotated[float, Field(gt=0.0, le=1.0)] = 0.75
+    landing_max_tilt: Annotated[float, _within(0.0, 45.0, "landing_max_tilt")] = 0.2617993877991494
+    gate_height: NonNeg = 15.0  # m of the lowest point above the pad where the burn hands over
+    gate_speed: Pos = 1.5  # m/s down at the gate and in the terminal descent
+    terminal_max_tilt: Annotated[float, _within(0.0, 30.0, "terminal_max_tilt")] = (
+        0.05235987755982988  # 3 deg
+    )
 
 
 class OutputSpec(_Spec):
@@ -271,6 +384,8 @@ class ScenarioSpec(_Spec):
     controller: ControllerSpec = ControllerSpec()
     allocation: AllocationSpec = AllocationSpec()
     navigation: NavigationSpec = NavigationSpec()
+    mission: MissionSpec | None = None
+    phases: Annotated[list[PhaseSpec], Field(max_length=MAX_ITEMS)] = []
     output: OutputSpec = OutputSpec()
 
 

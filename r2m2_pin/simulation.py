@@ -31,7 +31,10 @@ from .errors import closest
 from .integrator import rkmk4_step
 from .limits import AbortLimits, check_state, likely_cause
 from .navigation import NavState, navigation
+from .phases import EVENT_NAMES, condition_time, condition_value, is_state_condition
 from .results import Result
+from .touchdown import height as touchdown_height
+from .touchdown import record as touchdown_record
 from .variable_mass import nozzle_axis
 from .vehicle.layout import without
 
@@ -96,6 +99,8 @@ class RunConfig:
     rtol: float = 1e-9
     atol: float = 1e-9
     abort: AbortLimits | None = None
+    phases: tuple = ()  # r2m2_pin.phases.Phase, in order
+    touchdown: object | None = None  # r2m2_pin.touchdown.Touchdown: the run ends on the pad
 
     def __post_init__(self):
         if self.method not in ("rk4", "adaptive"):
@@ -123,6 +128,12 @@ class _Run:
     held: bool
     t_liftoff: float | None = None
     rhs_calls: int = 0
+    phase: int = -1  # index of the active mission phase (-1: no phases)
+    phase_start: float = 0.0
+    phases: list = field(default_factory=list)  # summary records of the phases flown
+    touchdown: dict | None = None
+    touchdown_site: object | None = None
+    controller: object | None = None
 
 
 def warm_up(plant: Plant, initial: InertialState) -> float:
@@ -186,6 +197,9 @@ def simulate(
     n_ctrl = int(round(config.controller_dt / dt))
     n_out = int(round(config.output_dt / dt))
     step = 0
+    run.touchdown_site, run.controller = config.touchdown, controller
+    if config.phases:
+        _enter_phase(run, config, 0, t, "start", events_log, controller, plant_factory)
     cmd = controller(t, navigation(plant, t, q, v, x, run), plant)
     held_in = plant.hold(cmd, run.failures)
     site_up = _site_up(plant, run.q, t) if config.on_pad else None
@@ -204,11 +218,13 @@ def simulate(
                 break
             h = min(dt, config.t_end - t)
             next_event = pending[0].time if pending else math.inf
+            next_event = min(next_event, _next_phase_time(run, config))
             if next_event - t < h - 1e-12:
                 h = next_event - t
             if run.held and _liftoff_margin(run, t, run.q, run.v, run.x, held_in, site_up) > 0.0:
                 run.held, run.t_liftoff = False, t  # thrust already exceeds weight
                 events_log.append(dict(time=t, event="liftoff"))
+                _phase_on_event(run, config, "liftoff", t, events_log, controller, plant_factory)
                 before = None
             if h > 1e-12:
                 q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
@@ -238,7 +254,8 @@ def simulate(
                 run.q, run.v, run.x = q1, v1, x1
                 t += h
                 if hit is not None:
-                    events_log.append(dict(time=t, event=kind, **info))
+                    if kind != "phase":
+                        events_log.append(dict(time=t, event=kind, **info))
                     if kind == "liftoff":
                         run.held, run.t_liftoff = False, t
                     elif kind == "depletion":
@@ -247,15 +264,42 @@ def simulate(
                     elif kind == "ground":
                         status, message = "impact", f"ground reached at t = {t:.6g} s"
                         finished = True
+                    elif kind == "touchdown":
+                        status, message = _touchdown(run, t)
+                        finished = True
+                    if kind == "phase":
+                        _enter_phase(
+                            run, config, run.phase + 1, t, run_phase_reason(run, config),
+                            events_log, controller, plant_factory,
+                        )  # fmt: skip
+                    elif not finished:
+                        _phase_on_event(run, config, kind, t, events_log, controller, plant_factory)
+                    if kind in ("phase", "liftoff", "depletion") and not finished:
+                        cmd = controller(
+                            t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant
+                        )
                     held_in = run.plant.hold(cmd, run.failures)
             # ---------------------------------------------------------- time events
             while pending and pending[0].time <= t + 1e-12:
-                if _time_event(run, pending.pop(0), t, events_log, plant_factory):
+                event = pending.pop(0)
+                if _time_event(run, event, t, events_log, plant_factory):
                     status, message, finished = (
                         "ok",
                         f"{events_log[-1]['event']} at t = {t:.6g} s",
                         True,
                     )
+                elif config.phases:
+                    _phase_on_event(
+                        run, config, event.action, t, events_log, controller, plant_factory
+                    )
+                cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
+                held_in = run.plant.hold(cmd, run.failures)
+                before = None
+            if config.phases and not finished and _next_phase_time(run, config) <= t + 1e-12:
+                _enter_phase(
+                    run, config, run.phase + 1, t, run_phase_reason(run, config), events_log,
+                    controller, plant_factory,
+                )  # fmt: skip
                 cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
                 held_in = run.plant.hold(cmd, run.failures)
                 before = None
@@ -356,6 +400,15 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up) -> dict
             feeding.update(e.feeds)
     for tnk in feeding:
         values[("depletion", tnk)] = float(masses[tnk] - plant.residual[tnk])
+    if config.phases and run.phase + 1 < len(config.phases):
+        nxt = config.phases[run.phase + 1]
+        if is_state_condition(nxt):
+            nav = navigation(plant, t, q, v, x, run)
+            values[("phase", run.phase + 1)] = condition_value(
+                nxt, nav, masses, run.controller, plant, t
+            )
+    if run.touchdown_site is not None and not run.held:
+        values[("touchdown", 0)] = touchdown_height(plant.options.planet, run.touchdown_site, t, q)
     if run.held and up is not None:
         values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x, held_in, up)
     elif config.ground_altitude is not None:
@@ -436,6 +489,76 @@ def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
     return hi, state
 
 
+def _next_phase_time(run: _Run, config: RunConfig) -> float:
+    """Flight time at which the next phase's time condition is met (inf if none)."""
+    if not config.phases or run.phase + 1 >= len(config.phases):
+        return math.inf
+    return condition_time(config.phases[run.phase + 1], run.phase_start)
+
+
+def run_phase_reason(run: _Run, config: RunConfig) -> str:
+    return config.phases[run.phase + 1].describe()
+
+
+def _enter_phase(run: _Run, config, k: int, t: float, reason: str, log: list, controller,
+                 plant_factory) -> None:  # fmt: skip
+    """Begin phase k: separation, aerodynamic table, then the controller's settings; a phase
+    whose successor's condition already holds hands over at once."""
+    while True:
+        phase = config.phases[k]
+        run.phase, run.phase_start = k, t
+        run.phases.append({"name": phase.name, "start": t, "reason": reason})
+        log.append(dict(time=t, event="phase", name=phase.name, reason=reason))
+        if phase.separate:
+            ev = TimeEvent(t, "separate", phase.separate, 0.0, True)
+            outcome = _apply_time_event(run, ev, plant_factory)
+            log.append(dict(time=t, event="separate", target=phase.separate, value=0.0, **outcome))
+        if phase.aero is not None:
+            run.plant.set_aero(phase.aero)
+        if hasattr(controller, "enter_phase"):
+            nav = navigation(run.plant, t, run.q, run.v, run.x, run)
+            controller.enter_phase(phase, t, nav, run.plant)
+        if k + 1 >= len(config.phases):
+            return
+        nxt = config.phases[k + 1]
+        if is_state_condition(nxt):
+            nav = navigation(run.plant, t, run.q, run.v, run.x, run)
+            g = condition_value(nxt, nav, run.x[run.plant.state_layout.tanks], controller,
+                                run.plant, t)  # fmt: skip
+            if g > 0.0:
+                return
+            reason = f"{nxt.describe()} (already met)"
+        elif condition_time(nxt, t) <= t + 1e-12:
+            reason = nxt.describe()
+        elif nxt.kind == "event" and phase.separate and nxt.condition[1] == "separation":
+            reason = nxt.describe()
+        else:
+            return
+        k += 1
+
+
+def _phase_on_event(run: _Run, config, kind: str, t: float, log: list, controller,
+                    plant_factory) -> None:  # fmt: skip
+    """Enter the next phase if it waits for the run event ``kind`` (logged name)."""
+    if not config.phases or run.phase + 1 >= len(config.phases):
+        return
+    nxt = config.phases[run.phase + 1]
+    if nxt.kind == "event" and EVENT_NAMES[nxt.condition[1]] == kind:
+        _enter_phase(run, config, run.phase + 1, t, nxt.describe(), log, controller, plant_factory)
+
+
+def _touchdown(run: _Run, t: float) -> tuple[str, str]:
+    """Touchdown record of the run; (status, message)."""
+    plant = run.plant
+    nav = navigation(plant, t, run.q, run.v, run.x, run)
+    propellant = float(np.sum(run.x[plant.state_layout.tanks]))
+    rec, status, message = touchdown_record(
+        plant.options.planet, run.touchdown_site, t, run.q, nav, propellant
+    )
+    run.touchdown = rec
+    return status, message
+
+
 def _time_event(run: _Run, event: TimeEvent, t: float, log: list, plant_factory) -> bool:
     """Apply a time event, log it; True if it ends the run."""
     outcome = _apply_time_event(run, event, plant_factory)
@@ -486,6 +609,8 @@ def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
             without(lay, dropped)
         )
         _transfer(run, new_plant)
+        if run.touchdown_site is not None:
+            run.touchdown_site = run.touchdown_site.with_layout(new_plant.layout)
         return {"remaining_mass": float(new_plant.vm.centroidal(new_plant.q_local).mass)}
     return {}
 
@@ -589,6 +714,8 @@ class _Recorder:
             "f_sensed_B": val["f_sensed_B"],
             "load_factor": float(np.linalg.norm(val["f_sensed_B"])) / G0,
         }
+        if run.phase >= 0:
+            row["phase"] = float(run.phase)
         for key, value in getattr(controller, "telemetry", {}).items():
             row[key] = np.asarray(value, float)
         if self.times and abs(self.times[-1] - t) < 1e-12:
@@ -635,6 +762,8 @@ def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run, startup
         "real_time_factor": t / wall if wall > 0 else math.inf,
         "startup_time": startup,
         "rhs_evaluations": rhs_calls,
+        **({"phases": run.phases} if run.phases else {}),
+        **({"touchdown": run.touchdown} if run.touchdown is not None else {}),
     }
 
 

@@ -18,6 +18,67 @@
       </material>
     </visual>
   </link>
+  <link name="upper">
+    <inertial>
+      <origin xyz="46.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="40000.0"/>
+      <inertia ixx="34000.0" ixy="0.0" ixz="0.0" iyy="690000.0" iyz="0.0" izz="690000.0"/>
+    </inertial>
+    <visual name="upper_shell">
+      <geometry>
+        <cylinder radius="1.83" length="14.0"/>
+      </geometry>
+      <origin xyz="48.0 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="payload">
+        <color rgba="0.95 0.95 0.95 1.0"/>
+      </material>
+    </visual>
+    <visual name="upper_nose_0">
+      <geometry>
+        <cylinder radius="1.67445" length="1.0"/>
+      </geometry>
+      <origin xyz="55.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="payload">
+        <color rgba="0.95 0.95 0.95 1.0"/>
+      </material>
+    </visual>
+    <visual name="upper_nose_1">
+      <geometry>
+        <cylinder radius="1.36335" length="1.0"/>
+      </geometry>
+      <origin xyz="56.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="payload">
+        <color rgba="0.95 0.95 0.95 1.0"/>
+      </material>
+    </visual>
+    <visual name="upper_nose_2">
+      <geometry>
+        <cylinder radius="1.05225" length="1.0"/>
+      </geometry>
+      <origin xyz="57.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="payload">
+        <color rgba="0.95 0.95 0.95 1.0"/>
+      </material>
+    </visual>
+    <visual name="upper_nose_3">
+      <geometry>
+        <cylinder radius="0.74115" length="1.0"/>
+      </geometry>
+      <origin xyz="58.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="payload">
+        <color rgba="0.95 0.95 0.95 1.0"/>
+      </material>
+    </visual>
+    <visual name="upper_nose_4">
+      <geometry>
+        <cylinder radius="0.43005000000000004" length="1.0"/>
+      </geometry>
+      <origin xyz="59.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="payload">
+        <color rgba="0.95 0.95 0.95 1.0"/>
+      </material>
+    </visual>
+  </link>
   <link name="tank_rp1">
     <inertial>
       <origin xyz="1.837754646015 0.0 0.0" rpy="0.0 -0.0 0.0"/>
@@ -601,6 +662,11 @@
   <joint name="core_mount" type="fixed">
     <parent link="body"/>
     <child link="core"/>
+    <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+  </joint>
+  <joint name="upper_mount" type="fixed">
+    <parent link="body"/>
+    <child link="upper"/>
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="tank_rp1_mount" type="fixed">

@@ -24,7 +24,7 @@ RECIPES = [
     ("benchmark", "ascent", None),
     ("benchmark", "descent", "stage1"),
     ("ring9_booster", "ascent", None),
-    ("ring9_booster", "descent", None),
+    ("ring9_booster", "descent", "core"),
     ("strapon", "ascent", None),
 ]
 

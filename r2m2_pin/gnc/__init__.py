@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import nnls
 
-from .dynamics import Commands, Plant
-from .environment.frames import R_EN, R_to_euler321, euler321_to_R
-from .errors import SpecError, closest
+from ..dynamics import Commands, Plant
+from ..environment.frames import R_EN, R_to_euler321, euler321_to_R
+from ..errors import SpecError, closest
 
 # ---------------------------------------------------------------------------- frames
 
@@ -88,6 +88,7 @@ class Reference:
     throttle: np.ndarray
     attitude: tuple[float, float, float]
     rate: np.ndarray
+    R_GB: np.ndarray | None = None  # a commanded attitude matrix instead of the angles
 
 
 @dataclass
@@ -180,9 +181,14 @@ class PdInversion:
     mass_empty: float
     max_rate: float = 0.2
     schedule: tuple | None = None  # (times (n,), kp (n, 3), kd (n, 3)): gains against time
+    override: tuple | None = None  # (kp, kd) set by a mission phase
+    nav_inertia: bool = False  # the navigated inertia (a mission that drops stages) or the table
 
     def gains(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(kp, kd) at flight time t: the schedule interpolated linearly, else the constants."""
+        """(kp, kd) at flight time t: a mission phase's gains, else the schedule interpolated
+        linearly, else the constants."""
+        if self.override is not None:
+            return self.override
         if self.schedule is None:
             return self.kp, self.kd
         times, kp, kd = self.schedule
@@ -204,7 +210,8 @@ class PdInversion:
         return self.inertia_empty + w * (self.inertia_full - self.inertia_empty)
 
     def __call__(self, t: float, nav, ref: Reference, R_GB: np.ndarray):
-        E = R_GB.T @ R_GB_from(*ref.attitude)  # commanded attitude relative to the body
+        R_cmd = ref.R_GB if ref.R_GB is not None else R_GB_from(*ref.attitude)
+        E = R_GB.T @ R_cmd  # commanded attitude relative to the body
         err = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
         s = math.sqrt(float(err @ err))
         if s > 1e-12:  # rotation vector: angle along the axis
@@ -213,7 +220,7 @@ class PdInversion:
         omega_rel = nav.omega_B - nav.omega_planet_B
         kp, kd = self.gains(t)
         rate_cmd = _clip(kp / np.maximum(kd, 1e-12) * err, self.max_rate)
-        inertia = self.inertia(nav.mass)
+        inertia = np.diag(nav.inertia_C_B).copy() if self.nav_inertia else self.inertia(nav.mass)
         alpha = kd * (rate_cmd + rate_ref - omega_rel)
         wx, wy, wz = nav.omega_B.tolist()
         hx, hy, hz = (inertia * nav.omega_B).tolist()
@@ -231,6 +238,8 @@ class Allocator:
     rcs_deadband: float = 500.0
     rcs_hysteresis: float = 200.0
     tvc_min_effectiveness: float = 0.05
+    rcs_enabled: bool = True
+    rcs_fit: str = "moment"
     _axis_active: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
 
     def _tables(self, plant: Plant) -> dict:
@@ -265,11 +274,14 @@ class Allocator:
         com = nav.com_B
         fins = np.zeros(plant.nf)
         fin_moment = np.zeros(3)
-        if plant.nf and nav.q_dyn > 0.0:
-            # null each fin's local angle of attack (air velocity at its centre of pressure)
+        if plant.nf and nav.q_dyn > 0.0 and self.fins != "locked":
+            # null each fin's local angle of attack (air velocity at its centre of pressure);
+            # in reversed flow (engines first) the null is -atan(w_f / u_f) and a deflection
+            # changes the fin force with the opposite sign (cos alpha_F < 0)
             cx, cy, cz = com.tolist()
             wx, wy, wz = (nav.omega_B - nav.omega_planet_B).tolist()
             ux, uy, uz = nav.v_air_B.tolist()
+            cos_a = np.ones(plant.nf)
             for k, ((hx, hy, hz), R) in enumerate(geo["fin_rows"]):
                 px, py, pz = hx - cx, hy - cy, hz - cz
                 vx, vy, vz = ux + wy * pz - wz * py, uy + wz * px - wx * pz, uz + wx * py - wy * px
@@ -277,19 +289,26 @@ class Allocator:
                 w_f = R[2] * vx + R[5] * vy + R[8] * vz
                 if u_f > 1.0:
                     fins[k] = -math.atan2(w_f, u_f)
+                elif u_f < -1.0:
+                    fins[k] = -math.atan(w_f / u_f)
+                    cos_a[k] = -1.0
             limit = plant.actuators.angle_max[ng:]
             null = fins.copy()
-            if self.fins == "share":
-                # half of the commanded moment from extra deflections: dF/d delta = -q cN A
-                # along z_F at the centre of pressure (minimum-norm, then clipped)
+            if self.fins in ("share", "moment"):
+                # a share (half) or all of the commanded moment from extra deflections:
+                # dF/d delta = -q cN A cos(alpha_F) along z_F at the centre of pressure
+                # (minimum-norm, then clipped)
                 p = geo["hinge_cp"] - com
                 z = geo["R_AF"][:, :, 2]
                 gain = -nav.q_dyn * np.array([f.cn_max * f.area for f in plant.layout.fins])
+                if self.fins == "moment":
+                    gain = gain * cos_a
                 B = (np.cross(p, z) * gain[:, None]).T
-                extra = B.T @ np.linalg.solve(B @ B.T + 1e-9 * np.eye(3), 0.5 * M_cmd)
+                share = 0.5 if self.fins == "share" else 1.0
+                extra = B.T @ np.linalg.solve(B @ B.T + 1e-9 * np.eye(3), share * M_cmd)
                 fins = fins + extra
             fins = _clip(fins, limit)
-            if self.fins == "share":
+            if self.fins in ("share", "moment"):
                 fin_moment = B @ (fins - null)
         gimbal = np.zeros(ng)
         achieved = fin_moment.copy()
@@ -316,7 +335,7 @@ class Allocator:
                 gimbal = _clip(gimbal, limit)
                 achieved = achieved + B @ gimbal
         rcs = np.zeros(plant.nr, bool)
-        if plant.nr:
+        if plant.nr and self.rcs_enabled:
             residual = M_cmd - achieved
             mag = np.abs(residual)
             self._axis_active = (mag > self.rcs_deadband) | (
@@ -335,6 +354,9 @@ class Allocator:
                         ]
                     )
                 ).T
+                if self.rcs_fit == "acceleration":  # rows in rad/s^2: 1 / inertia
+                    w = 1.0 / np.maximum(np.diag(nav.inertia_C_B), 1e-9)
+                    A, demand = A * w[:, None], demand * w
                 s, _ = nnls(A, demand)
                 rcs = s > 0.5
                 if not rcs.any() and s.max() > 0.0:
@@ -376,12 +398,40 @@ class Gnc:
         gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
         actual = attitude_G(R_GB)
         self.telemetry = {
-            "euler_cmd": np.array(ref.attitude),
+            "euler_cmd": np.array(ref.attitude if ref.R_GB is None else attitude_G(ref.R_GB)),
             "euler_G": np.array(actual),
             "attitude_error": err,
             "M_cmd_B": M_cmd,
         }
+        if hasattr(self.guidance, "site_state"):  # a mission: where the vehicle is w.r.t. the pad
+            r_T, v_T, _ = self.guidance.site_state(t, nav, plant)
+            self.telemetry["r_site_T"] = r_T
+            self.telemetry["v_site_T"] = v_T
         return Commands(throttle, gimbal, fins, rcs)
+
+    # ------------------------------------------------------------------ mission phases
+    def enter_phase(self, phase, t: float, nav, plant: Plant) -> None:
+        """Apply what a mission phase sets: its guidance law, gains, fin allocation, RCS."""
+        if self.navigation is not None:
+            nav = self.navigation(nav)
+        if hasattr(self.guidance, "enter"):
+            self.guidance.enter(phase, t, nav, plant)
+        if phase.kp is not None or phase.kd is not None:
+            kp, kd = self.controller.gains(t)
+            self.controller.override = (
+                np.array(phase.kp) if phase.kp is not None else kp,
+                np.array(phase.kd) if phase.kd is not None else kd,
+            )
+        else:
+            self.controller.override = None
+        if not hasattr(self, "_fins_default"):
+            self._fins_default = self.allocator.fins
+        self.allocator.fins = phase.fins or self._fins_default
+        self.allocator.rcs_enabled = phase.rcs
+
+    def condition(self, kind: str, t: float, nav, plant: Plant, phase) -> float:
+        """A guidance-based phase condition (see :mod:`r2m2_pin.phases`)."""
+        return self.guidance.condition(kind, t, nav, plant, phase)
 
 
 def _profile(spec, scale: float = 1.0) -> Profile | None:
@@ -411,6 +461,12 @@ def _schedule(spec, scenario, source: str):
     if any(b <= a for a, b in zip(spec.time, spec.time[1:])):
         raise SpecError(source, "controller.schedule.time", spec.time, "must increase strictly")
     return np.asarray(spec.time, float), np.asarray(spec.kp, float), np.asarray(spec.kd, float)
+
+
+def _default_mission():
+    from ..scenario import MissionSpec
+
+    return MissionSpec()
 
 
 def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
@@ -467,9 +523,25 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
         _schedule(c.schedule, scenario, source),
     )
     a = scenario.allocation
-    allocator = Allocator(a.tvc, a.fins, a.rcs_deadband, a.rcs_hysteresis, a.tvc_min_effectiveness)
+    allocator = Allocator(
+        a.tvc, a.fins, a.rcs_deadband, a.rcs_hysteresis, a.tvc_min_effectiveness,
+        rcs_fit=a.rcs_fit,
+    )  # fmt: skip
     i = scenario.initial
     R_EG = launch_frame(i.latitude, i.longitude, g.azimuth)
+    if scenario.phases:
+        from .descent import MissionGuidance, Site
+
+        m = scenario.mission or _default_mission()
+        site = Site.of(
+            plant.options.planet,
+            i.latitude if m.target_latitude is None else m.target_latitude,
+            i.longitude if m.target_longitude is None else m.target_longitude,
+            i.altitude if m.target_altitude is None else m.target_altitude,
+            g.azimuth,
+        )
+        guidance = MissionGuidance(guidance, m, site, R_EG, Reference)
+        controller.nav_inertia = True  # the stack's inertia table ends at separation
     n = scenario.navigation
     navigation = None
     if n.type == "imu":

@@ -1,0 +1,338 @@
+"""Return guidance of a reusable first stage, one law per mission phase.
+
+Every law returns a :class:`~r2m2_pin.gnc.Reference` with a commanded attitude (the body x-axis,
+i.e. the thrust axis of the undeflected engines, along a direction u; the attitude is the
+shortest rotation taking the current body x-axis to u, so roll is left free and only damped) and
+a throttle per engine (the phase's engines; the others are shut down).
+
+Frames: the landing site's NED frame T (north, east, down) at ``target`` (geodetic), fixed to
+the planet; positions of the CoM relative to the site and planet-relative velocities in T.
+
+* ``hold``: the attitude at the start of the phase.
+* ``vertical``: upright (body x along the site's up).
+* ``retrograde``: engines first along the air-relative velocity (u = -v_air), upright below
+  1 m/s.
+* ``boostback``: thrust horizontally against the error of the predicted impact point (ballistic
+  with drag, :mod:`~r2m2_pin.gnc.impact`), raised by ``boostback_elevation`` above the
+  horizon; the phase that follows enters on ``impact_error_below`` (the error along the launch
+  azimuth, m).
+* ``aero_descent``: retrograde, tilted so that the body's lift cancels the predicted miss with
+  a constant horizontal acceleration a = -2 e / t_go^2 over the time to impact; the lift per
+  radian of tilt comes from the active table (its sign too: a base-first body is pushed towards
+  the side its base points to), the tilt is limited to ``aero_max_tilt``.
+* ``landing``: :mod:`~r2m2_pin.gnc.landing` - the braking law to the gate (``gate_height`` of
+  the lowest point above the pad, ``gate_speed`` down), ZEM/ZEV in the horizontal plane, tilt
+  limited to ``landing_max_tilt``; ignition when the ignition margin at ``landing_throttle``
+  reaches zero.
+* ``terminal``: constant vertical speed ``gate_speed`` down to touchdown, horizontal velocity
+  and position nulled, tilt limited to ``terminal_max_tilt``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..environment.frames import R_EN, geodetic_to_pcpf
+from ..environment.gravity import gravity
+from . import landing
+from .impact import impact_point
+
+UP_T = np.array([0.0, 0.0, -1.0])
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Shortest rotation taking unit vector a to unit vector b (Rodrigues)."""
+    c = float(a @ b)
+    axis = np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
+    s = math.sqrt(float(axis @ axis))
+    if s < 1e-12:
+        if c > 0.0:
+            return np.eye(3)
+        p = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
+        axis = p - a * float(p @ a)
+        axis /= np.linalg.norm(axis)
+        return 2.0 * np.outer(axis, axis) - np.eye(3)
+    k = axis / s
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+@dataclass
+class Site:
+    """The landing site: PCPF position (m), R_ET (NED -> PCPF), geodetic altitude (m), effective
+    gravity magnitude there (m/s^2, centrifugal term included) and the downrange unit (T)."""
+
+    r_E: np.ndarray
+    R_ET: np.ndarray
+    altitude: float
+    g: float
+    downrange_T: np.ndarray
+
+    @staticmethod
+    def of(planet, lat: float, lon: float, alt: float, azimuth: float) -> Site:
+        r_E = geodetic_to_pcpf(planet, lat, lon, alt)
+        w = np.array([0.0, 0.0, planet.rate])
+        g_eff = gravity(planet, r_E) - np.cross(w, np.cross(w, r_E))
+        down = np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
+        return Site(r_E, R_EN(lat, lon), alt, float(np.linalg.norm(g_eff)), down)
+
+
+@dataclass
+class MissionGuidance:
+    """Guidance of a phased mission: ``guidance(t, nav, plant) -> Reference`` by the active
+    phase's law (set by :meth:`enter`); ``condition`` answers the guidance-based phase
+    conditions. ``params`` the scenario's MissionSpec, ``profile`` the ascent tables."""
+
+    profile: object
+    params: object
+    site: Site
+    R_EG: np.ndarray
+    reference_cls: type
+    phase: object | None = None
+    ignitions: dict = field(default_factory=dict)
+    refused: dict = field(default_factory=dict)
+    _hold_R_GB: np.ndarray | None = None
+    _lit: dict = field(default_factory=dict)
+    _cda: tuple | None = None
+
+    # ------------------------------------------------------------------ frames
+    def R_GI(self, t: float, plant) -> np.ndarray:
+        planet = plant.options.planet
+        th = planet.rotation_angle0 + planet.rate * t
+        c, s = math.cos(th), math.sin(th)
+        R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return self.R_EG.T @ R_IE.T, R_IE
+
+    def site_state(self, t: float, nav, plant):
+        """(r_T m, v_T m/s, R_IT): CoM relative to the site and planet-relative velocity in T."""
+        _, R_IE = self.R_GI(t, plant)
+        w = plant.options.planet.rate
+        r, v = nav.r_I, nav.v_I
+        v_rel_I = np.array((v[0] + w * r[1], v[1] - w * r[0], v[2]))
+        R_IT = R_IE @ self.site.R_ET
+        return R_IT.T @ (r - R_IE @ self.site.r_E), R_IT.T @ v_rel_I, R_IT
+
+    def lowest_point_height(self, nav, r_T, plant) -> float:
+        """Height (m) of the lowest point of an upright vehicle above the pad plane."""
+        x_low = min((e.pivot_A[0] + e.exit_offset for e in plant.layout.engines), default=0.0)
+        return -float(r_T[2]) - (float(nav.com_B[0]) - x_low)
+
+    # ------------------------------------------------------------------ drag model
+    def cda(self, plant) -> tuple[np.ndarray, np.ndarray]:
+        """C_D A (m^2) against Mach of the engine-first body: the active table's axial force at
+        alpha_tot = 180 deg (its reference area), for the impact and braking predictions."""
+        db = plant.options.aero
+        key = id(db)
+        if self._cda is None or self._cda[0] != key:
+            if db is None:
+                self._cda = (key, np.zeros(1), np.zeros(1))
+            else:
+                mach = np.asarray(db.mach, float)
+                cx = np.array([abs(db.lookup(m, math.pi, 0.0, math.pi).cx) for m in mach])
+                self._cda = (key, mach, cx * db.reference_area)
+        return self._cda[1], self._cda[2]
+
+    def impact(self, t: float, nav, plant):
+        """Predicted ballistic impact on the site altitude: (t_impact, error_T (3,) m) or None."""
+        mach, cda = self.cda(plant)
+        hit = impact_point(plant, t, nav.r_I, nav.v_I, nav.mass, mach, cda, self.site.altitude)
+        if hit is None:
+            return None
+        t_i, _, _, r_I, _ = hit
+        _, R_IE = self.R_GI(t_i, plant)
+        e_T = self.site.R_ET.T @ (R_IE.T @ r_I - self.site.r_E)
+        return t_i, e_T
+
+    # ------------------------------------------------------------------ phases
+    def enter(self, phase, t: float, nav, plant) -> None:
+        self.phase = phase
+        R_GI, _ = self.R_GI(t, plant)
+        self._hold_R_GB = R_GI @ nav.R_IB
+
+    def _available_thrust(self, plant, nav, phase) -> float:
+        """Full thrust (N) of the engines a phase runs."""
+        names = [e.name for e in plant.layout.engines]
+        use = phase.engines if phase is not None and phase.engines is not None else names
+        tmax = plant.prop.thrust_max
+        return float(sum(tmax[names.index(n)] for n in use if n in names))
+
+    def _density(self, nav) -> float:
+        v2 = float(nav.v_air_B @ nav.v_air_B)
+        return 2.0 * nav.q_dyn / v2 if v2 > 1.0 else 0.0
+
+    def _braking(self, t, nav, plant, phase):
+        """(height to the gate m, speed down m/s, k 1/m, b_design m/s^2) for the landing law."""
+        r_T, v_T, _ = self.site_state(t, nav, plant)
+        p = self.params
+        height = self.lowest_point_height(nav, r_T, plant) - p.gate_height
+        mach, cda = self.cda(plant)
+        k = self._density(nav) * float(np.interp(nav.mach, mach, cda)) / (2.0 * nav.mass)
+        thrust = self._available_thrust(plant, nav, phase) * p.landing_throttle
+        return height, float(v_T[2]), k, thrust / nav.mass - self.site.g, r_T, v_T
+
+    def condition(self, kind: str, t: float, nav, plant, phase) -> float:
+        """Value of a guidance-based phase condition (see :mod:`r2m2_pin.phases`) at this
+        state; ``phase`` the phase about to begin."""
+        if kind in ("ignition_margin_below", "time_to_ignition_below"):
+            height, speed, k, b, _, _ = self._braking(t, nav, plant, phase)
+            v_end = self.params.gate_speed
+            h_stop = landing.stop_height(speed, v_end, b, k)
+            margin = height - h_stop
+            if kind == "ignition_margin_below":
+                return margin
+            return margin / max(speed, 1.0)
+        if kind == "impact_error_below":
+            hit = self.impact(t, nav, plant)
+            if hit is None:
+                return math.inf
+            return float(hit[1] @ self.site.downrange_T)
+        if kind == "attitude_error_below":
+            u_I = self._direction(t, nav, plant)
+            if u_I is None:
+                return 0.0
+            x_B = nav.R_IB[:, 0]
+            return math.acos(min(max(float(x_B @ u_I), -1.0), 1.0))
+        raise ValueError(f"unknown guidance condition {kind!r}")
+
+    # ------------------------------------------------------------------ laws
+    def _direction(self, t: float, nav, plant, out: dict | None = None):
+        """Commanded body x-axis (PCI unit vector) of the active law, None for profile and
+        hold; ``out`` receives the thrust magnitude (N) the law asks for, if any."""
+        mode = self.phase.guidance if self.phase is not None else "profile"
+        p = self.params
+        if mode in ("profile", "hold"):
+            return None
+        r_T, v_T, R_IT = self.site_state(t, nav, plant)
+        if mode == "retrograde":
+            return self._retrograde(nav, R_IT)
+        if mode == "vertical":
+            return R_IT @ UP_T
+        if mode == "boostback":
+            hit = self.impact(t, nav, plant)
+            e = np.zeros(3) if hit is None else hit[1]
+            h = -np.array((e[0], e[1], 0.0))
+            n = math.hypot(h[0], h[1])
+            h = h / n if n > 1e-9 else -self.site.downrange_T
+            el = p.boostback_elevation
+            return R_IT @ (math.cos(el) * h + math.sin(el) * UP_T)
+        if mode == "aero_descent":
+            u = self._retrograde(nav, R_IT)
+            hit = self.impact(t, nav, plant)
+            if hit is None or nav.q_dyn <= 0.0:
+                return u
+            t_go = max(hit[0] - t, 1.0)
+            e = hit[1]
+            a = -(2.0 / (t_go * t_go)) * np.array((e[0], e[1], 0.0))
+            lift = self._lift_per_rad(nav, plant)
+            if lift == 0.0:
+                return u
+            a_I = R_IT @ a
+            a_perp = a_I - u * float(a_I @ u)
+            mag = math.sqrt(float(a_perp @ a_perp))
+            if mag < 1e-9:
+                return u
+            tilt = min(mag / abs(lift), p.aero_max_tilt)
+            n = a_perp / mag * math.copysign(1.0, lift)
+            return math.cos(tilt) * u + math.sin(tilt) * n
+        if mode in ("landing", "terminal"):
+            thrust_T = self._landing_thrust(t, nav, plant, mode, r_T, v_T)
+            mag = math.sqrt(float(thrust_T @ thrust_T))
+            if out is not None:
+                out["thrust"] = mag
+            return R_IT @ (thrust_T / mag) if mag > 0.0 else R_IT @ UP_T
+        raise ValueError(f"unknown guidance mode {mode!r}")
+
+    def _retrograde(self, nav, R_IT) -> np.ndarray:
+        v_air_I = nav.R_IB @ nav.v_air_B
+        s = math.sqrt(float(v_air_I @ v_air_I))
+        return -v_air_I / s if s > 1.0 else R_IT @ UP_T
+
+    def _lift_per_rad(self, nav, plant) -> float:
+        """Lift acceleration (m/s^2 per rad) of the body tilted from retrograde towards its
+        nose (negative: towards its base), from the active table at the current Mach."""
+        db = plant.options.aero
+        if db is None:
+            return 0.0
+        d = math.radians(2.0)
+        c = db.lookup(nav.mach, math.pi - d, 0.0, math.pi - d)
+        lift = -(c.cx * math.sin(d) + c.cz * math.cos(d))
+        return lift * nav.q_dyn * db.reference_area / nav.mass / d
+
+    def _landing_thrust(self, t, nav, plant, mode, r_T, v_T) -> np.ndarray:
+        """Thrust vector (N, T axes) of the landing or terminal law. The horizontal command is
+        met by tilting the thrust; in the dense air of the landing burn the body's own lift
+        (towards its base, :meth:`_lift_per_rad`) acts against the thrust's lateral component
+        and is counted: the tilt per m/s^2 is 1 / (T / m + lift per rad), and its sign flips
+        while the lift dominates."""
+        p = self.params
+        m, g = nav.mass, self.site.g
+        if mode == "landing":
+            height, speed, k, _, _, _ = self._braking(t, nav, plant, self.phase)
+            b = landing.braking_deceleration(speed, p.gate_speed, max(height, 0.05), k)
+            t_go = landing.stop_time(speed, p.gate_speed, b, k)
+            a_h = landing.zem_zev(r_T[:2], v_T[:2], (0.0, 0.0), (0.0, 0.0), t_go)
+            up = max(m * (b + g), 0.0)
+            tilt_max = p.landing_max_tilt
+            per_rad = up / m + self._lift_per_rad(nav, plant)
+        else:
+            v_up = -float(v_T[2])
+            up = max(m * (g + 2.0 * (-p.gate_speed - v_up)), 0.0)
+            a_h = -0.8 * v_T[:2] - 0.16 * r_T[:2]
+            tilt_max = p.terminal_max_tilt
+            per_rad = up / m
+        a_h = np.asarray(a_h, float)
+        n = math.hypot(a_h[0], a_h[1])
+        if n < 1e-9 or abs(per_rad) < 0.5:
+            return np.array((0.0, 0.0, -up))
+        tilt = min(n / abs(per_rad), tilt_max)
+        d = a_h / n * math.copysign(1.0, per_rad)
+        s = math.tan(tilt) * up
+        return np.array((d[0] * s, d[1] * s, -up))
+
+    def __call__(self, t: float, nav, plant):
+        phase = self.phase
+        mode = phase.guidance if phase is not None else "profile"
+        base = self.profile(t, nav, plant)
+        names = [e.name for e in plant.layout.engines]
+        use = None if phase is None or phase.engines is None else set(phase.engines)
+        out: dict = {}
+        u_I = self._direction(t, nav, plant, out)
+        if mode == "profile":
+            throttle = np.asarray(base.throttle, float).copy()
+        else:
+            level = phase.throttle if phase.throttle is not None else 0.0
+            if "thrust" in out:
+                level = out["thrust"] / max(self._available_thrust(plant, nav, phase), 1.0)
+            throttle = np.full(plant.ne, level)
+        for k, name in enumerate(names):
+            if use is not None and name not in use:
+                throttle[k] = 0.0
+        self._count_ignitions(throttle, names, nav)
+        R_GI, _ = self.R_GI(t, plant)
+        if mode == "profile":
+            return self.reference_cls(throttle, base.attitude, base.rate)
+        if mode == "hold" or u_I is None:
+            R_GB = self._hold_R_GB
+        else:
+            R_IB_cmd = _rotation_between(nav.R_IB[:, 0], u_I) @ nav.R_IB
+            R_GB = R_GI @ R_IB_cmd
+        return self.reference_cls(throttle, (0.0, 0.0, 0.0), np.zeros(3), R_GB)
+
+    def _count_ignitions(self, throttle, names, nav) -> None:
+        """Ignitions per engine after lift-off; beyond ``max_ignitions`` an engine stays off."""
+        limit = self.params.max_ignitions
+        for k, name in enumerate(names):
+            on = bool(throttle[k] > 0.0 and nav.engine_on[k])
+            was = self._lit.get(name, None)
+            if on and was is False:
+                if limit and self.ignitions.get(name, 0) >= limit:
+                    throttle[k] = 0.0
+                    self.refused[name] = self.refused.get(name, 0) + 1
+                    continue
+                self.ignitions[name] = self.ignitions.get(name, 0) + 1
+            self._lit[name] = on

@@ -1,0 +1,122 @@
+"""Touchdown on the landing site's ground plane (until legs are modelled): the instant the
+lowest touchdown point reaches the plane, and the state there against the limits.
+
+The ground plane is the tangent plane of the ellipsoid at the site (geodetic latitude,
+longitude, altitude), turning with the planet. Touchdown points are given in the assembly frame
+A, or default to the engine exits: each exit is a circle of ``exit_radius`` about the exit
+centre (pivot + ``exit_offset`` along the engine axis, undeflected), whose lowest point lies
+r sin(tilt) below the centre when the vehicle axis is tilted by ``tilt`` from the local
+vertical (gimbal deflections of a few degrees move it by millimetres and are neglected).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from .environment.frames import R_EN, geodetic_to_pcpf
+
+
+@dataclass(frozen=True)
+class Touchdown:
+    """Site plane and limits: ``r_E`` (m, PCPF) and ``R_ET`` (site NED -> PCPF), touchdown
+    ``points_A`` (n, 3) m with ``radii`` (n,) m, and the limits (SI, rad)."""
+
+    r_E: np.ndarray
+    R_ET: np.ndarray
+    points_A: np.ndarray
+    radii: np.ndarray
+    limits: dict
+
+    custom: bool = False
+
+    @staticmethod
+    def build(planet, lat, lon, alt, layout, points, limits: dict) -> Touchdown:
+        td = Touchdown(
+            geodetic_to_pcpf(planet, lat, lon, alt), R_EN(lat, lon), np.zeros((0, 3)),
+            np.zeros(0), limits, bool(points),
+        )  # fmt: skip
+        if points:
+            return replace(td, points_A=np.asarray(points, float).reshape(-1, 3),
+                           radii=np.zeros(len(points)))  # fmt: skip
+        return td.with_layout(layout)
+
+    def with_layout(self, layout) -> Touchdown:
+        """The same site for the vehicle left after a separation (engine exits re-derived)."""
+        if self.custom:
+            return self
+        pts = [e.pivot_A + e.exit_offset * e.R_mount[:, 0] for e in layout.engines]
+        return replace(
+            self,
+            points_A=np.array(pts).reshape(-1, 3),
+            radii=np.array([e.exit_radius for e in layout.engines], float),
+        )
+
+
+def site_frame(planet, t: float, td: Touchdown):
+    """(R_IT, r_site_I) at time t: the site's NED axes and position in PCI."""
+    th = planet.rotation_angle0 + planet.rate * t
+    c, s = math.cos(th), math.sin(th)
+    R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return R_IE @ td.R_ET, R_IE @ td.r_E
+
+
+def height(planet, td: Touchdown, t: float, q) -> float:
+    """Height (m) of the lowest touchdown point above the site plane at (t, q)."""
+    R_IT, r_site = site_frame(planet, t, td)
+    up_I = -R_IT[:, 2]
+    R_IB = pin.Quaternion(q[3:7]).toRotationMatrix()
+    x_up = float(up_I @ R_IB[:, 0])
+    sin_tilt = math.sqrt(max(0.0, 1.0 - x_up * x_up))
+    base = float(up_I @ (q[:3] - r_site))
+    h = base + (td.points_A @ (R_IB.T @ up_I)) - td.radii * sin_tilt
+    return float(np.min(h)) if h.size else base
+
+
+def record(planet, td: Touchdown, t: float, q, nav, propellant: float) -> tuple[dict, str, str]:
+    """(touchdown record, status "landed"/"crashed", message) from the navigation state at
+    touchdown (CoM velocities; planet-relative angular rate)."""
+    R_IT, r_site = site_frame(planet, t, td)
+    w = planet.rate
+    r, v = nav.r_I, nav.v_I
+    v_T = R_IT.T @ np.array((v[0] + w * r[1], v[1] - w * r[0], v[2]))
+    r_T = R_IT.T @ (r - r_site)
+    x_up = float(-R_IT[:, 2] @ nav.R_IB[:, 0])
+    omega_rel = nav.omega_B - nav.omega_planet_B
+    rec = {
+        "time": t,
+        "vertical_speed": float(v_T[2]),
+        "horizontal_speed": float(math.hypot(v_T[0], v_T[1])),
+        "tilt": float(math.acos(min(max(x_up, -1.0), 1.0))),
+        "angular_rate": float(np.linalg.norm(omega_rel)),
+        "miss_distance": float(math.hypot(r_T[0], r_T[1])),
+        "position_T": [float(r_T[0]), float(r_T[1])],
+        "propellant": float(propellant),
+    }
+    lim = td.limits
+    checks = [
+        ("vertical_speed", abs(rec["vertical_speed"]), lim["vertical_speed"], "m/s", 1.0),
+        ("horizontal_speed", rec["horizontal_speed"], lim["horizontal_speed"], "m/s", 1.0),
+        ("tilt", rec["tilt"], lim["tilt"], "deg", 180.0 / math.pi),
+        ("angular_rate", rec["angular_rate"], lim["angular_rate"], "deg/s", 180.0 / math.pi),
+        ("miss_distance", rec["miss_distance"], lim["miss_distance"], "m", 1.0),
+    ]
+    bad = [
+        f"{name} {value * f:.3g} {unit} > {limit * f:.3g} {unit}"
+        for name, value, limit, unit, f in checks
+        if value > limit
+    ]
+    if bad:
+        return rec, "crashed", f"touchdown at t = {t:.6g} s outside the limits: " + "; ".join(bad)
+    return (
+        rec,
+        "landed",
+        (
+            f"landed at t = {t:.6g} s: {rec['vertical_speed']:.2f} m/s down, "
+            f"{rec['horizontal_speed']:.2f} m/s across, tilt {math.degrees(rec['tilt']):.2f} deg, "
+            f"{rec['miss_distance']:.2f} m from the target"
+        ),
+    )
