@@ -33,6 +33,11 @@ class Touchdown:
 
     custom: bool = False
 
+    @property
+    def radius(self) -> float:
+        """Distance of the site from the planet's centre (m)."""
+        return float(np.linalg.norm(self.r_E))
+
     @staticmethod
     def build(planet, lat, lon, alt, layout, points, limits: dict) -> Touchdown:
         td = Touchdown(
@@ -65,7 +70,11 @@ def site_frame(planet, t: float, td: Touchdown):
 
 
 def height(planet, td: Touchdown, t: float, q) -> float:
-    """Height (m) of the lowest touchdown point above the site plane at (t, q)."""
+    """Height (m) of the lowest touchdown point above the site plane at (t, q); far from the
+    site (1 km above its radius) the radial gap instead, positive like the height."""
+    gap = math.sqrt(float(q[0] * q[0] + q[1] * q[1] + q[2] * q[2])) - td.radius
+    if gap > 1000.0:
+        return gap
     R_IT, r_site = site_frame(planet, t, td)
     up_I = -R_IT[:, 2]
     R_IB = pin.Quaternion(q[3:7]).toRotationMatrix()

@@ -303,7 +303,14 @@ class Allocator:
                 gain = -nav.q_dyn * np.array([f.cn_max * f.area for f in plant.layout.fins])
                 if self.fins == "moment":
                     gain = gain * cos_a
-                B = (np.cross(p, z) * gain[:, None]).T
+                pz = np.column_stack(  # p x z per fin (np.cross is slow on small arrays)
+                    (
+                        p[:, 1] * z[:, 2] - p[:, 2] * z[:, 1],
+                        p[:, 2] * z[:, 0] - p[:, 0] * z[:, 2],
+                        p[:, 0] * z[:, 1] - p[:, 1] * z[:, 0],
+                    )
+                )
+                B = (pz * gain[:, None]).T
                 share = 0.5 if self.fins == "share" else 1.0
                 extra = B.T @ np.linalg.solve(B @ B.T + 1e-9 * np.eye(3), share * M_cmd)
                 fins = fins + extra

@@ -41,6 +41,9 @@ from . import landing
 from .impact import impact_point
 
 UP_T = np.array([0.0, 0.0, -1.0])
+T_GO_MIN = 3.0  # s, floor of the landing burn's time to go in the ZEM/ZEV gains
+LIFT_EPS = 3.0  # m/s^2 per rad: regularisation of the landing burn's tilt per acceleration
+AERO_UPDATE = 0.2  # s between impact predictions of the aerodynamic descent steering
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -99,6 +102,7 @@ class MissionGuidance:
     _hold_R_GB: np.ndarray | None = None
     _lit: dict = field(default_factory=dict)
     _cda: tuple | None = None
+    _steer: tuple | None = None  # (time, impact prediction) of the aerodynamic descent
 
     # ------------------------------------------------------------------ frames
     def R_GI(self, t: float, plant) -> np.ndarray:
@@ -138,9 +142,12 @@ class MissionGuidance:
         return self._cda[1], self._cda[2]
 
     def impact(self, t: float, nav, plant):
-        """Predicted ballistic impact on the site altitude: (t_impact, error_T (3,) m) or None."""
+        """Predicted ballistic impact on the site altitude: (t_impact, error_T (3,) m) or None.
+        RK4 at 2 s steps (centimetres from the 0.5 s solution over a few minutes of fall)."""
         mach, cda = self.cda(plant)
-        hit = impact_point(plant, t, nav.r_I, nav.v_I, nav.mass, mach, cda, self.site.altitude)
+        hit = impact_point(
+            plant, t, nav.r_I, nav.v_I, nav.mass, mach, cda, self.site.altitude, step=2.0
+        )
         if hit is None:
             return None
         t_i, _, _, r_I, _ = hit
@@ -150,7 +157,7 @@ class MissionGuidance:
 
     # ------------------------------------------------------------------ phases
     def enter(self, phase, t: float, nav, plant) -> None:
-        self.phase = phase
+        self.phase, self._steer = phase, None
         R_GI, _ = self.R_GI(t, plant)
         self._hold_R_GB = R_GI @ nav.R_IB
 
@@ -222,7 +229,9 @@ class MissionGuidance:
             return R_IT @ (math.cos(el) * h + math.sin(el) * UP_T)
         if mode == "aero_descent":
             u = self._retrograde(nav, R_IT)
-            hit = self.impact(t, nav, plant)
+            if self._steer is None or t - self._steer[0] >= AERO_UPDATE - 1e-9:
+                self._steer = (t, self.impact(t, nav, plant))  # the miss changes slowly
+            hit = self._steer[1]
             if hit is None or nav.q_dyn <= 0.0:
                 return u
             t_go = max(hit[0] - t, 1.0)
@@ -275,6 +284,9 @@ class MissionGuidance:
             height, speed, k, _, _, _ = self._braking(t, nav, plant, self.phase)
             b = landing.braking_deceleration(speed, p.gate_speed, max(height, 0.05), k)
             t_go = landing.stop_time(speed, p.gate_speed, b, k)
+            # ZEM/ZEV gains grow as 1 / t_go^2: held from T_GO_MIN on so the last seconds
+            # before the gate do not chase centimetres with the full tilt
+            t_go = max(t_go, T_GO_MIN)
             a_h = landing.zem_zev(r_T[:2], v_T[:2], (0.0, 0.0), (0.0, 0.0), t_go)
             up = max(m * (b + g), 0.0)
             tilt_max = p.landing_max_tilt
@@ -287,11 +299,16 @@ class MissionGuidance:
             per_rad = up / m
         a_h = np.asarray(a_h, float)
         n = math.hypot(a_h[0], a_h[1])
-        if n < 1e-9 or abs(per_rad) < 0.5:
+        if n < 1e-9:
             return np.array((0.0, 0.0, -up))
-        tilt = min(n / abs(per_rad), tilt_max)
-        d = a_h / n * math.copysign(1.0, per_rad)
+        # regularised inverse: no tilt where thrust and lift cancel (and the sign turns)
+        signed = n * per_rad / (per_rad * per_rad + LIFT_EPS * LIFT_EPS)
+        tilt = min(abs(signed), tilt_max)
+        d = a_h / n * math.copysign(1.0, signed)
         s = math.tan(tilt) * up
+        full = self._available_thrust(plant, nav, self.phase)
+        if s * s + up * up > full * full:  # braking first: the tilt takes what thrust is left
+            s = math.sqrt(max(full * full - up * up, 0.0))
         return np.array((d[0] * s, d[1] * s, -up))
 
     def __call__(self, t: float, nav, plant):
