@@ -299,8 +299,9 @@ GUIDANCE_MODES = (
 
 class PhaseSpec(_Spec):
     """One mission phase: when it begins and what it sets. ``guidance`` the law (profile: the
-    [guidance] tables; hold: the attitude at entry; vertical: upright; retrograde: engines first along the
-    air-relative velocity; boostback: thrust against the predicted impact error; aero_descent:
+    [guidance] tables; hold: the attitude at entry; vertical: upright; retrograde: engines
+    first along the air-relative velocity; boostback: thrust against the predicted impact
+    error; aero_descent:
     fin-steered lift towards the target; landing: the powered-descent law; terminal: constant
     vertical speed to touchdown); ``engines`` the engines that run (names, or "all"; the others
     are shut down); ``throttle`` for the burn phases (the landing laws set their own);
