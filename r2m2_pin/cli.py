@@ -118,7 +118,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         figures = plot_result(result, out, prepared)
     result.summary["startup_time"] = max(result.summary.get("startup_time", 0.0), compile_time)
     _print_summary(result, out, figures)
-    if result.status not in ("ok", "impact"):
+    if result.status not in ("ok", "impact", "landed"):
         print(f"r2m2: run {result.status}: {result.message}", file=sys.stderr)
         return EXIT_RUN_ABNORMAL
     return 0
@@ -165,7 +165,11 @@ def _print_summary(result, out, figures) -> None:
             (
                 "event",
                 f"t = {e['time']:.3f} s: {e['event']}"
-                + (f" {e.get('tank') or e.get('target', '')}" if e["event"] != "liftoff" else ""),
+                + (
+                    f" {e.get('tank') or e.get('target') or e.get('name', '')}"
+                    if e["event"] != "liftoff"
+                    else ""
+                ),
             )
         )
     width = max(len(k) for k, _ in rows)
