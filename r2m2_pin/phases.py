@@ -121,27 +121,7 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
                 p.rcs, p.fins, aero, p.aero_table, p.separate,
             )
         )  # fmt: skip
-    for k, p in enumerate(phases):
-        if p.engines is not None:
-            left = _left_at(phases, k, layout)
-            lost = [e for e in p.engines if engines[e] not in left]
-            if lost:
-                raise SpecError(
-                    source,
-                    f"phases[{k}].engines",
-                    lost[0],
-                    "this engine was separated with its stage before the phase",
-                )
     return tuple(phases)
-
-
-def _left_at(phases, k, layout) -> set:
-    """Structures still on the vehicle during phase k (all minus those dropped up to it)."""
-    left = {s.name for s in layout.structures}
-    for p in phases[: k + 1]:
-        if p.separate:
-            left -= {s.strip() for s in p.separate.split(",")}
-    return left
 
 
 def condition_value(phase: Phase, nav, x_tanks, controller, plant, t: float) -> float:

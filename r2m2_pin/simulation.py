@@ -269,7 +269,7 @@ def simulate(
                         finished = True
                     if kind == "phase":
                         _enter_phase(
-                            run, config, run.phase + 1, t, run_phase_reason(run, config),
+                            run, config, run.phase + 1, t, _phase_reason(run, config),
                             events_log, controller, plant_factory,
                         )  # fmt: skip
                     elif not finished:
@@ -297,7 +297,7 @@ def simulate(
                 before = None
             if config.phases and not finished and _next_phase_time(run, config) <= t + 1e-12:
                 _enter_phase(
-                    run, config, run.phase + 1, t, run_phase_reason(run, config), events_log,
+                    run, config, run.phase + 1, t, _phase_reason(run, config), events_log,
                     controller, plant_factory,
                 )  # fmt: skip
                 cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
@@ -496,7 +496,7 @@ def _next_phase_time(run: _Run, config: RunConfig) -> float:
     return condition_time(config.phases[run.phase + 1], run.phase_start)
 
 
-def run_phase_reason(run: _Run, config: RunConfig) -> str:
+def _phase_reason(run: _Run, config: RunConfig) -> str:
     return config.phases[run.phase + 1].describe()
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from .environment.frames import R_EN, geodetic_to_pcpf
+from .environment.frames import R_EN, R_IE, geodetic_to_pcpf
 
 
 @dataclass(frozen=True)
@@ -32,11 +32,10 @@ class Touchdown:
     limits: dict
 
     custom: bool = False
+    radius: float = 0.0  # distance of the site from the planet's centre (m), derived
 
-    @property
-    def radius(self) -> float:
-        """Distance of the site from the planet's centre (m)."""
-        return float(np.linalg.norm(self.r_E))
+    def __post_init__(self):
+        object.__setattr__(self, "radius", float(np.linalg.norm(self.r_E)))
 
     @staticmethod
     def build(planet, lat, lon, alt, layout, points, limits: dict) -> Touchdown:
@@ -63,10 +62,8 @@ class Touchdown:
 
 def site_frame(planet, t: float, td: Touchdown):
     """(R_IT, r_site_I) at time t: the site's NED axes and position in PCI."""
-    th = planet.rotation_angle0 + planet.rate * t
-    c, s = math.cos(th), math.sin(th)
-    R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return R_IE @ td.R_ET, R_IE @ td.r_E
+    R = R_IE(planet, t)
+    return R @ td.R_ET, R @ td.r_E
 
 
 def height(planet, td: Touchdown, t: float, q) -> float:

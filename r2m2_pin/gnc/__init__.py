@@ -385,6 +385,7 @@ class Gnc:
     R_EG: np.ndarray
     navigation: object | None = None
     telemetry: dict = field(default_factory=dict)
+    fins_default: str | None = None
 
     def moment_command(self, t: float, nav, plant: Plant):
         """(M_cmd_B N m, attitude error rad, reference, R_GB, throttle) from navigation."""
@@ -431,9 +432,9 @@ class Gnc:
             )
         else:
             self.controller.override = None
-        if not hasattr(self, "_fins_default"):
-            self._fins_default = self.allocator.fins
-        self.allocator.fins = phase.fins or self._fins_default
+        if self.fins_default is None:  # the scenario's allocation, for phases that set none
+            self.fins_default = self.allocator.fins
+        self.allocator.fins = phase.fins or self.fins_default
         self.allocator.rcs_enabled = phase.rcs
 
     def condition(self, kind: str, t: float, nav, plant: Plant, phase) -> float:
@@ -547,7 +548,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
             i.altitude if m.target_altitude is None else m.target_altitude,
             g.azimuth,
         )
-        guidance = MissionGuidance(guidance, m, site, R_EG, Reference)
+        guidance = MissionGuidance(guidance, m, site, R_EG)
         controller.nav_inertia = True  # the stack's inertia table ends at separation
     n = scenario.navigation
     navigation = None

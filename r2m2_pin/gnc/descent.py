@@ -35,9 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..environment.frames import R_EN, geodetic_to_pcpf
+from ..environment.frames import R_EN, R_IE, geodetic_to_pcpf
 from ..environment.gravity import gravity
-from . import landing
+from . import Reference, landing
 from .impact import impact_point
 
 UP_T = np.array([0.0, 0.0, -1.0])
@@ -95,7 +95,6 @@ class MissionGuidance:
     params: object
     site: Site
     R_EG: np.ndarray
-    reference_cls: type
     phase: object | None = None
     ignitions: dict = field(default_factory=dict)
     refused: dict = field(default_factory=dict)
@@ -106,20 +105,18 @@ class MissionGuidance:
 
     # ------------------------------------------------------------------ frames
     def R_GI(self, t: float, plant) -> np.ndarray:
-        planet = plant.options.planet
-        th = planet.rotation_angle0 + planet.rate * t
-        c, s = math.cos(th), math.sin(th)
-        R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return self.R_EG.T @ R_IE.T, R_IE
+        """PCI -> guidance frame G at time t."""
+        return self.R_EG.T @ R_IE(plant.options.planet, t).T
 
     def site_state(self, t: float, nav, plant):
         """(r_T m, v_T m/s, R_IT): CoM relative to the site and planet-relative velocity in T."""
-        _, R_IE = self.R_GI(t, plant)
-        w = plant.options.planet.rate
+        planet = plant.options.planet
+        R_IE_t = R_IE(planet, t)
+        w = planet.rate
         r, v = nav.r_I, nav.v_I
         v_rel_I = np.array((v[0] + w * r[1], v[1] - w * r[0], v[2]))
-        R_IT = R_IE @ self.site.R_ET
-        return R_IT.T @ (r - R_IE @ self.site.r_E), R_IT.T @ v_rel_I, R_IT
+        R_IT = R_IE_t @ self.site.R_ET
+        return R_IT.T @ (r - R_IE_t @ self.site.r_E), R_IT.T @ v_rel_I, R_IT
 
     def lowest_point_height(self, nav, r_T, plant) -> float:
         """Height (m) of the lowest point of an upright vehicle above the pad plane."""
@@ -151,15 +148,13 @@ class MissionGuidance:
         if hit is None:
             return None
         t_i, _, _, r_I, _ = hit
-        _, R_IE = self.R_GI(t_i, plant)
-        e_T = self.site.R_ET.T @ (R_IE.T @ r_I - self.site.r_E)
+        e_T = self.site.R_ET.T @ (R_IE(plant.options.planet, t_i).T @ r_I - self.site.r_E)
         return t_i, e_T
 
     # ------------------------------------------------------------------ phases
     def enter(self, phase, t: float, nav, plant) -> None:
         self.phase, self._steer = phase, None
-        R_GI, _ = self.R_GI(t, plant)
-        self._hold_R_GB = R_GI @ nav.R_IB
+        self._hold_R_GB = self.R_GI(t, plant) @ nav.R_IB
 
     def _available_thrust(self, plant, nav, phase) -> float:
         """Full thrust (N) of the engines a phase runs."""
@@ -330,15 +325,14 @@ class MissionGuidance:
             if use is not None and name not in use:
                 throttle[k] = 0.0
         self._count_ignitions(throttle, names, nav)
-        R_GI, _ = self.R_GI(t, plant)
         if mode == "profile":
-            return self.reference_cls(throttle, base.attitude, base.rate)
+            return Reference(throttle, base.attitude, base.rate)
         if mode == "hold" or u_I is None:
             R_GB = self._hold_R_GB
         else:
             R_IB_cmd = _rotation_between(nav.R_IB[:, 0], u_I) @ nav.R_IB
-            R_GB = R_GI @ R_IB_cmd
-        return self.reference_cls(throttle, (0.0, 0.0, 0.0), np.zeros(3), R_GB)
+            R_GB = self.R_GI(t, plant) @ R_IB_cmd
+        return Reference(throttle, (0.0, 0.0, 0.0), np.zeros(3), R_GB)
 
     def _count_ignitions(self, throttle, names, nav) -> None:
         """Ignitions per engine after lift-off; beyond ``max_ignitions`` an engine stays off."""
