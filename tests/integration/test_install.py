@@ -93,6 +93,10 @@ def test_shipped_scenario_and_build_work_from_an_empty_folder(installed, tmp_pat
     before = _tree_digest(data)
     run = _r2m2(installed, tmp_path, "simulate", "dropped-sphere", "--out", "out", "--no-plots")
     assert "impact" in run.stdout and (tmp_path / "out" / "summary.json").is_file()
+    # the return mission: its phases, guidance package and the descent table (to separation)
+    run = _r2m2(installed, tmp_path, "simulate", "booster-return", "--set", "end.time=75",
+                "--out", "ret", "--no-plots")  # fmt: skip
+    assert "phase separation" in run.stdout and (tmp_path / "ret" / "summary.json").is_file()
     _r2m2(installed, tmp_path, "build", "benchmark")
     written = (tmp_path / "benchmark.urdf").read_text()
     assert written == (ROOT / "urdf" / "benchmark.urdf").read_text()
@@ -103,4 +107,5 @@ def test_shipped_scenario_and_build_work_from_an_empty_folder(installed, tmp_pat
         "benchmark.urdf",
         "benchmark_ascent.toml",
         "out",
+        "ret",
     ]
