@@ -101,6 +101,7 @@ class MissionGuidance:
     _hold_R_GB: np.ndarray | None = None
     _lit: dict = field(default_factory=dict)
     _cda: tuple | None = None
+    _x_low: tuple | None = None  # (layout, lowest engine exit x in A, m)
     _steer: tuple | None = None  # (time, impact prediction) of the aerodynamic descent
 
     # ------------------------------------------------------------------ frames
@@ -120,7 +121,13 @@ class MissionGuidance:
 
     def lowest_point_height(self, nav, r_T, plant) -> float:
         """Height (m) of the lowest point of an upright vehicle above the pad plane."""
-        x_low = min((e.pivot_A[0] + e.exit_offset for e in plant.layout.engines), default=0.0)
+        lay = plant.layout
+        if self._x_low is None or self._x_low[0] is not lay:  # once per vehicle (separation)
+            self._x_low = (
+                lay,
+                min((e.pivot_A[0] + e.exit_offset for e in lay.engines), default=0.0),
+            )
+        x_low = self._x_low[1]
         return -float(r_T[2]) - (float(nav.com_B[0]) - x_low)
 
     # ------------------------------------------------------------------ drag model
