@@ -351,6 +351,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
         f"({ok} finished normally, failure rate against the criterion "
         f"{_rate(report['failure_rate'])}) in {outcome.wall_time:.1f} s"
     )
+    _print_landing(report)
     if outcome.unstored:
         from .errors import OutputError
 
@@ -365,7 +366,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .campaign.report import DEFAULT_OUTPUTS, campaign_report, display
+    from .campaign.report import campaign_report, display
     from .errors import MISSING, SpecError
 
     folder = Path(args.folder)
@@ -386,7 +387,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 key, limit = key[:-4], math.radians(limit)
             criterion[key] = limit
     report = campaign_report(
-        folder, tuple(args.output or DEFAULT_OUTPUTS), criterion, not args.no_plots
+        folder, tuple(args.output) if args.output else None, criterion, not args.no_plots
     )
     planned = report.get("planned_runs")
     missing = report.get("missing_runs", [])
@@ -401,19 +402,43 @@ def _cmd_report(args: argparse.Namespace) -> int:
         print(f"missing runs ({len(missing)}): {_run_list(missing)}")
     for run, reason in damaged:
         print(f"damaged: {run}: {reason}")
+    _print_landing(report)
     print(
-        f"{'output':<24}{'unit':<6}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
+        f"{'output':<30}{'unit':<6}{'mean':>13}{'std':>12}{'p5':>13}{'p50':>13}{'p95':>13}"
         f"{'min':>13}{'max':>13}"
     )
     for name, s in report["statistics"].items():
         if s.get("n"):
             unit, k = display(name)
             print(
-                f"{name:<24}{unit:<6}{s['mean'] * k:>13.5g}{s['std'] * k:>12.4g}"
+                f"{name:<30}{unit:<6}{s['mean'] * k:>13.5g}{s['std'] * k:>12.4g}"
                 f"{s['p5'] * k:>13.5g}{s['p50'] * k:>13.5g}{s['p95'] * k:>13.5g}"
                 f"{s['min'] * k:>13.5g}{s['max'] * k:>13.5g}"
             )
     return 0
+
+
+def _print_landing(report: dict) -> None:
+    """The touchdown outcome of a mission campaign, if its runs touch down."""
+    landing = report.get("landing")
+    if not landing:
+        return
+    import math
+
+    runs = report["runs"]
+    text = (
+        f"landed {landing['landed']} of {runs} ({_rate(landing['success_rate'])}), "
+        f"crashed {landing['crashed']}, no touchdown {landing['no_touchdown']}"
+    )
+    ell = landing["footprint_3sigma"]
+    if "semi_axes" in ell:
+        (a, b), angle = ell["semi_axes"], math.degrees(ell["angle"])
+        north, east = ell["mean"]
+        text += (
+            f"; footprint mean {north:.2f} m north, {east:.2f} m east of the target, 3-sigma "
+            f"ellipse {a:.2f} m x {b:.2f} m (major axis {angle:.0f} deg from north to east)"
+        )
+    print(text)
 
 
 def _rate(rate: float) -> str:

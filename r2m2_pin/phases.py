@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SpecError, closest
+from .propulsion import usable_propellant
 
 TIME_CONDITIONS = ("time", "elapsed")
 EVENT_NAMES = {"liftoff": "liftoff", "separation": "separate", "depletion": "depletion"}
@@ -46,6 +47,7 @@ class Phase:
     aero: object | None = None
     aero_name: str | None = None
     separate: str | None = None
+    slew_acceleration: float | None = None
 
     @property
     def kind(self) -> str | None:
@@ -118,7 +120,7 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
             Phase(
                 p.name, condition, p.guidance, chosen, p.throttle,
                 tuple(p.kp) if p.kp else None, tuple(p.kd) if p.kd else None,
-                p.rcs, p.fins, aero, p.aero_table, p.separate,
+                p.rcs, p.fins, aero, p.aero_table, p.separate, p.slew_acceleration,
             )
         )  # fmt: skip
     return tuple(phases)
@@ -128,6 +130,9 @@ def condition_value(phase: Phase, nav, x_tanks, controller, plant, t: float) -> 
     """Event function of a state condition: > 0 before it is met, <= 0 once it is (nav the
     navigation state at the trial state, x_tanks the tank masses)."""
     kind, value = phase.condition
+    sensed = getattr(controller, "sensed", None)
+    if sensed is not None:  # conditions are judged on the navigated state
+        nav = sensed(nav)
     v_rel = nav.v_rel_N
     if kind == "altitude_below":
         return nav.alt - value
@@ -148,6 +153,8 @@ def condition_value(phase: Phase, nav, x_tanks, controller, plant, t: float) -> 
         return nav.mach - value
     if kind == "propellant_below":
         return float(np.sum(x_tanks)) - value
+    if kind == "usable_propellant_below":
+        return usable_propellant(x_tanks, plant.residual, plant.prop.feed) - value
     if kind in GUIDANCE_CONDITIONS:
         return controller.condition(kind, t, nav, plant, phase) - value
     raise ValueError(f"unknown phase condition {kind!r}")

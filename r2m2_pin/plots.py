@@ -170,6 +170,154 @@ def trajectory(r: Result, path: Path) -> Path:
     return _save(fig, path)
 
 
+def _phase_spans(r: Result) -> list[tuple[str, float, float]]:
+    """(name, start s, end s) of each phase the run entered."""
+    phases = r.summary.get("phases") or []
+    end = float(r["t"][-1])
+    starts = [float(p["start"]) for p in phases] + [end]
+    return [(p["name"], starts[k], starts[k + 1]) for k, p in enumerate(phases)]
+
+
+def _shade_phases(ax, spans) -> None:
+    for k, (_, a, b) in enumerate(spans):
+        if k % 2:
+            ax.axvspan(a, b, color="0.92", lw=0)
+
+
+def _site_axes(r: Result) -> tuple[np.ndarray, np.ndarray]:
+    """(down-range, cross-range) m of the CoM from the landing site, along the launch azimuth
+    and 90 deg to its right, from the ``r_site_T`` channel (site NED)."""
+    az = float(r.summary.get("landing_site", {}).get("azimuth", 0.0))
+    n, e = r["r_site_T"][:, 0], r["r_site_T"][:, 1]
+    return n * np.cos(az) + e * np.sin(az), -n * np.sin(az) + e * np.cos(az)
+
+
+def mission_trajectory(r: Result, path: Path) -> Path:
+    """Altitude against down-range and against cross-range (from the landing site) with a
+    marker and the name of each phase where it begins, and the ground track."""
+    t = r["t"]
+    down, cross = _site_axes(r)
+    alt = -r["r_site_T"][:, 2] / 1000.0
+    fig, ax = plt.subplots(1, 3, figsize=(15, 5.5))
+    ax[0].plot(down / 1000.0, alt, "k-", lw=1.0)
+    ax[1].plot(cross, alt, "k-", lw=1.0)
+    ax[2].plot(cross, down / 1000.0, "k-", lw=1.0)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (name, start, _) in enumerate(_phase_spans(r)):
+        i = min(int(np.searchsorted(t, start)), len(t) - 1)
+        c = colours[k % len(colours)]
+        ax[0].plot(down[i] / 1000.0, alt[i], "o", color=c, label=f"{name} ({start:.0f} s)")
+        ax[0].annotate(name, (down[i] / 1000.0, alt[i]), fontsize=7, xytext=(4, 3),
+                       textcoords="offset points")  # fmt: skip
+        ax[1].plot(cross[i], alt[i], "o", color=c)
+        ax[2].plot(cross[i], down[i] / 1000.0, "o", color=c)
+    ax[0].set_xlabel("down-range from the landing site [km]")
+    ax[0].set_ylabel("altitude above the site [km]")
+    ax[0].legend(fontsize=7, loc="best")
+    ax[1].set_xlabel("cross-range from the landing site [m]")
+    ax[1].set_ylabel("altitude above the site [km]")
+    ax[2].set_xlabel("cross-range [m]")
+    ax[2].set_ylabel("down-range [km]")
+    ax[2].set_title("ground track", fontsize=9)
+    for a in ax:
+        a.plot([0.0], [0.0], "k+", ms=12)
+        a.grid(True, lw=0.3)
+    fig.suptitle("Mission trajectory (markers: phase starts)")
+    return _save(fig, path)
+
+
+def mission_timeline(r: Result, path: Path) -> Path:
+    """Phase timeline, throttle per engine, total angle of attack, dynamic pressure and axial
+    load factor against time (alternate phases shaded)."""
+    t = r["t"]
+    spans = _phase_spans(r)
+    fig, ax = plt.subplots(5, 1, figsize=(10, 12), sharex=True,
+                           gridspec_kw={"height_ratios": [1.2, 2, 1.5, 1.5, 1.5]})  # fmt: skip
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (name, a, b) in enumerate(spans):
+        ax[0].barh(k, b - a, left=a, color=colours[k % len(colours)])
+        ax[0].text(b, k, f" {name}", va="center", fontsize=7)
+    ax[0].set_yticks([])
+    ax[0].invert_yaxis()
+    ax[0].set_ylabel("phase")
+    names = _names(r, "engines", r["throttle"].shape[1], "engine")
+    for k, name in enumerate(names):
+        ax[1].plot(t, r["throttle"][:, k] + 0.012 * k, lw=1.0, label=name)
+    _legend(ax[1], len(names))
+    ax[1].set_ylabel("throttle per engine [-]\n(offset 0.012 each)")
+    ax[2].plot(t, r["alpha_tot"] * DEG)
+    ax[2].set_ylabel("total angle of\nattack [deg]")
+    ax[3].plot(t, r["q_dyn"] / 1000.0)
+    ax[3].set_ylabel("dynamic pressure [kPa]")
+    axial = -r["f_sensed_B"][:, 0] / 9.80665 if "f_sensed_B" in r.channels else r["load_factor"]
+    ax[4].plot(t, r["load_factor"], label="total |f| / g0")
+    ax[4].plot(t, axial, "--", label="axial (-f_x / g0)")
+    ax[4].set_ylabel("load factor [-]")
+    ax[4].legend(fontsize=7)
+    for a in ax[1:]:
+        _shade_phases(a, spans)
+    ax[-1].set_xlabel("time [s]")
+    fig.suptitle("Mission timeline")
+    return _save(fig, path)
+
+
+def touchdown_state(r: Result, path: Path) -> Path:
+    """The last 40 s before touchdown: height of the CoM above the pad, vertical and
+    horizontal speed, tilt, and the track over the pad, with the touchdown limits and the
+    touchdown record."""
+    td = r.summary["touchdown"]
+    lim = r.summary.get("landing_site", {}).get("limits", {})
+    t = r["t"]
+    sel = t >= td["time"] - 40.0
+    ts = t[sel]
+    r_T, v_T = r["r_site_T"][sel], r["v_site_T"][sel]
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    ax[0, 0].plot(ts, -r_T[:, 2])
+    ax[0, 0].set_ylabel("CoM height above the pad [m]")
+    ax[0, 1].plot(ts, v_T[:, 2], label="down")
+    ax[0, 1].plot(ts, np.hypot(v_T[:, 0], v_T[:, 1]), label="horizontal")
+    for key, style in (("vertical_speed", "r--"), ("horizontal_speed", "m:")):
+        if lim.get(key):
+            ax[0, 1].axhline(lim[key], color=style[0], ls=style[1:], lw=0.8, label=f"{key} limit")
+    ax[0, 1].set_ylim(0.0, max(5.0, 2.0 * lim.get("vertical_speed", 2.0)))
+    ax[0, 1].set_ylabel("speed [m/s]")
+    ax[0, 1].legend(fontsize=7)
+    # body x-axis in N: (cos p cos y, cos p sin y, -sin p), so the tilt from the local up is
+    # 90 deg - pitch of the Euler 3-2-1 angles relative to N
+    tilt = 90.0 - np.degrees(r["euler_NB"][sel][:, 1])
+    ax[1, 0].plot(ts, tilt, label="from the local vertical")
+    if lim.get("tilt"):
+        ax[1, 0].axhline(np.degrees(lim["tilt"]), color="r", ls="--", lw=0.8, label="limit")
+    ax[1, 0].set_ylim(0.0, max(10.0, 3.0 * np.degrees(lim.get("tilt", 0.0))))
+    ax[1, 0].set_ylabel("tilt [deg]")
+    ax[1, 0].legend(fontsize=7)
+    for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
+        a.axvline(td["time"], color="k", lw=0.8)
+        a.set_xlabel("time [s]")
+    ax[1, 1].plot(r_T[:, 1], r_T[:, 0], "-", lw=1.0)
+    e, n = td["position_T"][1], td["position_T"][0]
+    ax[1, 1].plot([e], [n], "kx", ms=10, label="touchdown")
+    if lim.get("miss_distance"):
+        th = np.linspace(0.0, 2.0 * np.pi, 181)
+        m = lim["miss_distance"]
+        ax[1, 1].plot(m * np.cos(th), m * np.sin(th), "r--", lw=0.8, label="miss limit")
+    ax[1, 1].set_xlim(-4 * lim.get("miss_distance", 5.0), 4 * lim.get("miss_distance", 5.0))
+    ax[1, 1].set_ylim(-4 * lim.get("miss_distance", 5.0), 4 * lim.get("miss_distance", 5.0))
+    ax[1, 1].set_aspect("equal")
+    ax[1, 1].set_xlabel("east of the target [m]")
+    ax[1, 1].set_ylabel("north of the target [m]")
+    ax[1, 1].legend(fontsize=7)
+    margin = td.get("propellant_margin", td.get("propellant", 0.0))
+    ax[1, 1].set_title(
+        f"{r.status}: {td['vertical_speed']:.2f} m/s down, {td['horizontal_speed']:.2f} m/s "
+        f"across,\ntilt {np.degrees(td['tilt']):.2f} deg, {np.degrees(td['angular_rate']):.2f} "
+        f"deg/s, miss {td['miss_distance']:.2f} m, {margin:.0f} kg usable left",
+        fontsize=8,
+    )
+    fig.suptitle(f"Touchdown at t = {td['time']:.2f} s")
+    return _save(fig, path)
+
+
 def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
     """All figures that the recorded channels allow; returns the files written (a vehicle
     without engines or actuators gets no reference-profile or actuator figure)."""
@@ -182,6 +330,11 @@ def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
         out.append(actuators(r, folder / "actuators.png"))
     if "euler_cmd" in r.channels and "euler_G" in r.channels:
         out.append(tracking(r, folder / "tracking.png"))
+    if r.summary.get("phases") and "r_site_T" in r.channels:  # a mission
+        out.append(mission_trajectory(r, folder / "mission_trajectory.png"))
+        out.append(mission_timeline(r, folder / "mission_timeline.png"))
+        if r.summary.get("touchdown"):
+            out.append(touchdown_state(r, folder / "touchdown.png"))
     return out
 
 

@@ -169,3 +169,18 @@ def engine_thrust(A, B, C, D, xe, thrust_cmd, engine_on, thrust_vac, xe_dot) -> 
         for j in range(ne):
             d += B[i, j] * thrust_cmd[j]
         xe_dot[i] = d
+
+
+def usable_propellant(masses, residuals, feed) -> float:
+    """Propellant (kg) the engines can still burn at their mixture ratios: the tanks drain in
+    proportion to their share of the total flow (``feed`` (tanks, engines), all engines at
+    the same throttle), so the first tank to reach its residual ends it; ``masses`` and
+    ``residuals`` (kg) per tank."""
+    share = np.asarray(feed, float).sum(axis=1)
+    total = share.sum()
+    if total <= 0.0:
+        return 0.0
+    share = share / total
+    usable = np.maximum(np.asarray(masses, float) - np.asarray(residuals, float), 0.0)
+    fed = share > 0.0
+    return float(np.min(usable[fed] / share[fed])) if fed.any() else 0.0

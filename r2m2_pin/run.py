@@ -23,7 +23,7 @@ from .paths import resolve_spec
 from .phases import build_phases
 from .propulsion import EngineDynamics
 from .results import Result
-from .scenario import ScenarioSpec, load_scenario
+from .scenario import MissionSpec, ScenarioSpec, load_scenario
 from .simulation import AbortLimits, OpenLoop, RunConfig, TimeEvent, simulate
 from .touchdown import Touchdown
 from .vehicle.layout import VehicleLayout, with_mounting_errors
@@ -78,7 +78,13 @@ class Prepared:
                 result.summary["relights_refused"] = dict(guidance.refused)
         if self.site is not None:
             lat, lon, alt = self.site
-            result.summary["landing_site"] = {"latitude": lat, "longitude": lon, "altitude": alt}
+            result.summary["landing_site"] = {
+                "latitude": lat,
+                "longitude": lon,
+                "altitude": alt,
+                "limits": dict((self.scenario.mission or MissionSpec()).touchdown.model_dump()),
+                "azimuth": self.scenario.guidance.azimuth,  # rad: the down-range direction
+            }
         return result
 
 

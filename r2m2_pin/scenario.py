@@ -9,6 +9,7 @@ that list the close matches.
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 import tomllib
@@ -231,6 +232,8 @@ class NavigationSpec(_Spec):
     gyro_noise: NonNeg = 0.0  # rad/s/sqrt(Hz)
     gyro_bias: NonNeg = 0.0  # rad/s (1-sigma, drawn once)
     seed: int = 0
+    position_error_N: Vec3 = (0.0, 0.0, 0.0)  # m, local NED (constant)
+    velocity_error_N: Vec3 = (0.0, 0.0, 0.0)  # m/s, local NED (constant)
 
 
 class AbortSpec(_Spec):
@@ -250,7 +253,8 @@ CONDITIONS = (
     "time", "elapsed", "event",
     "altitude_below", "altitude_above", "speed_below", "speed_above",
     "vertical_speed_below", "vertical_speed_above", "q_dyn_below", "q_dyn_above",
-    "mach_below", "propellant_below", "ignition_margin_below", "time_to_ignition_below",
+    "mach_below", "propellant_below", "usable_propellant_below", "ignition_margin_below",
+    "time_to_ignition_below",
     "impact_error_below", "attitude_error_below",
 )  # fmt: skip
 
@@ -259,7 +263,8 @@ class WhenSpec(_Spec):
     """Entry condition of a phase, exactly one of: ``time`` (s of flight), ``elapsed`` (s since
     the previous phase began), ``event`` (liftoff, separation, depletion), or a state crossing:
     CoM geodetic altitude (m), planet-relative speed (m/s), vertical speed (m/s, up), dynamic
-    pressure (Pa), Mach, propellant left in all tanks (kg), the landing guidance's ignition
+    pressure (Pa), Mach, propellant left in all tanks (kg), usable propellant (kg the engines
+    can still burn at their mixture ratios, above the residuals), the landing guidance's ignition
     margin (m) or time to ignition (s), the boostback guidance's predicted impact error along
     the launch azimuth (m, past the target), or the attitude error (rad, ``_deg`` in files)."""
 
@@ -276,6 +281,7 @@ class WhenSpec(_Spec):
     q_dyn_above: NonNeg | None = None
     mach_below: NonNeg | None = None
     propellant_below: NonNeg | None = None
+    usable_propellant_below: NonNeg | None = None
     ignition_margin_below: float | None = None
     time_to_ignition_below: float | None = None
     impact_error_below: float | None = None
@@ -301,13 +307,15 @@ class PhaseSpec(_Spec):
     """One mission phase: when it begins and what it sets. ``guidance`` the law (profile: the
     [guidance] tables; hold: the attitude at entry; vertical: upright; retrograde: engines
     first along the air-relative velocity; boostback: thrust against the predicted impact
-    error; aero_descent:
-    fin-steered lift towards the target; landing: the powered-descent law; terminal: constant
-    vertical speed to touchdown); ``engines`` the engines that run (names, or "all"; the others
-    are shut down); ``throttle`` for the burn phases (the landing laws set their own);
-    ``kp``/``kd`` gains for the phase; ``rcs`` on/off; ``fins`` the fin allocation (or
-    "locked" at zero); ``aero_table`` the coefficient table from here on; ``separate`` the
-    structures dropped on entry (the run goes on with the rest)."""
+    error; aero_descent: fin-steered lift towards the target; landing: the powered-descent law;
+    terminal: constant vertical speed to touchdown); ``engines`` the engines that run (names,
+    or "all"; the others are shut down); ``throttle`` for the burn phases (the landing laws set
+    their own); ``kp``/``kd`` gains for the phase; ``slew_acceleration`` (rad/s^2, ``_deg_s2``
+    in files) the angular deceleration the attitude loop may count on to stop a large rotation
+    (its error-driven rate is held to sqrt(2 a |e|): a slew the RCS can brake); ``rcs`` on/off;
+    ``fins`` the fin allocation (or "locked" at zero); ``aero_table`` the coefficient table
+    from here on; ``separate`` the structures dropped on entry (the run goes on with the
+    rest)."""
 
     name: Annotated[str, Field(min_length=1, max_length=64)]
     when: WhenSpec | None = None
@@ -316,6 +324,7 @@ class PhaseSpec(_Spec):
     throttle: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
     kp: Vec3 | None = None
     kd: Vec3 | None = None
+    slew_acceleration: Pos | None = None
     rcs: bool = True
     fins: Literal["null_alpha", "share", "moment", "locked"] | None = None
     aero_table: str | None = None
@@ -347,13 +356,19 @@ class MissionSpec(_Spec):
         0.17453292519943295  # 10 deg
     )
     aero_max_tilt: Annotated[float, _within(0.0, 30.0, "aero_max_tilt")] = 0.13962634015954636
-    aero_time_constant: Pos = 8.0  # s, horizontal error correction of the aerodynamic descent
+    divert_lead: NonNeg = 4.0  # s: the landing burn's horizontal transfer ends this long before
+    # the gate, leaving the attitude loop the time to bring the vehicle upright
+    divert_min_time: Pos = 6.0  # s: floor of the horizontal time to go (then a PD on the pad)
     landing_throttle: Annotated[float, Field(gt=0.0, le=1.0)] = 0.75
     landing_max_tilt: Annotated[float, _within(0.0, 45.0, "landing_max_tilt")] = 0.2617993877991494
     gate_height: NonNeg = 15.0  # m of the lowest point above the pad where the burn hands over
     gate_speed: Pos = 1.5  # m/s down at the gate and in the terminal descent
     terminal_max_tilt: Annotated[float, _within(0.0, 30.0, "terminal_max_tilt")] = (
-        0.05235987755982988  # 3 deg
+        0.05235987755982988  # 3 deg at touchdown
+    )
+    terminal_bandwidth: Pos = 0.3  # rad/s: the terminal descent's horizontal PD
+    gate_max_tilt: Annotated[float, _within(0.0, 30.0, "gate_max_tilt")] = (
+        0.08726646259971647  # 5 deg at the gate, down to terminal_max_tilt at touchdown
     )
 
 
@@ -425,7 +440,7 @@ def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set")
                 if not isinstance(key, int) or key >= len(node):
                     raise SpecError(source, path, value, f"no list element {part}")
                 if last:
-                    node[key] = value
+                    node[key] = copy.deepcopy(value)
                 else:
                     node = node[key]
                 continue
@@ -433,7 +448,7 @@ def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set")
                 if isinstance(key, str):  # an SI key replaces a unit-suffixed one
                     for suffix in UNIT_SUFFIXES:
                         node.pop(key + suffix, None)
-                node[key] = value
+                node[key] = copy.deepcopy(value)  # later paths may edit inside it
             else:
                 node = node.setdefault(key, {})
                 if not isinstance(node, (dict, list)):

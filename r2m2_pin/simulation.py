@@ -32,6 +32,7 @@ from .integrator import rkmk4_step
 from .limits import AbortLimits, check_state, likely_cause
 from .navigation import NavState, navigation
 from .phases import EVENT_NAMES, condition_time, condition_value, is_state_condition
+from .propulsion import usable_propellant
 from .results import Result
 from .touchdown import height as touchdown_height
 from .touchdown import record as touchdown_record
@@ -552,8 +553,9 @@ def _touchdown(run: _Run, t: float) -> tuple[str, str]:
     plant = run.plant
     nav = navigation(plant, t, run.q, run.v, run.x, run)
     propellant = float(np.sum(run.x[plant.state_layout.tanks]))
+    usable = usable_propellant(run.x[plant.state_layout.tanks], plant.residual, plant.prop.feed)
     rec, status, message = touchdown_record(
-        plant.options.planet, run.touchdown_site, t, run.q, nav, propellant
+        plant.options.planet, run.touchdown_site, t, run.q, nav, propellant, usable
     )
     run.touchdown = rec
     return status, message

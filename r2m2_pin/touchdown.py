@@ -82,9 +82,12 @@ def height(planet, td: Touchdown, t: float, q) -> float:
     return float(np.min(h)) if h.size else base
 
 
-def record(planet, td: Touchdown, t: float, q, nav, propellant: float) -> tuple[dict, str, str]:
+def record(
+    planet, td: Touchdown, t: float, q, nav, propellant: float, usable: float | None = None
+) -> tuple[dict, str, str]:
     """(touchdown record, status "landed"/"crashed", message) from the navigation state at
-    touchdown (CoM velocities; planet-relative angular rate)."""
+    touchdown (CoM velocities; planet-relative angular rate); ``propellant`` kg left in the
+    tanks, ``usable`` kg of it the engines could still burn (the margin; default all)."""
     R_IT, r_site = site_frame(planet, t, td)
     w = planet.rate
     r, v = nav.r_I, nav.v_I
@@ -101,6 +104,7 @@ def record(planet, td: Touchdown, t: float, q, nav, propellant: float) -> tuple[
         "miss_distance": float(math.hypot(r_T[0], r_T[1])),
         "position_T": [float(r_T[0]), float(r_T[1])],
         "propellant": float(propellant),
+        "propellant_margin": float(propellant if usable is None else usable),
     }
     lim = td.limits
     checks = [

@@ -105,13 +105,28 @@ def _display_track(result, planet):
     return np.array(pos), np.array(rot), np.array(R_LI)
 
 
-def _timeline_png(t_end: float) -> bytes:
+def _timeline_png(t_end: float, phases: list | None = None) -> bytes:
+    """The time bar under the vehicle; a mission's phases as coloured, named spans on it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 0.6), dpi=100)
+    if phases:
+        starts = [float(p["start"]) for p in phases] + [t_end]
+        colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        for k, ph in enumerate(phases):
+            ax.axvspan(starts[k], starts[k + 1], color=colours[k % len(colours)], alpha=0.6)
+            ax.text(
+                0.5 * (starts[k] + starts[k + 1]),
+                0.5,
+                ph["name"].replace("_", " "),
+                fontsize=4,
+                ha="center",
+                va="center",
+                rotation=90,
+            )
     ax.set_xlim(0, t_end)
     ax.set_yticks([])
     ax.set_xlabel("time [s]", fontsize=8)
@@ -198,7 +213,7 @@ def animate(
             g.Cylinder(1.0, radiusTop=0.02, radiusBottom=0.25), g.MeshBasicMaterial(color=0xFF2020)
         )
     hud = vis[f"{root}/hud"]
-    png = _timeline_png(float(t[-1]))
+    png = _timeline_png(float(t[-1]), result.summary.get("phases"))
     bar = 1.0 * size  # time bar length, below the vehicle
     hud["timeline"].set_object(
         g.Box([bar, 0.001 * bar, 0.1 * bar]),
@@ -226,6 +241,13 @@ def animate(
         q[3:7] = pin.Quaternion(rot[k]).coeffs()
         q[7:] = joints(tvc[k] if tvc.size else np.zeros(0), fins[k] if fins.size else np.zeros(0))
 
+    dropped = []
+    for k_sep, geoms in _dropped_parts(result, model, visual, t):
+        configure(k_sep)
+        pin.forwardKinematics(model, data, q)
+        names = [viz.getViewerNodeName(go, pin.GeometryType.VISUAL) for go in geoms]
+        dropped.append((k_sep, names, _dropped_track(model, data, visual, geoms, k_sep, t, trail)))
+
     for frame, k in enumerate(frames):
         configure(k)
         pin.forwardKinematics(model, data, q)
@@ -234,6 +256,10 @@ def animate(
         with anim.at_frame(vis, frame) as fv:
             viz.viewer = fv
             viz.display(q)
+            for k_sep, names, placements in dropped:  # a dropped stage flies on by itself
+                if k >= k_sep:
+                    for name, T in zip(names, placements(k)):
+                        fv[name].set_transform(T)
             fv[f"{root}/world"].set_transform(tf.translation_matrix(-com))
             fv[f"{root}/world/com"].set_transform(tf.translation_matrix(com))
             v_air = rot[k] @ result["v_air_B"][k] if "v_air_B" in result.channels else np.zeros(3)
@@ -265,6 +291,45 @@ def animate(
 
         write_text_atomic(html, vis.static_html())
     return vis
+
+
+def _dropped_parts(result, model, visual, t) -> list[tuple[int, list]]:
+    """(first sample after, geometry objects) of each structure a ``separate`` event dropped:
+    their visuals leave with the stage (:func:`_dropped_track`) instead of staying on it."""
+    out = []
+    for ev in result.events:
+        if ev.get("event") != "separate":
+            continue
+        names = {n.strip() for n in str(ev.get("target", "")).split(",")}
+        geoms = [go for go in visual.geometryObjects if model.frames[go.parentFrame].name in names]
+        if geoms:
+            out.append((min(int(np.searchsorted(t, float(ev["time"]))), len(t) - 1), geoms))
+    return out
+
+
+def _dropped_track(model, data, visual, geoms, k_sep: int, t, trail):
+    """Display placements of a dropped stage's visuals, as a function of the sample k: where
+    they were at separation (sample k_sep, the configuration already in ``data``), carried on
+    by the CoM velocity then and gravity (9.81 m/s^2 down): a vacuum ballistic display, not a
+    simulation of the dropped stage."""
+    gdata = pin.GeometryData(visual)
+    pin.updateGeometryPlacements(model, data, visual, gdata)
+    at = [gdata.oMg[visual.getGeometryId(go.name)].homogeneous.copy() for go in geoms]
+    j = max(k_sep - 1, 0)
+    dt = float(t[k_sep] - t[j]) or 1.0
+    v = (trail[k_sep] - trail[j]) / dt
+
+    def placements(k: int) -> list[np.ndarray]:
+        tau = float(t[k] - t[k_sep])
+        shift = v * tau + np.array([0.0, 0.0, -0.5 * 9.81 * tau * tau])
+        out = []
+        for T0 in at:
+            T = T0.copy()
+            T[:3, 3] += shift
+            out.append(T)
+        return out
+
+    return placements
 
 
 def _joint_setter(model, parts: dict):

@@ -92,7 +92,7 @@ def get_values(raw: dict, path: str) -> list[float]:
             ) from None
         value = table[written]
         if index is not None:
-            if not isinstance(value, list) or index >= len(value):
+            if not isinstance(value, (list, tuple)) or index >= len(value):
                 raise KeyError(f"{path}: {key} has no element {index}")
             value = value[index]
         if isinstance(value, bool) or not isinstance(value, (int, float)):

@@ -38,6 +38,13 @@ from ..results import Result
 from .spec import Campaign, Case, draw_case, validate_cases
 
 UNSTORED = "unstored"  # status of a run that an I/O fault kept from being stored
+NORMAL = ("ok", "impact", "landed")  # statuses of a run that ended as its scenario intends
+
+#: the touchdown record's scalars as campaign-table columns (``touchdown_<name>``), SI
+TOUCHDOWN_KEYS = (
+    "time", "vertical_speed", "horizontal_speed", "tilt", "angular_rate", "miss_distance",
+    "propellant", "propellant_margin",
+)  # fmt: skip
 
 SUMMARY_KEYS = (
     "t_final",
@@ -68,6 +75,17 @@ def tracking_errors(result, after: float) -> dict[str, float]:
         "max_pitch_error": float(err[late, 1].max()) if late.any() else 0.0,
         "max_yaw_error": float(err[:, 2].max()),
     }
+
+
+def touchdown_columns(record: dict | None) -> dict[str, float]:
+    """The campaign-table columns of a touchdown record (none without a touchdown): its
+    scalars and the touchdown point north/east of the target (m, landing-site frame)."""
+    if not record:
+        return {}
+    out = {f"touchdown_{k}": float(record[k]) for k in TOUCHDOWN_KEYS if k in record}
+    if "position_T" in record:
+        out["touchdown_north"], out["touchdown_east"] = map(float, record["position_T"])
+    return out
 
 
 def prepare_case(case: Case):
@@ -111,6 +129,7 @@ def execute_case(
         result = prepared.run()
         row.update(status=result.status, message=result.message)
         row.update({k: result.summary[k] for k in SUMMARY_KEYS})
+        row.update(touchdown_columns(result.summary.get("touchdown")))
         row.update(tracking_errors(result, after))
     except OSError as exc:  # the machine, not the run: fly it again on resume
         row.update(status=UNSTORED, message=f"I/O error: {exc}")
@@ -337,7 +356,7 @@ def run_campaign(
     done = finished_runs(root, damaged)
     todo = [c for c in cases if c.index not in done]
     outcome = CampaignOutcome([])
-    failed = sum(1 for r in done.values() if r["status"] not in ("ok", "impact"))
+    failed = sum(1 for r in done.values() if r["status"] not in NORMAL)
     counts = (len(done), failed, len(cases))
     after = campaign.spec.criterion.after_time
     if serial or not todo:
@@ -388,7 +407,7 @@ def _store(results, root, progress, counts, outcome) -> None:
             outcome.unstored_reason = outcome.unstored_reason or row["message"]
             continue
         done += 1
-        if row["status"] not in ("ok", "impact"):
+        if row["status"] not in NORMAL:
             failed += 1
         if progress is not None:
             elapsed = time.perf_counter() - start

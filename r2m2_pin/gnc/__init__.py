@@ -9,7 +9,9 @@ pitch programmes are written; yaw and roll are zero on the nominal trajectory.
 
 * Guidance: open-loop tables against time (throttle, pitch, yaw, roll), linearly interpolated.
 * Navigation: perfect, or a strapdown gyro (white noise + constant bias, seeded) integrated from the
-  true initial attitude (accelerometers are not modelled: the attitude estimate needs none).
+  true initial attitude (accelerometers are not modelled: the attitude estimate needs none), plus
+  optional constant position and velocity errors in the local NED frame (the residual biases of
+  an aided solution, :class:`NavigationBias`).
 * Control: PD with dynamic inversion, M = I_hat (kp e - kd w_err) + w x I_hat w, with I_hat scaled
   linearly with mass between the full and empty inertia (paper Fig. 21), at the controller rate.
 * Allocation: TVC first (equal deflection on all gimballed engines for pitch and yaw, or a
@@ -27,13 +29,13 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import nnls
 
 from ..dynamics import Commands, Plant
-from ..environment.frames import R_EN, R_to_euler321, euler321_to_R
+from ..environment.frames import R_EN, R_IE, R_to_euler321, euler321_to_R
 from ..errors import SpecError, closest
 
 # ---------------------------------------------------------------------------- frames
@@ -157,6 +159,37 @@ class GyroNavigation:
         return nav
 
 
+@dataclass
+class NavigationBias:
+    """Constant errors of the navigated CoM position (m) and planet-relative velocity (m/s),
+    given in the local north-east-down frame N of the current position: the residual biases of
+    a GNSS-aided inertial solution. The geodetic position, N-frame velocity and air-relative
+    velocity follow (first order in the error: the errors are metres on a planet's radius);
+    dynamic pressure and Mach stay the air-data system's. ``planet`` the plant's planet."""
+
+    position_N: np.ndarray
+    velocity_N: np.ndarray
+    planet: object
+
+    def __call__(self, nav):
+        """A copy of ``nav`` with the errors applied (``nav`` is left as it is)."""
+        R_IN = R_IE(self.planet, nav.t) @ R_EN(nav.lat, nav.lon)
+        dr_I = R_IN @ self.position_N
+        dv_I = R_IN @ self.velocity_N
+        n, e, d = self.position_N
+        radius = self.planet.radius_equatorial + nav.alt
+        return replace(
+            nav,
+            r_I=nav.r_I + dr_I,
+            v_I=nav.v_I + dv_I,
+            lat=nav.lat + n / radius,
+            lon=nav.lon + e / (radius * max(math.cos(nav.lat), 1e-6)),
+            alt=nav.alt - d,
+            v_rel_N=nav.v_rel_N + self.velocity_N,
+            v_air_B=nav.v_air_B + nav.R_IB.T @ dv_I,
+        )
+
+
 # ---------------------------------------------------------------------------- control
 def _clip(x: np.ndarray, limit) -> np.ndarray:
     """x clipped to [-limit, limit] (np.clip costs several microseconds on small arrays)."""
@@ -170,7 +203,9 @@ class PdInversion:
 
     alpha_des = kd (clip(kp/kd e, +-max_rate) + w_ref - w_rel): a PD law kp e - kd w_err whose
     error-driven rate is saturated; w_ref is the guidance rate and w_rel the body rate relative
-    to G (which turns with the planet). M = I_hat alpha_des + w x I_hat w.
+    to G (which turns with the planet). M = I_hat alpha_des + w x I_hat w. With
+    ``slew_acceleration`` a (rad/s^2, set by a mission phase) the error-driven rate is also held
+    to sqrt(2 a |e|), the rate from which a deceleration a stops the rotation at the target.
     """
 
     kp: np.ndarray
@@ -183,6 +218,7 @@ class PdInversion:
     schedule: tuple | None = None  # (times (n,), kp (n, 3), kd (n, 3)): gains against time
     override: tuple | None = None  # (kp, kd) set by a mission phase
     nav_inertia: bool = False  # the navigated inertia (a mission that drops stages) or the table
+    slew_acceleration: float | None = None  # rad/s^2: braking-limited slews (a mission phase)
 
     def gains(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(kp, kd) at flight time t: a mission phase's gains, else the schedule interpolated
@@ -220,6 +256,11 @@ class PdInversion:
         omega_rel = nav.omega_B - nav.omega_planet_B
         kp, kd = self.gains(t)
         rate_cmd = _clip(kp / np.maximum(kd, 1e-12) * err, self.max_rate)
+        if self.slew_acceleration is not None and s > 1e-12:
+            brake = math.sqrt(2.0 * self.slew_acceleration * math.sqrt(float(err @ err)))
+            n = math.sqrt(float(rate_cmd @ rate_cmd))
+            if n > brake:
+                rate_cmd *= brake / n
         inertia = np.diag(nav.inertia_C_B).copy() if self.nav_inertia else self.inertia(nav.mass)
         alpha = kd * (rate_cmd + rate_ref - omega_rel)
         wx, wy, wz = nav.omega_B.tolist()
@@ -386,6 +427,11 @@ class Gnc:
     navigation: object | None = None
     telemetry: dict = field(default_factory=dict)
     fins_default: str | None = None
+    bias: NavigationBias | None = None
+
+    def sensed(self, nav):
+        """What guidance sees of ``nav``: with the navigation's constant errors, if any."""
+        return self.bias(nav) if self.bias is not None else nav
 
     def moment_command(self, t: float, nav, plant: Plant):
         """(M_cmd_B N m, attitude error rad, reference, R_GB, throttle) from navigation."""
@@ -400,8 +446,10 @@ class Gnc:
         return M_cmd, err, ref, R_GB, throttle
 
     def __call__(self, t: float, nav, plant: Plant) -> Commands:
+        truth = nav
         if self.navigation is not None:
             nav = self.navigation(nav)
+        nav = self.sensed(nav)
         M_cmd, err, ref, R_GB, throttle = self.moment_command(t, nav, plant)
         gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
         actual = attitude_G(R_GB)
@@ -412,7 +460,7 @@ class Gnc:
             "M_cmd_B": M_cmd,
         }
         if hasattr(self.guidance, "site_state"):  # a mission: where the vehicle is w.r.t. the pad
-            r_T, v_T, _ = self.guidance.site_state(t, nav, plant)
+            r_T, v_T, _ = self.guidance.site_state(t, truth, plant)
             self.telemetry["r_site_T"] = r_T
             self.telemetry["v_site_T"] = v_T
         return Commands(throttle, gimbal, fins, rcs)
@@ -422,6 +470,7 @@ class Gnc:
         """Apply what a mission phase sets: its guidance law, gains, fin allocation, RCS."""
         if self.navigation is not None:
             nav = self.navigation(nav)
+        nav = self.sensed(nav)
         if hasattr(self.guidance, "enter"):
             self.guidance.enter(phase, t, nav, plant)
         if phase.kp is not None or phase.kd is not None:
@@ -432,6 +481,8 @@ class Gnc:
             )
         else:
             self.controller.override = None
+        if hasattr(self.controller, "slew_acceleration"):
+            self.controller.slew_acceleration = phase.slew_acceleration
         if self.fins_default is None:  # the scenario's allocation, for phases that set none
             self.fins_default = self.allocator.fins
         self.allocator.fins = phase.fins or self.fins_default
@@ -554,4 +605,11 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
     navigation = None
     if n.type == "imu":
         navigation = GyroNavigation(n.gyro_noise, n.gyro_bias, n.seed)
-    return Gnc(plant, guidance, controller, allocator, R_EG, navigation)
+    bias = None
+    if any(n.position_error_N) or any(n.velocity_error_N):
+        bias = NavigationBias(
+            np.array(n.position_error_N, float),
+            np.array(n.velocity_error_N, float),
+            plant.options.planet,
+        )
+    return Gnc(plant, guidance, controller, allocator, R_EG, navigation, bias=bias)

@@ -21,11 +21,14 @@ the planet; positions of the CoM relative to the site and planet-relative veloci
   radian of tilt comes from the active table (its sign too: a base-first body is pushed towards
   the side its base points to), the tilt is limited to ``aero_max_tilt``.
 * ``landing``: :mod:`~r2m2_pin.gnc.landing` - the braking law to the gate (``gate_height`` of
-  the lowest point above the pad, ``gate_speed`` down), ZEM/ZEV in the horizontal plane, tilt
+  the lowest point above the pad, ``gate_speed`` down), ZEM/ZEV in the horizontal plane aimed
+  ``divert_lead`` before the gate (its time to go floored at ``divert_min_time``), tilt
   limited to ``landing_max_tilt``; ignition when the ignition margin at ``landing_throttle``
   reaches zero.
 * ``terminal``: constant vertical speed ``gate_speed`` down to touchdown, horizontal velocity
-  and position nulled, tilt limited to ``terminal_max_tilt``.
+  and position nulled by a critically damped PD of natural frequency ``terminal_bandwidth``
+  (well below the attitude loop's), tilt limited to ``gate_max_tilt`` at the gate shrinking linearly
+  with the height to ``terminal_max_tilt`` at touchdown.
 """
 
 from __future__ import annotations
@@ -41,7 +44,6 @@ from . import Reference, landing
 from .impact import impact_point
 
 UP_T = np.array([0.0, 0.0, -1.0])
-T_GO_MIN = 3.0  # s, floor of the landing burn's time to go in the ZEM/ZEV gains
 LIFT_EPS = 3.0  # m/s^2 per rad: regularisation of the landing burn's tilt per acceleration
 AERO_UPDATE = 0.2  # s between impact predictions of the aerodynamic descent steering
 
@@ -275,31 +277,41 @@ class MissionGuidance:
         return lift * nav.q_dyn * db.reference_area / nav.mass / d
 
     def _landing_thrust(self, t, nav, plant, mode, r_T, v_T) -> np.ndarray:
-        """Thrust vector (N, T axes) of the landing or terminal law. The horizontal command is
-        met by tilting the thrust; in the dense air of the landing burn the body's own lift
-        (towards its base, :meth:`_lift_per_rad`) acts against the thrust's lateral component
-        and is counted: the tilt per m/s^2 is 1 / (T / m + lift per rad), and its sign flips
-        while the lift dominates."""
+        """Thrust vector (N, T axes) of the landing or terminal law.
+
+        The horizontal command a_h is met by tilting the thrust; in the dense air of the landing
+        burn the body's own lift (towards its base, :meth:`_lift_per_rad`) acts against the
+        thrust's lateral component and is counted: the tilt per m/s^2 is 1 / P with
+        P = T/m + lift per rad, regularised (P / (P^2 + LIFT_EPS^2)) where thrust and lift
+        cancel, so its sign flips while the lift dominates. (Adding the lift of the flight path's
+        own angle from the vertical as a feed-forward made the dispersed landings worse: the
+        lift is far from linear at the burn's first angles of attack.)"""
         p = self.params
         m, g = nav.mass, self.site.g
         if mode == "landing":
             height, speed, k, _, _, _ = self._braking(t, nav, plant, self.phase)
             b = landing.braking_deceleration(speed, p.gate_speed, max(height, 0.05), k)
             t_go = landing.stop_time(speed, p.gate_speed, b, k)
-            # ZEM/ZEV gains grow as 1 / t_go^2: held from T_GO_MIN on so the last seconds
-            # before the gate do not chase centimetres with the full tilt
-            t_go = max(t_go, T_GO_MIN)
-            a_h = landing.zem_zev(r_T[:2], v_T[:2], (0.0, 0.0), (0.0, 0.0), t_go)
+            # the energy-optimal transfer brakes hardest at its end: aimed divert_lead before
+            # the gate, so the vehicle is upright again when it gets there; its gains grow as
+            # 1 / t_go^2 and are held from divert_min_time on (a PD on the pad)
+            t_h = max(t_go - p.divert_lead, p.divert_min_time)
+            a_h = np.asarray(landing.zem_zev(r_T[:2], v_T[:2], (0.0, 0.0), (0.0, 0.0), t_h))
             up = max(m * (b + g), 0.0)
             tilt_max = p.landing_max_tilt
-            per_rad = up / m + self._lift_per_rad(nav, plant)
+            lift = self._lift_per_rad(nav, plant)
+            per_rad = up / m + lift
         else:
             v_up = -float(v_T[2])
             up = max(m * (g + 2.0 * (-p.gate_speed - v_up)), 0.0)
-            a_h = -0.8 * v_T[:2] - 0.16 * r_T[:2]
-            tilt_max = p.terminal_max_tilt
+            wn = p.terminal_bandwidth  # critically damped PD on the pad
+            a_h = -2.0 * wn * v_T[:2] - wn * wn * r_T[:2]
+            # the tilt allowed shrinks with the height: gate_max_tilt at the gate,
+            # terminal_max_tilt at touchdown
+            h = self.lowest_point_height(nav, r_T, plant)
+            f = min(max(h / p.gate_height, 0.0), 1.0) if p.gate_height > 0.0 else 0.0
+            tilt_max = p.terminal_max_tilt + f * max(p.gate_max_tilt - p.terminal_max_tilt, 0.0)
             per_rad = up / m
-        a_h = np.asarray(a_h, float)
         n = math.hypot(a_h[0], a_h[1])
         if n < 1e-9:
             return np.array((0.0, 0.0, -up))

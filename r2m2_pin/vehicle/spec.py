@@ -31,6 +31,7 @@ from ..fileio import is_file, read_toml
 
 # --------------------------------------------------------------------------- unit suffixes
 UNIT_SUFFIXES: dict[str, float] = {
+    "_deg_s2": math.pi / 180.0,
     "_deg_s": math.pi / 180.0,
     "_deg": math.pi / 180.0,
     "_kN": 1.0e3,

@@ -2,11 +2,15 @@
 off with its reserve, separates, flips, boosts back, flips again, brakes for entry, steers
 with its fins, lands on the centre engine at the pad within the touchdown limits."""
 
+import copy
 import math
 
 import numpy as np
 import pytest
 
+from r2m2_pin.campaign import campaign_report, draw_case, load_campaign
+from r2m2_pin.campaign.runner import prepare_case, run_campaign
+from r2m2_pin.campaign.spec import validate_cases
 from r2m2_pin.run import prepare
 
 PHASES = [
@@ -55,3 +59,48 @@ def test_engines_loads_and_relights_stay_within_their_limits(mission):
     k = PHASES.index("landing_burn")
     others = np.nan_to_num(ch["thrust"][phase == k][:, 1:])
     assert np.all(others < 1.0) and np.all(ch["thrust"][phase == k][5:, 0] > 0.0)
+
+
+def test_dispersion_draws_edit_copies_not_the_campaign(tmp_path):
+    """Draws inside a list the campaign's overrides give (a gust's direction) change that run's
+    copy only: run 0 and run 1 differ, the campaign's overrides stay as written."""
+    c = load_campaign("booster-return-dispersions", runs=2)
+    before = copy.deepcopy(c.spec.overrides)
+    cases = [draw_case(c, k) for k in range(2)]
+    validate_cases(c, cases)
+    specs = [prepare_case(case).scenario for case in cases]
+    assert c.spec.overrides == before
+    d0, d1 = (s.wind.gusts[1].direction_N for s in specs)
+    assert d0 != d1
+    assert specs[0].navigation.position_error_N != (0.0, 0.0, 0.0)
+
+
+def test_the_dispersion_campaign_counts_landings_and_draws_the_footprint(tmp_path):
+    c = load_campaign("booster-return-dispersions", runs=2)
+    out = tmp_path / "mc"
+    rows = run_campaign(c, out, serial=True).rows
+    assert {r["status"] for r in rows} <= {"landed", "crashed"}
+    report = campaign_report(out)
+    landing = report["landing"]
+    assert landing["landed"] + landing["crashed"] == 2
+    assert landing["success_rate"] == sum(r["status"] == "landed" for r in rows) / 2
+    assert report["failed_runs"] == sorted(r["run"] for r in rows if r["status"] != "landed")
+    assert "landing.png" in report["figures"] and (out / "landing.png").stat().st_size > 10_000
+    margin = report["statistics"]["touchdown_propellant_margin"]
+    assert margin["n"] == 2 and margin["min"] > 0.0
+    for r in rows:  # the footprint columns are the touchdown record's
+        assert math.hypot(r["touchdown_north"], r["touchdown_east"]) == pytest.approx(
+            r["touchdown_miss_distance"], rel=1e-9
+        )
+
+
+def test_the_mission_figures(mission, tmp_path):
+    """The mission's own figures: trajectory with phase markers, timeline, touchdown state."""
+    from r2m2_pin.plots import plot_result
+
+    _, r = mission
+    names = {p.name for p in plot_result(r, tmp_path)}
+    assert {"mission_trajectory.png", "mission_timeline.png", "touchdown.png"} <= names
+    assert {"actuators.png", "trajectory.png"} <= names  # TVC and fins command vs actual
+    for name in ("mission_trajectory.png", "mission_timeline.png", "touchdown.png"):
+        assert (tmp_path / name).stat().st_size > 20_000

@@ -39,6 +39,7 @@ RUNS = {  # scenario and overrides giving a short flight of each shipped vehicle
     "strapon": ("benchmark-ascent", ['vehicle="strapon"', "end.time=4", "events=[]"]),
     "sphere": ("dropped-sphere", ["end.time=5"]),
     "brick": ("tumbling-brick", ["end.time=2"]),
+    "booster-return": ("booster-return", []),  # the whole mission, lift-off to touchdown
 }
 
 
@@ -189,3 +190,60 @@ def test_the_plume_starts_at_the_nozzle_exit_with_its_radius():
     radial = T[:3, :3] @ np.array([1.0, 0.0, 0.0])
     assert np.linalg.norm(radial) * PLUME_RADIUS_NOZZLE == pytest.approx(exit_radius)
     assert PLUME_RADIUS_TAIL < PLUME_RADIUS_NOZZLE
+
+
+@pytest.fixture(scope="module")
+def mission_folder(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mission")
+    _simulate("booster-return", out)
+    return out
+
+
+def test_the_whole_return_mission_animates(mission_folder, tmp_path):
+    """Lift-off to touchdown in one animation: it loads without errors, draws the stage and
+    plays; the separated upper stage leaves on its own track."""
+    from r2m2_pin.viz import load_and_animate
+
+    html = tmp_path / "mission.html"
+    load_and_animate(mission_folder, html=html, max_frames=150)
+    errors, (first, second) = _browser(html.as_uri(), times=(1500, 3000))
+    assert not errors, errors
+    assert _vehicle_pixels(first) > 50
+    changed = np.mean(np.any(np.abs(first - second) > 30, axis=2))
+    assert changed > 0.002, "two frames of the animation should differ"
+
+
+def test_a_dropped_stage_flies_on_ballistically(mission_folder):
+    """The upper stage's visuals sit where they were at separation, then move by v tau -
+    g tau^2 / 2 with the CoM velocity at separation (1e-9 m)."""
+    import pinocchio as pin
+
+    from r2m2_pin.environment.planet import EARTH
+    from r2m2_pin.results import Result
+    from r2m2_pin.viz import _display_track, _dropped_parts, _dropped_track
+
+    r = Result.load(mission_folder)
+    model = pin.buildModelFromXML(r.vehicle_urdf, pin.JointModelFreeFlyer())
+    visual = pin.buildGeomFromUrdfString(model, r.vehicle_urdf, pin.GeometryType.VISUAL)
+    t = r["t"]
+    [(k_sep, geoms)] = _dropped_parts(r, model, visual, t)
+    assert {model.frames[g.parentFrame].name for g in geoms} == {"upper"}
+    sep = next(e for e in r.events if e["event"] == "separate")
+    assert t[k_sep - 1] < sep["time"] <= t[k_sep]
+    pos, rot, _ = _display_track(r, EARTH)
+    trail = pos + np.einsum("kij,kj->ki", rot, r["com_B"])
+    data = model.createData()
+    q = pin.neutral(model)
+    q[:3], q[3:7] = pos[k_sep], pin.Quaternion(rot[k_sep]).coeffs()
+    pin.forwardKinematics(model, data, q)
+    track = _dropped_track(model, data, visual, geoms, k_sep, t, trail)
+    gdata = pin.GeometryData(visual)
+    pin.updateGeometryPlacements(model, data, visual, gdata)
+    at = gdata.oMg[visual.getGeometryId(geoms[0].name)].homogeneous
+    np.testing.assert_allclose(track(k_sep)[0], at, atol=1e-9)
+    k = k_sep + 50
+    tau = t[k] - t[k_sep]
+    v = (trail[k_sep] - trail[k_sep - 1]) / (t[k_sep] - t[k_sep - 1])
+    expected = at[:3, 3] + v * tau + np.array([0.0, 0.0, -0.5 * 9.81 * tau**2])
+    np.testing.assert_allclose(track(k)[0][:3, 3], expected, atol=1e-9)
+    np.testing.assert_allclose(track(k)[0][:3, :3], at[:3, :3], atol=1e-12)

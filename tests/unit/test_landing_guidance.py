@@ -21,7 +21,8 @@ def _fly_vertical(speed, mass, thrust, ve, g, k=0.0, variable_mass=True):
     def f(t, y):
         h, v, m = y  # height (up), vertical speed (up), mass
         drag = k * m * v * v  # k = rho C_D A / (2 m0) times m: drag acceleration k v^2
-        return [v, thrust / m - g + (drag / m if v < 0 else 0.0), -thrust / ve if variable_mass else 0.0]
+        mdot = -thrust / ve if variable_mass else 0.0
+        return [v, thrust / m - g + (drag / m if v < 0 else 0.0), mdot]
 
     stop = lambda t, y: y[1]  # noqa: E731
     stop.terminal, stop.direction = True, 1
