@@ -135,6 +135,17 @@ class _Run:
     touchdown: dict | None = None
     touchdown_site: object | None = None
     controller: object | None = None
+    nav_memo: tuple | None = None  # (t, q, v, x, nav) of the last event evaluation, used once
+
+
+def _navigation(run: _Run, t: float):
+    """Navigation at the run's current state for the controller: the one the events computed
+    at this very state (same time, same arrays) if there is one, else a fresh one."""
+    memo, run.nav_memo = run.nav_memo, None
+    if memo is not None and memo[0] == t and memo[1] is run.q and memo[2] is run.v:
+        if memo[3] is run.x:
+            return memo[4]
+    return navigation(run.plant, t, run.q, run.v, run.x, run)
 
 
 def warm_up(plant: Plant, initial: InertialState) -> float:
@@ -211,7 +222,7 @@ def simulate(
 
     recorder.record(run, t, cmd, held_in, controller)
     finished = False
-    before = None
+    before, inputs_changed = None, False
     prev_v, prev_x = run.v, run.x
     try:
         while not finished:
@@ -230,8 +241,12 @@ def simulate(
             if h > 1e-12:
                 q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
                 # ------------------------------------------------------ state events
-                if before is None:
-                    before = _event_values(run, config, t, run.q, run.v, run.x, held_in, site_up)
+                if before is None or inputs_changed:
+                    before = _event_values(
+                        run, config, t, run.q, run.v, run.x, held_in, site_up,
+                        before if inputs_changed else None,
+                    )  # fmt: skip
+                    inputs_changed = False
                 after = _event_values(run, config, t + h, q1, v1, x1, held_in, site_up)
                 hit = _state_events(
                     run, config, t, h, q1, v1, x1, f, held_in, site_up, before, after
@@ -239,7 +254,7 @@ def simulate(
                 before = after
                 if hit is not None:
                     h, (q1, v1, x1), kind, info = hit
-                    before = None
+                    before, run.nav_memo = None, None
                 bad = check_state(run.plant, q1, v1, x1)
                 if bad:
                     cause = likely_cause(run.plant, prev_v, prev_x, run.v, run.x) or (
@@ -308,11 +323,9 @@ def simulate(
             if step_count != step:
                 step = step_count
                 if step % n_ctrl == 0 and not finished:
-                    cmd = controller(
-                        t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant
-                    )
+                    cmd = controller(t, _navigation(run, t), run.plant)
                     held_in = run.plant.hold(cmd, run.failures)
-                    before = None
+                    inputs_changed = True  # the state is the same: its own events stand
                     if observer is not None:
                         observer(t, run.plant, run.q, run.v, run.x, held_in, run.held)
                 if step % n_out == 0 or finished:
@@ -391,7 +404,15 @@ def _base_altitude(plant: Plant, t, q) -> float:
     return pci_to_geodetic(a, e2, rate, angle0, t, float(q[0]), float(q[1]), float(q[2]))[2]
 
 
-def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up) -> dict:
+#: event functions of the state alone (not of the held inputs): after a controller update at
+#: an unchanged state, their values at the step's start are those computed at the end of the
+#: previous step
+STATE_ONLY = ("phase", "touchdown", "ground")
+
+
+def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up, known=None) -> dict:
+    """Event function values at (t, q, v, x) under the held inputs, keyed (kind, index);
+    the STATE_ONLY ones found in ``known`` (values at this same state) are reused."""
     plant = run.plant
     values = {}
     masses = x[plant.state_layout.tanks]
@@ -403,22 +424,32 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up) -> dict
         values[("depletion", tnk)] = float(masses[tnk] - plant.residual[tnk])
     if config.phases and run.phase + 1 < len(config.phases):
         nxt = config.phases[run.phase + 1]
-        if is_state_condition(nxt):
+        key = ("phase", run.phase + 1)
+        if known is not None and key in known:
+            values[key] = known[key]
+        elif is_state_condition(nxt):
             nav = navigation(plant, t, q, v, x, run)
-            values[("phase", run.phase + 1)] = condition_value(
-                nxt, nav, masses, run.controller, plant, t
-            )
+            values[key] = condition_value(nxt, nav, masses, run.controller, plant, t)
+            run.nav_memo = (t, q, v, x, nav)
     if run.touchdown_site is not None and not run.held:
-        values[("touchdown", 0)] = touchdown_height(plant.options.planet, run.touchdown_site, t, q)
+        key = ("touchdown", 0)
+        values[key] = (
+            known[key]
+            if known is not None and key in known
+            else touchdown_height(plant.options.planet, run.touchdown_site, t, q)
+        )
     if run.held and up is not None:
         values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x, held_in, up)
     elif config.ground_altitude is not None:
-        # climbing (radial velocity > 0) cannot cross the ground downwards: skip the geodesy
-        values[("ground", 0)] = (
-            math.inf
-            if _climbing(run, q, v)
-            else _base_altitude(plant, t, q) - config.ground_altitude
-        )
+        key = ("ground", 0)
+        if known is not None and key in known:
+            values[key] = known[key]
+        else:  # climbing (radial velocity > 0) cannot cross the ground downwards: no geodesy
+            values[key] = (
+                math.inf
+                if _climbing(run, q, v)
+                else _base_altitude(plant, t, q) - config.ground_altitude
+            )
     return values
 
 

@@ -191,6 +191,22 @@ class NavigationBias:
 
 
 # ---------------------------------------------------------------------------- control
+def _solve_spd3(A: np.ndarray, b: np.ndarray, eps: float) -> np.ndarray:
+    """x of (A + eps I) x = b for a symmetric 3x3 A, by the adjugate (np.linalg.solve costs
+    several microseconds of overhead on a 3x3)."""
+    a, b_, c = A[0, 0] + eps, A[0, 1], A[0, 2]
+    d, e, f = A[1, 1] + eps, A[1, 2], A[2, 2] + eps
+    c00, c01, c02 = d * f - e * e, c * e - b_ * f, b_ * e - c * d
+    c11, c12, c22 = a * f - c * c, b_ * c - a * e, a * d - b_ * b_
+    det = a * c00 + b_ * c01 + c * c02
+    x, y, z = b.tolist()
+    return np.array((
+        (c00 * x + c01 * y + c02 * z) / det,
+        (c01 * x + c11 * y + c12 * z) / det,
+        (c02 * x + c12 * y + c22 * z) / det,
+    ))  # fmt: skip
+
+
 def _clip(x: np.ndarray, limit) -> np.ndarray:
     """x clipped to [-limit, limit] (np.clip costs several microseconds on small arrays)."""
     return np.minimum(np.maximum(x, -limit), limit)
@@ -306,6 +322,9 @@ class Allocator:
                 for p, R in zip(geo["hinge_cp"], geo["R_AF"])
             ]
             geo["rcs_moment0"] = np.cross(geo["rcs_pos"], geo["rcs_force"]) if plant.nr else None
+            geo["fin_z"] = np.ascontiguousarray(geo["R_AF"][:, :, 2])
+            geo["fin_hz"] = np.cross(geo["hinge_cp"], geo["fin_z"]).T.reshape(3, -1)  # (3, nf)
+            geo["fin_cn_area"] = np.array([f.cn_max * f.area for f in lay.fins], float)
             self._plant_id = id(plant)
         return self._geo
 
@@ -339,21 +358,16 @@ class Allocator:
                 # a share (half) or all of the commanded moment from extra deflections:
                 # dF/d delta = -q cN A cos(alpha_F) along z_F at the centre of pressure
                 # (minimum-norm, then clipped)
-                p = geo["hinge_cp"] - com
-                z = geo["R_AF"][:, :, 2]
-                gain = -nav.q_dyn * np.array([f.cn_max * f.area for f in plant.layout.fins])
+                # p x z = h x z - c x z per fin (np.cross is slow on small arrays)
+                z = geo["fin_z"]
+                c_z = np.array((cy * z[:, 2] - cz * z[:, 1], cz * z[:, 0] - cx * z[:, 2],
+                                cx * z[:, 1] - cy * z[:, 0]))  # fmt: skip
+                gain = -nav.q_dyn * geo["fin_cn_area"]
                 if self.fins == "moment":
                     gain = gain * cos_a
-                pz = np.column_stack(  # p x z per fin (np.cross is slow on small arrays)
-                    (
-                        p[:, 1] * z[:, 2] - p[:, 2] * z[:, 1],
-                        p[:, 2] * z[:, 0] - p[:, 0] * z[:, 2],
-                        p[:, 0] * z[:, 1] - p[:, 1] * z[:, 0],
-                    )
-                )
-                B = (pz * gain[:, None]).T
+                B = (geo["fin_hz"] - c_z) * gain
                 share = 0.5 if self.fins == "share" else 1.0
-                extra = B.T @ np.linalg.solve(B @ B.T + 1e-9 * np.eye(3), share * M_cmd)
+                extra = B.T @ _solve_spd3(B @ B.T, share * M_cmd, 1e-9)
                 fins = fins + extra
             fins = _clip(fins, limit)
             if self.fins in ("share", "moment"):

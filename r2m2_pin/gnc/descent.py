@@ -105,6 +105,8 @@ class MissionGuidance:
     _cda: tuple | None = None
     _x_low: tuple | None = None  # (layout, lowest engine exit x in A, m)
     _steer: tuple | None = None  # (time, impact prediction) of the aerodynamic descent
+    _impact_memo: tuple | None = None  # (state key, prediction) of the last impact() call
+    _site_memo: tuple | None = None  # (state key, site_state) of the last site_state() call
 
     # ------------------------------------------------------------------ frames
     def R_GI(self, t: float, plant) -> np.ndarray:
@@ -113,13 +115,18 @@ class MissionGuidance:
 
     def site_state(self, t: float, nav, plant):
         """(r_T m, v_T m/s, R_IT): CoM relative to the site and planet-relative velocity in T."""
+        key = (t, *nav.r_I.tolist(), *nav.v_I.tolist())
+        if self._site_memo is not None and self._site_memo[0] == key:
+            return self._site_memo[1]  # the same state: the law, its telemetry, a condition
         planet = plant.options.planet
         R_IE_t = R_IE(planet, t)
         w = planet.rate
         r, v = nav.r_I, nav.v_I
         v_rel_I = np.array((v[0] + w * r[1], v[1] - w * r[0], v[2]))
         R_IT = R_IE_t @ self.site.R_ET
-        return R_IT.T @ (r - R_IE_t @ self.site.r_E), R_IT.T @ v_rel_I, R_IT
+        out = (R_IT.T @ (r - R_IE_t @ self.site.r_E), R_IT.T @ v_rel_I, R_IT)
+        self._site_memo = (key, out)
+        return out
 
     def lowest_point_height(self, nav, r_T, plant) -> float:
         """Height (m) of the lowest point of an upright vehicle above the pad plane."""
@@ -150,15 +157,20 @@ class MissionGuidance:
     def impact(self, t: float, nav, plant):
         """Predicted ballistic impact on the site altitude: (t_impact, error_T (3,) m) or None.
         RK4 at 2 s steps (centimetres from the 0.5 s solution over a few minutes of fall)."""
+        key = (t, nav.mass, *nav.r_I.tolist(), *nav.v_I.tolist())
+        if self._impact_memo is not None and self._impact_memo[0] == key:
+            return self._impact_memo[1]  # the same state: guidance and its phase condition
         mach, cda = self.cda(plant)
         hit = impact_point(
             plant, t, nav.r_I, nav.v_I, nav.mass, mach, cda, self.site.altitude, step=2.0
         )
-        if hit is None:
-            return None
-        t_i, _, _, r_I, _ = hit
-        e_T = self.site.R_ET.T @ (R_IE(plant.options.planet, t_i).T @ r_I - self.site.r_E)
-        return t_i, e_T
+        out = None
+        if hit is not None:
+            t_i, _, _, r_I, _ = hit
+            e_T = self.site.R_ET.T @ (R_IE(plant.options.planet, t_i).T @ r_I - self.site.r_E)
+            out = (t_i, e_T)
+        self._impact_memo = (key, out)
+        return out
 
     # ------------------------------------------------------------------ phases
     def enter(self, phase, t: float, nav, plant) -> None:
@@ -328,7 +340,7 @@ class MissionGuidance:
     def __call__(self, t: float, nav, plant):
         phase = self.phase
         mode = phase.guidance if phase is not None else "profile"
-        base = self.profile(t, nav, plant)
+        base = self.profile(t, nav, plant) if mode == "profile" else None
         names = [e.name for e in plant.layout.engines]
         use = None if phase is None or phase.engines is None else set(phase.engines)
         out: dict = {}
