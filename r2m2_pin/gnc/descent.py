@@ -49,22 +49,28 @@ AERO_UPDATE = 0.2  # s between impact predictions of the aerodynamic descent ste
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Shortest rotation taking unit vector a to unit vector b (Rodrigues)."""
-    c = float(a @ b)
-    axis = np.array(
-        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-    )
-    s = math.sqrt(float(axis @ axis))
+    """Shortest rotation taking unit vector a to unit vector b (Rodrigues, in floats: numpy's
+    small-array calls cost more than the arithmetic)."""
+    ax, ay, az = a.tolist()
+    bx, by, bz = b.tolist()
+    c = ax * bx + ay * by + az * bz
+    kx, ky, kz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    s = math.sqrt(kx * kx + ky * ky + kz * kz)
     if s < 1e-12:
         if c > 0.0:
             return np.eye(3)
-        p = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
-        axis = p - a * float(p @ a)
+        a_ = np.array((ax, ay, az))
+        p = np.array([0.0, 1.0, 0.0]) if abs(ay) < 0.9 else np.array([0.0, 0.0, 1.0])
+        axis = p - a_ * float(p @ a_)
         axis /= np.linalg.norm(axis)
         return 2.0 * np.outer(axis, axis) - np.eye(3)
-    k = axis / s
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+    kx, ky, kz = kx / s, ky / s, kz / s
+    v = 1.0 - c  # R = I + s K + (1 - c) K^2, K^2 = k k^T - I
+    return np.array((
+        (1.0 + v * (kx * kx - 1.0), v * kx * ky - s * kz, v * kx * kz + s * ky),
+        (v * kx * ky + s * kz, 1.0 + v * (ky * ky - 1.0), v * ky * kz - s * kx),
+        (v * kx * kz - s * ky, v * ky * kz + s * kx, 1.0 + v * (kz * kz - 1.0)),
+    ))  # fmt: skip
 
 
 @dataclass
@@ -107,6 +113,7 @@ class MissionGuidance:
     _steer: tuple | None = None  # (time, impact prediction) of the aerodynamic descent
     _impact_memo: tuple | None = None  # (state key, prediction) of the last impact() call
     _site_memo: tuple | None = None  # (state key, site_state) of the last site_state() call
+    _names: tuple | None = None  # (layout, engine names)
 
     # ------------------------------------------------------------------ frames
     def R_GI(self, t: float, plant) -> np.ndarray:
@@ -341,7 +348,10 @@ class MissionGuidance:
         phase = self.phase
         mode = phase.guidance if phase is not None else "profile"
         base = self.profile(t, nav, plant) if mode == "profile" else None
-        names = [e.name for e in plant.layout.engines]
+        lay = plant.layout
+        if self._names is None or self._names[0] is not lay:
+            self._names = (lay, [e.name for e in lay.engines])
+        names = self._names[1]
         use = None if phase is None or phase.engines is None else set(phase.engines)
         out: dict = {}
         u_I = self._direction(t, nav, plant, out)
@@ -368,8 +378,9 @@ class MissionGuidance:
     def _count_ignitions(self, throttle, names, nav) -> None:
         """Ignitions per engine after lift-off; beyond ``max_ignitions`` an engine stays off."""
         limit = self.params.max_ignitions
+        level, alive = throttle.tolist(), nav.engine_on.tolist()  # floats: no numpy scalars
         for k, name in enumerate(names):
-            on = bool(throttle[k] > 0.0 and nav.engine_on[k])
+            on = level[k] > 0.0 and alive[k]
             was = self._lit.get(name, None)
             if on and was is False:
                 if limit and self.ignitions.get(name, 0) >= limit:

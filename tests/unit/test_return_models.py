@@ -115,3 +115,25 @@ def test_a_braking_limited_slew_commands_the_stopping_rate():
     stop_rate = math.sqrt(2.0 * math.radians(1.0) * angle)
     assert abs(M[1]) / inertia[1] / 4.8 == pytest.approx(stop_rate, rel=1e-12)
     assert np.sign(M[1]) == np.sign(M_free[1]) and abs(M[0]) < 1e-9 and abs(M[2]) < 1e-9
+
+
+def test_shortest_rotation_between_two_directions():
+    """R a = b, R orthonormal with det 1, its angle acos(a . b) about a x b (1e-12); opposite
+    vectors turn by pi about an axis normal to a."""
+    from r2m2_pin.gnc.descent import _rotation_between
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a, b = (x / np.linalg.norm(x) for x in rng.normal(size=(2, 3)))
+        R = _rotation_between(a, b)
+        np.testing.assert_allclose(R @ a, b, atol=1e-12)
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+        assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-12)
+        angle = math.acos(min(max((np.trace(R) - 1.0) / 2.0, -1.0), 1.0))
+        assert angle == pytest.approx(math.acos(float(a @ b)), abs=1e-9)
+        axis = np.cross(a, b)
+        np.testing.assert_allclose(R @ axis, axis, atol=1e-12)
+    a = np.array([0.0, 0.0, 1.0])
+    R = _rotation_between(a, -a)
+    np.testing.assert_allclose(R @ a, -a, atol=1e-12)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
