@@ -64,6 +64,7 @@ from .forces import (
     applied_forces,
     fin_table,
 )
+from .legs import LegSystem
 from .model import BASE_JOINT, VehicleModel
 from .propulsion import EngineDynamics, build_propulsion
 from .variable_mass import exhaust_table
@@ -251,6 +252,9 @@ class Plant:
             pin.Force(np.array([0.0, 0.0, 1.0]), np.array([f.cp_F[1], -f.cp_F[0], 0.0]))
             for f in fins
         ]
+
+        # Legs: driven deployment joints and foot contact (r2m2_pin.legs).
+        self.legs = LegSystem(layout, model, options.planet) if layout.legs else None
 
         # RCS: base-frame unit wrenches (force -z_T at the thruster position).
         w = []
@@ -475,6 +479,9 @@ class Plant:
             forces = fins_out[0].tolist()
             for (j, unit), f in zip(self._fins, forces):
                 fext[j] = unit * f
+        if self.legs is not None:
+            self.legs.set_accelerations(t, q, v, a)
+            self.legs.apply(t, q, data, fext, float(sc[GEODETIC + 2]))
         m_gg = None
         if opts.gravity_gradient:
             pin.crba(model, data, ql)

@@ -20,7 +20,10 @@ from .errors import SpecError, closest
 from .propulsion import usable_propellant
 
 TIME_CONDITIONS = ("time", "elapsed")
-EVENT_NAMES = {"liftoff": "liftoff", "separation": "separate", "depletion": "depletion"}
+EVENT_NAMES = {
+    "liftoff": "liftoff", "separation": "separate", "depletion": "depletion",
+    "touchdown": "touchdown",
+}  # fmt: skip
 GUIDANCE_CONDITIONS = (
     "ignition_margin_below",
     "time_to_ignition_below",
@@ -48,6 +51,7 @@ class Phase:
     aero_name: str | None = None
     separate: str | None = None
     slew_acceleration: float | None = None
+    legs: str | None = None
 
     @property
     def kind(self) -> str | None:
@@ -120,7 +124,7 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
             Phase(
                 p.name, condition, p.guidance, chosen, p.throttle,
                 tuple(p.kp) if p.kp else None, tuple(p.kd) if p.kd else None,
-                p.rcs, p.fins, aero, p.aero_table, p.separate, p.slew_acceleration,
+                p.rcs, p.fins, aero, p.aero_table, p.separate, p.slew_acceleration, p.legs,
             )
         )  # fmt: skip
     return tuple(phases)

@@ -328,6 +328,9 @@ def prepare(
             abort=AbortLimits(**s.abort.model_dump()),
             phases=phases,
             touchdown=touchdown,
+            ground_slope=(s.mission.ground_slope, s.mission.ground_slope_azimuth)
+            if s.mission
+            else (0.0, 0.0),
         )
     except ValueError as exc:
         raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None

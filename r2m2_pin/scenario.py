@@ -261,16 +261,17 @@ CONDITIONS = (
 
 class WhenSpec(_Spec):
     """Entry condition of a phase, exactly one of: ``time`` (s of flight), ``elapsed`` (s since
-    the previous phase began), ``event`` (liftoff, separation, depletion), or a state crossing:
-    CoM geodetic altitude (m), planet-relative speed (m/s), vertical speed (m/s, up), dynamic
-    pressure (Pa), Mach, propellant left in all tanks (kg), usable propellant (kg the engines
-    can still burn at their mixture ratios, above the residuals), the landing guidance's ignition
-    margin (m) or time to ignition (s), the boostback guidance's predicted impact error along
-    the launch azimuth (m, past the target), or the attitude error (rad, ``_deg`` in files)."""
+    the previous phase began), ``event`` (liftoff, separation, depletion, touchdown: the first
+    foot contact), or a state crossing: CoM geodetic altitude (m), planet-relative speed
+    (m/s), vertical speed (m/s, up), dynamic pressure (Pa), Mach, propellant left in all tanks
+    (kg), usable propellant (kg the engines can still burn at their mixture ratios, above the
+    residuals), the landing guidance's ignition margin (m) or time to ignition (s), the
+    boostback guidance's predicted impact error along the launch azimuth (m, past the target),
+    or the attitude error (rad, ``_deg`` in files)."""
 
     time: NonNeg | None = None
     elapsed: NonNeg | None = None
-    event: Literal["liftoff", "separation", "depletion"] | None = None
+    event: Literal["liftoff", "separation", "depletion", "touchdown"] | None = None
     altitude_below: float | None = None
     altitude_above: float | None = None
     speed_below: NonNeg | None = None
@@ -315,7 +316,7 @@ class PhaseSpec(_Spec):
     (its error-driven rate is held to sqrt(2 a |e|): a slew the RCS can brake); ``rcs`` on/off;
     ``fins`` the fin allocation (or "locked" at zero); ``aero_table`` the coefficient table
     from here on; ``separate`` the structures dropped on entry (the run goes on with the
-    rest)."""
+    rest); ``legs = "deploy"`` starts the landing legs' deployment."""
 
     name: Annotated[str, Field(min_length=1, max_length=64)]
     when: WhenSpec | None = None
@@ -329,6 +330,7 @@ class PhaseSpec(_Spec):
     fins: Literal["null_alpha", "share", "moment", "locked"] | None = None
     aero_table: str | None = None
     separate: str | None = None
+    legs: Literal["deploy"] | None = None
 
 
 class TouchdownLimits(_Spec):
@@ -367,6 +369,8 @@ class MissionSpec(_Spec):
         0.05235987755982988  # 3 deg at touchdown
     )
     terminal_bandwidth: Pos = 0.3  # rad/s: the terminal descent's horizontal PD
+    ground_slope: Annotated[float, _within(0.0, 60.0, "ground_slope")] = 0.0  # rad: the pad's
+    ground_slope_azimuth: float = 0.0  # rad from north: the direction the pad falls towards
     gate_max_tilt: Annotated[float, _within(0.0, 30.0, "gate_max_tilt")] = (
         0.08726646259971647  # 5 deg at the gate, down to terminal_max_tilt at touchdown
     )

@@ -24,11 +24,13 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from .contact import GroundPlane
 from .dynamics import Commands, Detail, Failures, Plant
 from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
 from .environment.planet import G0
 from .errors import closest
 from .integrator import rkmk4_step
+from .legs import contact_substeps, stability_angle
 from .limits import AbortLimits, check_state, likely_cause
 from .navigation import NavState, navigation
 from .phases import EVENT_NAMES, condition_time, condition_value, is_state_condition
@@ -102,6 +104,7 @@ class RunConfig:
     abort: AbortLimits | None = None
     phases: tuple = ()  # r2m2_pin.phases.Phase, in order
     touchdown: object | None = None  # r2m2_pin.touchdown.Touchdown: the run ends on the pad
+    ground_slope: tuple = (0.0, 0.0)  # rad: the pad's slope and downhill azimuth (legs)
 
     def __post_init__(self):
         if self.method not in ("rk4", "adaptive"):
@@ -136,6 +139,9 @@ class _Run:
     touchdown_site: object | None = None
     controller: object | None = None
     nav_memo: tuple | None = None  # (t, q, v, x, nav) of the last event evaluation, used once
+    contact: dict | None = None  # legs on the ground: first contact, its status, settling
+    dt: float = 0.0  # s, the integration step
+    ground_slope: tuple = (0.0, 0.0)  # rad: the pad's slope and the azimuth it falls towards
 
 
 def _navigation(run: _Run, t: float):
@@ -162,6 +168,8 @@ def initial_configuration(plant: Plant, state: InertialState):
     q = pin.neutral(plant.model)
     q[:3] = state.r_I
     q[3:7] = pin.Quaternion(np.asarray(state.R_IB)).normalized().coeffs()
+    if plant.legs is not None:
+        q[plant.legs.q_idx] = [g.stowed_angle for g in plant.legs.legs]
     v = np.zeros(plant.nv)
     v[:3] = np.asarray(state.R_IB).T @ np.asarray(state.v_I)
     v[3:6] = state.omega_BI_B
@@ -210,6 +218,8 @@ def simulate(
     n_out = int(round(config.output_dt / dt))
     step = 0
     run.touchdown_site, run.controller = config.touchdown, controller
+    run.ground_slope, run.dt = config.ground_slope, config.dt
+    _set_ground(run)
     if config.phases:
         _enter_phase(run, config, 0, t, "start", events_log, controller, plant_factory)
     cmd = controller(t, navigation(plant, t, q, v, x, run), plant)
@@ -239,7 +249,10 @@ def simulate(
                 _phase_on_event(run, config, "liftoff", t, events_log, controller, plant_factory)
                 before = None
             if h > 1e-12:
-                q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
+                if run.contact is None:
+                    q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
+                else:  # on the legs: substeps for the stiff contact, anchors moved after each
+                    q1, v1, x1 = _contact_step(run, f, t, h)
                 # ------------------------------------------------------ state events
                 if before is None or inputs_changed:
                     before = _event_values(
@@ -269,6 +282,11 @@ def simulate(
                 prev_v, prev_x = run.v, run.x  # for naming the state that grew, on divergence
                 run.q, run.v, run.x = q1, v1, x1
                 t += h
+                if run.contact is not None and hit is None:
+                    outcome = _on_the_ground(run, t)
+                    if outcome is not None:
+                        status, message = outcome
+                        finished = True
                 if hit is not None:
                     if kind != "phase":
                         events_log.append(dict(time=t, event=kind, **info))
@@ -280,6 +298,8 @@ def simulate(
                     elif kind == "ground":
                         status, message = "impact", f"ground reached at t = {t:.6g} s"
                         finished = True
+                    elif kind == "touchdown" and run.plant.legs is not None:
+                        run.contact = _first_contact(run, t)  # the run goes on, on the legs
                     elif kind == "touchdown":
                         status, message = _touchdown(run, t)
                         finished = True
@@ -431,13 +451,14 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up, known=N
             nav = navigation(plant, t, q, v, x, run)
             values[key] = condition_value(nxt, nav, masses, run.controller, plant, t)
             run.nav_memo = (t, q, v, x, nav)
-    if run.touchdown_site is not None and not run.held:
+    if run.touchdown_site is not None and not run.held and run.contact is None:
         key = ("touchdown", 0)
-        values[key] = (
-            known[key]
-            if known is not None and key in known
-            else touchdown_height(plant.options.planet, run.touchdown_site, t, q)
-        )
+        if known is not None and key in known:
+            values[key] = known[key]
+        elif plant.legs is not None and plant.legs.ground is not None:
+            values[key] = _feet_height(plant, run.touchdown_site, t, q)
+        else:
+            values[key] = touchdown_height(plant.options.planet, run.touchdown_site, t, q)
     if run.held and up is not None:
         values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x, held_in, up)
     elif config.ground_altitude is not None:
@@ -547,6 +568,10 @@ def _enter_phase(run: _Run, config, k: int, t: float, reason: str, log: list, co
             log.append(dict(time=t, event="separate", target=phase.separate, value=0.0, **outcome))
         if phase.aero is not None:
             run.plant.set_aero(phase.aero)
+        if phase.legs == "deploy" and run.plant.legs is not None:
+            if run.plant.legs.deploy_at is None:
+                run.plant.legs.deploy_at = t
+                log.append(dict(time=t, event="legs_deploy"))
         if hasattr(controller, "enter_phase"):
             nav = navigation(run.plant, t, run.q, run.v, run.x, run)
             controller.enter_phase(phase, t, nav, run.plant)
@@ -577,6 +602,98 @@ def _phase_on_event(run: _Run, config, kind: str, t: float, log: list, controlle
     nxt = config.phases[run.phase + 1]
     if nxt.kind == "event" and EVENT_NAMES[nxt.condition[1]] == kind:
         _enter_phase(run, config, run.phase + 1, t, nxt.describe(), log, controller, plant_factory)
+
+
+SETTLE_SPEED = 0.05  # m/s: CoM speed relative to the ground below which the vehicle is at rest
+SETTLE_RATE = 0.01  # rad/s: angular rate relative to the ground, the same
+SETTLE_TIME = 1.0  # s: both held this long: settled
+
+
+def _set_ground(run: _Run) -> None:
+    """The legs' ground: the landing site's tangent plane (a plant without legs has none)."""
+    plant, td = run.plant, run.touchdown_site
+    if plant.legs is None or td is None:
+        return
+    alt = pcpf_to_geodetic(plant.options.planet, td.r_E)[2]
+    slope, azimuth = run.ground_slope
+    n_T = np.array((  # the up normal tilted by the slope towards the downhill azimuth
+        math.sin(slope) * math.cos(azimuth), math.sin(slope) * math.sin(azimuth), -math.cos(slope)
+    ))  # fmt: skip
+    plant.legs.ground = GroundPlane(td.r_E, td.R_ET @ n_T, alt)
+
+
+def _feet_height(plant: Plant, td, t: float, q) -> float:
+    """Height (m) of the lowest foot above the ground plane (the radial gap far from it)."""
+    gap = math.sqrt(float(q[0] * q[0] + q[1] * q[1] + q[2] * q[2])) - td.radius
+    if gap > 1000.0:
+        return gap
+    ql = plant.q_local
+    ql[3:] = q[3:]
+    pin.forwardKinematics(plant.model, plant.data, ql)
+    return min(plant.legs.heights(t, q, plant.data))
+
+
+def _first_contact(run: _Run, t: float) -> dict:
+    """The touchdown record at the first foot contact, and the settling bookkeeping."""
+    status, message = _touchdown(run, t)
+    legs = run.plant.legs
+    return {
+        "time": t,
+        "status": status,
+        "message": message,
+        "calm_since": None,
+        "max_force": [0.0] * len(legs.legs),
+        "stability_angle": stability_angle(run.plant),
+        "substeps": contact_substeps(run.plant, run.dt),
+    }
+
+
+def _contact_step(run: _Run, f, t: float, h: float):
+    """One step on the legs in ``run.contact["substeps"]`` RK4 substeps, the friction anchors
+    moved after each from its end state's contacts."""
+    plant = run.plant
+    n = run.contact["substeps"]
+    q, v, x = run.q, run.v, run.x
+    hs = h / n
+    for k in range(n):
+        tk = t + hs * k
+        q, v, x = rkmk4_step(plant.model, f, tk, q, v, x, hs)
+        ql = plant.q_local
+        ql[3:] = q[3:]
+        pin.forwardKinematics(plant.model, plant.data, ql, v)
+        plant.legs.apply(tk + hs, q, plant.data, plant.fext, -math.inf)
+        plant.legs.commit(tk + hs)
+    return q, v, x
+
+
+def _on_the_ground(run: _Run, t: float):
+    """After an accepted step on the legs: leg loads kept; (status, message) once the vehicle
+    has settled or tipped over, else None."""
+    plant, c = run.plant, run.contact
+    legs = plant.legs
+    for k, f in enumerate(legs.last):
+        c["max_force"][k] = max(c["max_force"][k], f.normal)
+    nav = navigation(plant, t, run.q, run.v, run.x, run)
+    tilt = math.pi / 2 - nav.euler_NB[1]
+    rec = run.touchdown
+    if tilt > c["stability_angle"]:
+        rec.update(max_leg_force=list(c["max_force"]), settled_time=None)
+        return "tipped_over", (
+            f"tipped over at t = {t:.6g} s: tilt {math.degrees(tilt):.1f} deg beyond the legs' "
+            f"static stability angle {math.degrees(c['stability_angle']):.1f} deg"
+        )
+    speed = math.sqrt(float(nav.v_rel_N @ nav.v_rel_N))
+    w = nav.omega_B - nav.omega_planet_B
+    calm = speed < SETTLE_SPEED and math.sqrt(float(w @ w)) < SETTLE_RATE
+    if not calm:
+        c["calm_since"] = None
+        return None
+    if c["calm_since"] is None:
+        c["calm_since"] = t
+    if t - c["calm_since"] < SETTLE_TIME - 1e-9:
+        return None
+    rec.update(max_leg_force=list(c["max_force"]), settled_time=c["calm_since"])
+    return c["status"], c["message"] + f"; settled on its legs at t = {c['calm_since']:.6g} s"
 
 
 def _touchdown(run: _Run, t: float) -> tuple[str, str]:
@@ -670,6 +787,8 @@ def _transfer(run: _Run, new: Plant) -> None:
         run.failures.engine_on[keep].copy(),
         np.zeros(new.nr, bool),
     )
+    if old.legs is not None and new.legs is not None:  # the legs stay with the stage
+        new.legs.deploy_at, new.legs.ground = old.legs.deploy_at, old.legs.ground
     run.plant, run.q, run.v, run.x = new, q, v, x
 
 
@@ -749,6 +868,11 @@ class _Recorder:
         }
         if run.phase >= 0:
             row["phase"] = float(run.phase)
+        if plant.legs is not None:  # each foot: normal and friction force (N), stroke (m)
+            feet = plant.legs.last
+            row["leg_force"] = np.array([(f.normal, f.friction) for f in feet])
+            row["leg_stroke"] = np.array([f.stroke for f in feet])
+            row["leg_angle"] = run.q[plant.legs.q_idx].copy()
         for key, value in getattr(controller, "telemetry", {}).items():
             row[key] = np.asarray(value, float)
         if self.times and abs(self.times[-1] - t) < 1e-12:

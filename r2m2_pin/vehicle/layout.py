@@ -137,6 +137,33 @@ class Fin:
 
 
 @dataclass(frozen=True)
+class Leg:
+    """Landing leg hinged at ``hinge_A`` about z_L of its frame L (x up, y outward) -> A by
+    ``R_A_L``; in its joint frame (L turned by the leg angle about z) the rod runs along x to
+    the foot at (length, 0, 0). Angles rad, SI (see :class:`~r2m2_pin.vehicle.spec.LegSpec`)."""
+
+    name: str
+    hinge_A: np.ndarray
+    R_A_L: np.ndarray
+    length: float
+    mass: float
+    inertia_C_J: np.ndarray  # about its centre (length / 2, 0, 0), joint axes
+    stowed_angle: float
+    deployed_angle: float
+    deploy_time: float
+    stiffness: float
+    damping: float
+    stroke: float
+    friction: float
+    foot_radius: float
+    stage: str = ""
+
+    @property
+    def foot_J(self) -> np.ndarray:
+        return np.array([self.length, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
 class AeroRef:
     reference_area: float
     reference_length: float
@@ -156,6 +183,7 @@ class VehicleLayout:
     thrusters: tuple[Thruster, ...]
     fins: tuple[Fin, ...]
     aero: AeroRef | None
+    legs: tuple[Leg, ...] = ()
 
     def tank_index(self, name: str) -> int:
         return [t.name for t in self.tanks].index(name)
@@ -330,6 +358,35 @@ def _fins(f: FinSpec, stage: str) -> list[Fin]:
     return out
 
 
+def _legs(g, stage: str) -> list[Leg]:
+    out = []
+    # a slender rod about its centre: m L^2 / 12 transverse, a thin-walled tube's m r^2 axial
+    r = 0.1 * g.length / 10.0
+    inertia = np.diag([g.mass * r * r, g.mass * g.length**2 / 12.0, g.mass * g.length**2 / 12.0])
+    for k in range(g.count):
+        phi = g.azimuth + 2 * math.pi * k / g.count
+        out.append(
+            Leg(
+                name=f"{g.name}_{k}" if g.count > 1 else g.name,
+                hinge_A=np.array([g.x, g.radius * math.cos(phi), g.radius * math.sin(phi)]),
+                R_A_L=rot_x(phi),
+                length=g.length,
+                mass=g.mass,
+                inertia_C_J=inertia,
+                stowed_angle=g.stowed_angle,
+                deployed_angle=g.deployed_angle,
+                deploy_time=g.deploy_time,
+                stiffness=g.stiffness,
+                damping=g.damping,
+                stroke=g.stroke,
+                friction=g.friction,
+                foot_radius=g.foot_radius,
+                stage=stage,
+            )
+        )
+    return out
+
+
 def build_layout(
     spec: VehicleSpec, source: str = "<dict>", base_dir: Path | None = None
 ) -> VehicleLayout:
@@ -397,6 +454,7 @@ def build_layout(
         thrusters=tuple(t for r in spec.rcs for t in _thrusters(r, host(r))),
         fins=tuple(f for fs in spec.fins for f in _fins(fs, host(fs))),
         aero=aero,
+        legs=tuple(leg for g in spec.legs for leg in _legs(g, host(g))),
     )
 
 
@@ -457,4 +515,5 @@ def without(layout: VehicleLayout, dropped: set[str]) -> VehicleLayout:
         engines=tuple(engines),
         thrusters=tuple(t for t in layout.thrusters if t.stage not in dropped),
         fins=tuple(f for f in layout.fins if f.stage not in dropped),
+        legs=tuple(g for g in layout.legs if g.stage not in dropped),
     )

@@ -289,6 +289,37 @@ class FinSpec(_Spec):
     cp_offset: float = 0.0
 
 
+class LegSpec(_Spec):
+    """Landing legs, ``count`` of them spaced evenly in azimuth (like fins).
+
+    Leg frame L: x up the vehicle, y outward, z = x cross y; the hinge is L's z-axis (tangential)
+    at (x, radius) in the assembly frame. A leg is a rod of ``length`` from the hinge to its
+    foot along (cos a, sin a, 0) in L, a its angle from stowed-up: ``stowed_angle`` (rad,
+    ``_deg``) until deployed, ``deployed_angle`` after a smooth deployment of ``deploy_time``
+    (s). The foot's shock absorber: a spring ``stiffness`` (N/m) and damper ``damping``
+    (N s/m) in compression up to ``stroke`` (m; beyond it the strut bottoms out, 100 times
+    stiffer), never pulling; Coulomb friction ``friction`` at the foot pad of radius
+    ``foot_radius`` (m).
+    """
+
+    name: Name
+    stage: Name | None = None
+    count: Annotated[int, Field(ge=1, le=MAX_FINS)] = 4
+    azimuth: float = 0.0
+    x: float
+    radius: Pos
+    length: Pos
+    mass: Pos
+    stowed_angle: float = 0.0
+    deployed_angle: float
+    deploy_time: Pos
+    stiffness: Pos
+    damping: NonNeg
+    stroke: Pos
+    friction: NonNeg = 0.6
+    foot_radius: Pos = 0.4
+
+
 class BoosterSpec(_Spec):
     """Strap-on boosters: ``count`` copies of one structure with its tanks and engines.
 
@@ -327,6 +358,7 @@ class VehicleSpec(_Spec):
     engines: Annotated[list[EngineSpec], Field(max_length=MAX_LIST)] = []
     rcs: Annotated[list[RcsSpec], Field(max_length=MAX_LIST)] = []
     fins: Annotated[list[FinSpec], Field(max_length=MAX_LIST)] = []
+    legs: Annotated[list[LegSpec], Field(max_length=MAX_LIST)] = []
     aero: AeroSpec | None = None
 
 
@@ -609,6 +641,15 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
             fail(f"{field}.max_deflection", fin.max_deflection, "must be below 90 deg")
         _check_within(fail, (f"{field}.x", f"{field}.radius"), fin.x, fin.radius, host, "fin hinge")
         fins += fin.count
+    for i, leg in enumerate(spec.legs):
+        field = f"legs[{i}]"
+        claim(leg.name, f"{field}.name")
+        host = _check_host(fail, f"{field}.stage", leg.stage, stages, default_stage)
+        _check_within(fail, (f"{field}.x", f"{field}.radius"), leg.x, leg.radius, host, "leg hinge")
+        for key in ("stowed_angle", "deployed_angle"):
+            angle = getattr(leg, key)
+            if not 0.0 <= angle <= math.pi:
+                fail(f"{field}.{key}", angle, "must be within [0, 180] deg (0: stowed up)")
     for name, count, limit, where in (
         ("engines", _engine_count(spec), MAX_ENGINES, "engines"),
         ("RCS thrusters", thrusters, MAX_THRUSTERS, "rcs"),

@@ -11,6 +11,8 @@ The tree:
   ``<engine>_yaw`` about the rotated z, with the engine's mass on the second child link
   ``<engine>``; an engine with zero gimbal range is fixed;
 * per fin one revolute joint ``<fin>_hinge`` about the fin frame's y-axis (outward);
+* per landing leg one revolute joint ``<leg>_deploy`` about the leg frame's z-axis (tangential),
+  the rod and its foot pad on the child link ``<leg>`` (foot at (length, 0, 0));
 * RCS thrusters as fixed, massless frames ``<thruster>`` with z along the exhaust.
 
 Visuals are primitives only (cylinders and boxes; engine bells and the nose as stacked
@@ -35,6 +37,7 @@ from yourdfpy.urdf import (
     Link,
     Material,
     Robot,
+    Sphere,
     Visual,
 )
 
@@ -54,6 +57,7 @@ COLORS = {
     "engine": (0.25, 0.25, 0.28, 1.0),
     "fin": (0.20, 0.20, 0.20, 1.0),
     "rcs": (0.90, 0.20, 0.20, 1.0),
+    "leg": (0.15, 0.15, 0.17, 1.0),
 }
 
 
@@ -267,6 +271,39 @@ def layout_to_robot(layout: VehicleLayout) -> Robot:
                 origin=_clean(_tf(fin.R_A_F, fin.hinge_A)),
                 axis=np.array([0.0, 1.0, 0.0]),
                 limit=limit,
+            )
+        )
+
+    for leg in layout.legs:
+        lo, hi = sorted((leg.stowed_angle, leg.deployed_angle))
+        rod = Visual(
+            name=f"{leg.name}_rod",
+            origin=_clean(_tf(_Z_TO_X, [0.5 * leg.length, 0.0, 0.0])),
+            geometry=Geometry(cylinder=Cylinder(radius=0.12, length=leg.length)),
+            material=_material("leg"),
+        )
+        pad = Visual(
+            name=f"{leg.name}_foot",
+            origin=_clean(_tf(None, [leg.length, 0.0, 0.0])),
+            geometry=Geometry(sphere=Sphere(radius=leg.foot_radius)),
+            material=_material("leg"),
+        )
+        links.append(
+            Link(
+                name=leg.name,
+                inertial=_inertial(leg.mass, 0.5 * leg.foot_J, leg.inertia_C_J),
+                visuals=[rod, pad],
+            )
+        )
+        joints.append(
+            Joint(
+                name=f"{leg.name}_deploy",
+                type="revolute",
+                parent=ROOT_LINK,
+                child=leg.name,
+                origin=_clean(_tf(leg.R_A_L, leg.hinge_A)),
+                axis=np.array([0.0, 0.0, 1.0]),
+                limit=Limit(effort=1.0e7, velocity=10.0, lower=float(lo), upper=float(hi)),
             )
         )
 

@@ -15,7 +15,7 @@ from r2m2_pin.run import prepare
 
 PHASES = [
     "ascent", "meco", "separation", "flip", "boostback", "coast", "entry_burn",
-    "aero_descent", "final_descent", "landing_burn", "terminal",
+    "aero_descent", "final_descent", "landing_burn", "terminal", "on_the_legs",
 ]  # fmt: skip
 
 
@@ -36,6 +36,25 @@ def test_the_mission_lands_within_the_limits(mission):
     assert td["tilt"] <= math.radians(2.0) and td["angular_rate"] <= math.radians(5.0)
     assert td["propellant"] > sum(t.residual_mass for t in p.layout.tanks)
     assert [ph["name"] for ph in r.summary["phases"]] == PHASES
+
+
+def test_the_stage_settles_on_its_legs(mission):
+    """The legs deploy in the terminal descent, the feet touch, the engine cuts off, and the
+    stage comes to rest on four loaded legs: their normal forces then carry its weight under
+    the effective gravity at the pad (0.5 %: the last sample still rocks by 0.05 deg)."""
+    p, r = mission
+    td = r.summary["touchdown"]
+    assert td["time"] < td["settled_time"] < r["t"][-1]
+    assert len(td["max_leg_force"]) == 4 and min(td["max_leg_force"]) > 0.0
+    kinds = [e["event"] for e in r.events]
+    assert kinds.index("legs_deploy") < kinds.index("touchdown")
+    angle = r["leg_angle"][-1]
+    np.testing.assert_allclose(angle, np.radians(135.0), atol=1e-6)
+    normal = r["leg_force"][-1][:, 0]
+    assert np.all(normal > 0.0) and np.all(r["leg_stroke"][-1] > 0.0)
+    g_eff = 9.78  # normal gravity at 5.2 deg latitude (the centrifugal term included), m/s^2
+    assert normal.sum() == pytest.approx(r["mass"][-1] * g_eff, rel=5e-3)
+    assert np.nanmax(r["thrust"][-1]) < 1.0  # the engine is off
 
 
 def test_mass_bookkeeping_closes_over_the_mission(mission):

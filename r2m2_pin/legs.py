@@ -1,0 +1,210 @@
+"""Landing legs on the multibody model: driven deployment joints and foot contact forces.
+
+Each leg is a URDF link on a revolute joint ``<leg>_deploy`` (:mod:`r2m2_pin.vehicle.urdf`),
+so stowed or deployed it carries its mass and inertia where it is. The deployment is a driven
+joint like the fins': from the command time t0 its angle follows the smooth profile
+a(tau) = a_s + (a_d - a_s) (1 - cos(pi tau / T)) / 2 over the deploy time T (zero rate at both
+ends), tracked by a stiff critically damped servo (natural frequency ``SERVO_WN``) so the
+integrated angle cannot drift from it.
+
+The feet's ground forces (:mod:`r2m2_pin.contact`) enter Pinocchio as ``fext`` of each leg's
+joint, in its local frame, at the foot (length, 0, 0). Pinocchio's world is PCI-parallel with the
+base at the origin: a foot's PCI position is the base position plus its world position.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .contact import NO_CONTACT, FootForce, GroundPlane, foot_force, slide_anchor
+from .environment.frames import R_IE
+
+SERVO_WN = 20.0  # rad/s, deployment servo (critically damped)
+STEP_RATE = 0.5  # |lambda| h of the stiffest contact mode per RK4 substep (stable below 2.8)
+
+
+def _cross(a, b) -> np.ndarray:
+    """a x b of 3-vectors (numpy's cross costs microseconds on them)."""
+    ax, ay, az = a
+    bx, by, bz = b
+    return np.array((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
+
+
+CONTACT_RANGE = 200.0  # m: feet further than this above the ground are not checked
+
+
+class LegSystem:
+    """The legs of one plant: joint indices, deployment state, ground and friction anchors.
+
+    ``deploy_at`` the deployment command time (s, None: stowed); ``ground`` the
+    :class:`~r2m2_pin.contact.GroundPlane` (None: no contact); ``anchors_E`` each foot's
+    friction anchor relative to the ground point, PCPF axes (None when not in contact);
+    ``last`` each foot's :class:`~r2m2_pin.contact.FootForce` of the latest evaluation."""
+
+    def __init__(self, layout, model, planet):
+        self.legs = layout.legs
+        self.planet = planet
+        self.joints = [model.getJointId(f"{g.name}_deploy") for g in self.legs]
+        self.q_idx = np.array([model.idx_qs[j] for j in self.joints], int)
+        self.v_idx = np.array([model.idx_vs[j] for j in self.joints], int)
+        self.foot_J = [g.foot_J for g in self.legs]
+        self.deploy_at: float | None = None
+        self.ground: GroundPlane | None = None
+        self.anchors_E: list = [None] * len(self.legs)
+        self.last: list[FootForce] = [NO_CONTACT] * len(self.legs)
+        self.reach = max(g.length for g in self.legs) + 50.0
+        self._zero = pin.Force.Zero()
+
+    # ------------------------------------------------------------------ deployment
+    def reference(self, k: int, t: float) -> tuple[float, float, float]:
+        """(angle rad, rate rad/s, acceleration rad/s^2) of leg k's deployment at time t."""
+        g = self.legs[k]
+        if self.deploy_at is None or t <= self.deploy_at:
+            return g.stowed_angle, 0.0, 0.0
+        tau, T = t - self.deploy_at, g.deploy_time
+        if tau >= T:
+            return g.deployed_angle, 0.0, 0.0
+        d = g.deployed_angle - g.stowed_angle
+        w = math.pi / T
+        return (
+            g.stowed_angle + 0.5 * d * (1.0 - math.cos(w * tau)),
+            0.5 * d * w * math.sin(w * tau),
+            0.5 * d * w * w * math.cos(w * tau),
+        )
+
+    def set_accelerations(self, t: float, q, v, a) -> None:
+        """Joint accelerations of the deployment servos into ``a`` (nv,)."""
+        wn = SERVO_WN
+        for k, (iq, iv) in enumerate(zip(self.q_idx, self.v_idx)):
+            ang, rate, acc = self.reference(k, t)
+            a[iv] = acc + wn * wn * (ang - q[iq]) + 2.0 * wn * (rate - v[iv])
+
+    # ------------------------------------------------------------------ contact
+    def plane_I(self, t: float):
+        """(ground point m, upward normal) in PCI at time t."""
+        R = R_IE(self.planet, t)
+        return R @ self.ground.r_E, R @ self.ground.n_E
+
+    def feet(self, data):
+        """Foot positions and velocities (world axes, inertial; relative to the base origin),
+        from Pinocchio's kinematics already computed in ``data``."""
+        pos, vel = [], []
+        for j, f in zip(self.joints, self.foot_J):
+            M = data.oMi[j]
+            R = M.rotation
+            nu = data.v[j]
+            w = nu.angular
+            lin = nu.linear + _cross(w, f)
+            pos.append(M.translation + R @ f)
+            vel.append(R @ lin)
+        return pos, vel
+
+    def heights(self, t: float, q, data) -> list[float]:
+        """Each foot's height above the ground plane (m), kinematics in ``data`` at q."""
+        o, n = self.plane_I(t)
+        pos, _ = self.feet(data)
+        return [float(n @ (q[:3] + p - o)) for p in pos]
+
+    def apply(self, t: float, q, data, fext, altitude: float) -> None:
+        """Set each leg joint's ``fext`` from its foot's contact; ``altitude`` (m) the CoM's
+        geodetic altitude (nothing is computed higher than the legs' reach plus CONTACT_RANGE
+        above the ground)."""
+        if self.ground is None or altitude - self.ground.altitude > self.reach + CONTACT_RANGE:
+            if any(c is not NO_CONTACT for c in self.last):
+                for j in self.joints:
+                    fext[j] = self._zero
+                self.last = [NO_CONTACT] * len(self.legs)
+            return
+        o, n = self.plane_I(t)
+        w = np.array([0.0, 0.0, self.planet.rate])
+        R = R_IE(self.planet, t)
+        pos, vel = self.feet(data)
+        out = []
+        for k, (j, f, p, u) in enumerate(zip(self.joints, self.foot_J, pos, vel)):
+            r_I = q[:3] + p
+            v_rel = u - _cross(w, r_I)
+            anchor = R @ self.anchors_E[k] if self.anchors_E[k] is not None else None
+            g = self.legs[k]
+            c = foot_force(r_I - o, v_rel, n, anchor, g.stiffness, g.damping, g.stroke, g.friction)
+            out.append(c)
+            if c.stroke > 0.0:
+                M = data.oMi[j]
+                f_local = M.rotation.T @ c.force_I
+                fext[j] = pin.Force(f_local, _cross(f, f_local))
+            else:
+                fext[j] = self._zero
+        self.last = out
+
+    def commit(self, t: float) -> None:
+        """After an accepted step: move the friction anchors (from the latest evaluation, which
+        the caller makes at the step's end state)."""
+        R = R_IE(self.planet, t)
+        for k, c in enumerate(self.last):
+            anchor = R @ self.anchors_E[k] if self.anchors_E[k] is not None else None
+            new = slide_anchor(c, self.legs[k].stiffness, anchor)
+            self.anchors_E[k] = None if new is None else R.T @ new
+
+    def in_contact(self) -> bool:
+        return any(c.stroke > 0.0 for c in self.last)
+
+
+def deployed_feet_A(layout) -> np.ndarray:
+    """(n, 3) positions of the feet with every leg deployed, assembly frame (m)."""
+    feet = []
+    for g in layout.legs:
+        a = g.deployed_angle
+        foot_L = np.array([g.length * math.cos(a), g.length * math.sin(a), 0.0])
+        feet.append(g.hinge_A + g.R_A_L @ foot_L)
+    return np.array(feet).reshape(-1, 3)
+
+
+def stability_angle(plant) -> float:
+    """Static stability angle (rad) of the vehicle on its deployed legs: the tilt at which the
+    CoM passes over the nearest edge of the feet's support polygon, atan(d / h) with d the
+    CoM's distance to that edge across the body axis and h its height above the feet."""
+    feet = deployed_feet_A(plant.layout)
+    com = plant.vm.centroidal(plant.q_local).com_A
+    yz = feet[:, 1:] - com[1:]
+    if len(yz) < 3:
+        return 0.0
+    ring = yz[np.argsort(np.arctan2(yz[:, 1], yz[:, 0]))]
+    d = math.inf
+    for k in range(len(ring)):
+        p0, p1 = ring[k], ring[(k + 1) % len(ring)]
+        e = p1 - p0
+        normal = np.array([e[1], -e[0]]) / max(float(np.linalg.norm(e)), 1e-12)
+        d = min(d, abs(float(normal @ p0)))
+    return math.atan2(d, float(com[0] - feet[:, 0].min()))
+
+
+def contact_substeps(plant, dt: float) -> int:
+    """RK4 substeps per step of ``dt`` (s) for the vehicle standing on its feet: the stiffest
+    mode of the rigid vehicle on its struts (vertical and lateral n k / M, roll about its axis
+    n k r^2 / I_xx on the feet's tangential springs, rocking (n k r^2 / 2 + n k h^2) / I_yy;
+    r the feet's distance from the axis, h their depth below the CoM), and the dampers' rates
+    likewise, held to |lambda| h <= STEP_RATE."""
+    lay = plant.layout
+    c = plant.vm.centroidal(plant.q_local)
+    m = c.mass
+    inertia = np.diag(c.inertia_G_A)
+    n = len(lay.legs)
+    k = sum(g.stiffness for g in lay.legs) / n
+    d = sum(g.damping for g in lay.legs) / n
+    feet = deployed_feet_A(lay) - c.com_A
+    r2 = float(np.mean(feet[:, 1] ** 2 + feet[:, 2] ** 2))
+    h2 = float(np.mean(feet[:, 0] ** 2))
+    stiff = (
+        n * k / m,
+        n * k * r2 / inertia[0],
+        (n * k * r2 / 2 + n * k * h2) / min(inertia[1], inertia[2]),
+    )
+    damp = (
+        n * d / m,
+        n * d * r2 / inertia[0],
+        (n * d * r2 / 2 + n * d * h2) / min(inertia[1], inertia[2]),
+    )
+    rate = max(max(math.sqrt(s) for s in stiff), max(damp))
+    return max(1, math.ceil(rate * dt / STEP_RATE))

@@ -1,0 +1,165 @@
+"""Landing legs and ground contact on a squat lander (20 t body, four legs of 100 kg, no
+engines) dropped onto its pad over a spherical, non-rotating planet in vacuum: the closed
+forms of a damped single-degree-of-freedom impact, static equilibrium, energy, friction on a
+slope."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import r2m2_pin.simulation as simulation
+from r2m2_pin.environment.planet import EARTH
+from r2m2_pin.run import prepare
+
+K, C, MU = 2.0e5, 2.0e4, 0.6
+
+VEHICLE = """
+name = "lander"
+[[stages]]
+name = "hull"
+x_bottom = 0.0
+length = 4.0
+radius = 1.0
+dry_mass = 20000.0
+com = [2.0, 0.0, 0.0]
+inertia = [1.0e4, 3.0e4, 3.0e4]
+[aero]
+reference_area = 3.14
+reference_length = 4.0
+[[legs]]
+name = "leg"
+count = 4
+x = 0.5
+radius = 1.0
+length = 3.0
+mass = 100.0
+stowed_angle_deg = {angle}
+deployed_angle_deg = 120.0
+deploy_time = 1.0
+stiffness = {k}
+damping = {c}
+stroke = 0.5
+friction = {mu}
+"""
+
+SCENARIO = """
+name = "lander-drop"
+vehicle = "lander.toml"
+[planet]
+shape = "sphere"
+rotating = false
+gravity = "point"
+[atmosphere]
+model = "vacuum"
+[aero]
+table = "none"
+[initial]
+latitude_deg = 0.0
+longitude_deg = 0.0
+altitude = {alt}
+velocity_N = [{vh}, 0.0, {vz}]
+euler_deg = [0.0, 90.0, 0.0]
+[mission]
+ground_slope_deg = {slope}
+target_altitude = 0.0
+[integrator]
+dt = 0.002
+controller_dt = 0.002
+output_dt = 0.002
+[end]
+time = {end}
+ground_detection = false
+"""
+
+FOOT_X = 0.5 + 3.0 * math.cos(math.radians(120.0))  # -1.0 m: the feet below the origin
+
+
+def _fly(tmp_path, vz=2.0, vh=0.0, slope=0.0, end=4.0, k=K, c=C, mu=MU, gap=0.05, angle=120.0):
+    (tmp_path / "lander.toml").write_text(VEHICLE.format(k=k, c=c, mu=mu, angle=angle))
+    path = tmp_path / "drop.toml"
+    path.write_text(SCENARIO.format(alt=gap - FOOT_X, vz=vz, vh=vh, slope=slope, end=end))
+    p = prepare(path)
+    return p, p.run()
+
+
+def _g(p, r):
+    """Gravity (m/s^2) at the CoM: point gravity of the spherical planet."""
+    return EARTH.gm / float(np.linalg.norm(r["r_I"][-1])) ** 2
+
+
+def test_a_vertical_drop_matches_the_damped_oscillator(tmp_path):
+    """Four identical legs under a body that only translates: M s'' = M g - 4 (k s + c s'),
+    s(0) = 0, s'(0) = the touchdown speed. Peak stroke and peak leg force against the closed
+    form (< 1 %; both sampled at 2 ms, RK4 at 2 ms: 1e-4 expected)."""
+    p, r = _fly(tmp_path, end=2.5, gap=0.01)
+    M = r["mass"][0]
+    t0 = r.summary["touchdown"]["time"]
+    v0 = r.summary["touchdown"]["vertical_speed"]
+    g = _g(p, r)
+    w = math.sqrt(4 * K / M)
+    z = 4 * C / (2 * M * w)
+    wd = w * math.sqrt(1 - z * z)
+    A = -g / w**2
+    B = (v0 + z * w * A) / wd
+    tt = np.linspace(0.0, math.pi / wd, 200001)  # the compression half-wave
+    env = np.exp(-z * w * tt)
+    s = g / w**2 + env * (A * np.cos(wd * tt) + B * np.sin(wd * tt))
+    sd = env * ((-z * w * A + wd * B) * np.cos(wd * tt) + (-z * w * B - wd * A) * np.sin(wd * tt))
+    force = np.maximum(K * s + C * sd, 0.0)
+    on = r["t"] >= t0
+    stroke = r["leg_stroke"][on]
+    normal = r["leg_force"][on][:, :, 0]
+    assert stroke.max() == pytest.approx(s.max(), rel=0.01)
+    assert normal.max() == pytest.approx(force.max(), rel=0.01)
+    np.testing.assert_allclose(stroke.max(axis=0), stroke.max(), rtol=1e-9)  # symmetric
+
+
+def test_static_equilibrium_and_energy(tmp_path, monkeypatch):
+    """Settled on level ground the four normal forces carry the weight (1e-6) equally (1e-9).
+    From the first sample in contact to the end, the mechanical energy lost (translation,
+    gravity and the struts' springs) equals the dampers' work sum c s_dot^2 (1e-3: s_dot by
+    second-order differences and trapezoids at 2 ms)."""
+    monkeypatch.setattr(simulation, "SETTLE_TIME", 1.0e9)  # fly on past the settling
+    p, r = _fly(tmp_path, end=12.0)
+    M = r["mass"][0]
+    normal = r["leg_force"][-1][:, 0]
+    assert normal.sum() == pytest.approx(M * _g(p, r), rel=1e-6)
+    np.testing.assert_allclose(normal, normal.mean(), rtol=1e-9)
+    on = r["t"] > r.summary["touchdown"]["time"]
+    t, s = r["t"][on], r["leg_stroke"][on]
+    assert np.all(s > 0.0)  # the feet stay on the ground
+    sd = np.gradient(s, t, axis=0, edge_order=2)
+    dissipated = np.trapezoid((C * sd**2).sum(axis=1), t)
+    v, radius = r["v_I"][on], np.linalg.norm(r["r_I"][on], axis=1)
+    energy = (0.5 * M * np.sum(v * v, axis=1) - EARTH.gm * M / radius
+              + 0.5 * K * np.sum(s * s, axis=1))  # fmt: skip
+    assert energy[0] - energy[-1] == pytest.approx(dissipated, rel=1e-3)
+
+
+def test_the_run_ends_settled_on_its_legs(tmp_path):
+    p, r = _fly(tmp_path, vz=1.0, end=20.0)
+    assert r.status == "landed", r.message
+    td = r.summary["touchdown"]
+    assert len(td["max_leg_force"]) == 4 and min(td["max_leg_force"]) > 0.0
+    assert td["time"] < td["settled_time"] < r["t"][-1] <= td["settled_time"] + 1.0 + 1e-6
+
+
+@pytest.mark.parametrize("slope, slides", [(10.0, False), (25.0, True)])
+def test_friction_holds_below_the_friction_angle_and_slides_above(tmp_path, monkeypatch,
+                                                                  slope, slides):  # fmt: skip
+    """On a pad tilted by theta (mu = 0.3, friction angle 16.7 deg) the lander, set down
+    gently, stays when tan theta < mu (it moves by its feet springs' deflection only, < 1 cm,
+    over the last 2 s) and slides otherwise (g (sin - mu cos) = 1.5 m/s^2: metres)."""
+    monkeypatch.setattr(simulation, "SETTLE_TIME", 1.0e9)
+    gap = 0.02 + 3.6 * math.tan(math.radians(slope))  # the uphill feet clear the pad
+    p, r = _fly(tmp_path, slope=slope, end=5.0, gap=gap, vz=0.0, mu=0.3)
+    assert r.status not in ("tipped_over", "error", "diverged"), r.message
+    late = r["t"] > 3.0
+    travel = np.linalg.norm(r["r_I"][late][-1] - r["r_I"][late][0])
+    if slides:
+        assert travel > 1.0
+    else:
+        assert travel < 0.01
