@@ -428,7 +428,8 @@ def _print_landing(report: dict) -> None:
     runs = report["runs"]
     text = (
         f"landed {landing['landed']} of {runs} ({_rate(landing['success_rate'])}), "
-        f"crashed {landing['crashed']}, no touchdown {landing['no_touchdown']}"
+        f"crashed {landing['crashed']}, tipped over {landing.get('tipped_over', 0)}, "
+        f"no touchdown {landing['no_touchdown']}"
     )
     ell = landing["footprint_3sigma"]
     if "semi_axes" in ell:

@@ -76,7 +76,12 @@ class LegSystem:
         )
 
     def set_accelerations(self, t: float, q, v, a) -> None:
-        """Joint accelerations of the deployment servos into ``a`` (nv,)."""
+        """Joint accelerations of the deployment servos into ``a`` (nv,); stowed legs (never
+        commanded) rest exactly at their stowed angle: zero, nothing computed."""
+        if self.deploy_at is None:
+            for iv in self.v_idx:
+                a[iv] = 0.0
+            return
         wn = SERVO_WN
         for k, (iq, iv) in enumerate(zip(self.q_idx, self.v_idx)):
             ang, rate, acc = self.reference(k, t)

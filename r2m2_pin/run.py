@@ -69,6 +69,7 @@ class Prepared:
             "exit_radius": [e.exit_radius for e in lay.engines],
             "fins": [f.name for f in lay.fins],
             "thrusters": [t.name for t in lay.thrusters],
+            "legs": [g.name for g in lay.legs],
         }
         result.vehicle_urdf = self.plant.vm.urdf
         guidance = getattr(self.controller, "guidance", None)

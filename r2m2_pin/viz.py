@@ -234,12 +234,17 @@ def animate(
     anim = meshcat.animation.Animation(default_framerate=fps)
     q = pin.neutral(model)
     tvc, fins = result["tvc"], result["fins"]
+    legs = result["leg_angle"] if "leg_angle" in result.channels else None
 
     def configure(k: int) -> None:
         """Pinocchio configuration of sample k in the display frame (fills q in place)."""
         q[:3] = pos[k]
         q[3:7] = pin.Quaternion(rot[k]).coeffs()
-        q[7:] = joints(tvc[k] if tvc.size else np.zeros(0), fins[k] if fins.size else np.zeros(0))
+        q[7:] = joints(
+            tvc[k] if tvc.size else np.zeros(0),
+            fins[k] if fins.size else np.zeros(0),
+            legs[k] if legs is not None else None,
+        )
 
     dropped = []
     for k_sep, geoms in _dropped_parts(result, model, visual, t):
@@ -333,7 +338,8 @@ def _dropped_track(model, data, visual, geoms, k_sep: int, t, trail):
 
 
 def _joint_setter(model, parts: dict):
-    """Function (tvc_row, fin_row) -> joint angles q[7:], from the recorded channels' order."""
+    """Function (tvc_row, fin_row, leg_row) -> joint angles q[7:], from the recorded channels'
+    order (a leg's angle stays 0 without a ``leg_angle`` channel)."""
     slots = []  # (index in q[7:], source, column)
     gimballed = [n for n, gm in zip(parts["engines"], parts["gimballed"]) if gm]
     for k, name in enumerate(parts["engines"]):
@@ -344,10 +350,17 @@ def _joint_setter(model, parts: dict):
     for k, name in enumerate(parts["fins"]):
         j = model.getJointId(f"{name}_hinge")
         slots.append((model.idx_qs[j] - 7, "fins", k))
+    for k, name in enumerate(parts.get("legs", [])):
+        j = model.getJointId(f"{name}_deploy")
+        slots.append((model.idx_qs[j] - 7, "legs", k))
 
-    def joints(tvc_row, fin_row) -> np.ndarray:
+    def joints(tvc_row, fin_row, leg_row=None) -> np.ndarray:
         out = np.zeros(model.nq - 7)
-        rows = {"tvc": np.nan_to_num(tvc_row), "fins": np.nan_to_num(fin_row)}
+        rows = {
+            "tvc": np.nan_to_num(tvc_row),
+            "fins": np.nan_to_num(fin_row),
+            "legs": np.nan_to_num(leg_row) if leg_row is not None else np.zeros(0),
+        }
         for iq, source, col in slots:
             if col < rows[source].size:
                 out[iq] = rows[source][col]

@@ -43,6 +43,8 @@ DISPLAY = {
     "touchdown_miss_distance": ("m", 1.0),
     "touchdown_propellant": ("kg", 1.0),
     "touchdown_propellant_margin": ("kg", 1.0),
+    "touchdown_max_leg_force": ("kN", 1.0e-3),
+    "touchdown_settled_time": ("s", 1.0),
 }
 
 #: the default outputs when the runs touch down: the mission's loads, then its touchdown
@@ -54,6 +56,7 @@ TOUCHDOWN_OUTPUTS = (
     "touchdown_angular_rate",
     "touchdown_miss_distance",
     "touchdown_propellant_margin",
+    "touchdown_max_leg_force",
 )
 CHI2_2DOF_3SIGMA = 1.0 - np.exp(-4.5)  # share of a 2-D normal inside its 3-sigma ellipse
 
@@ -124,9 +127,11 @@ def landing_statistics(rows: list[dict]) -> dict | None:
         return None
     landed = sum(r["status"] == "landed" for r in rows)
     points = np.array([[r["touchdown_north"], r["touchdown_east"]] for r in touched], float)
+    # "no_touchdown": runs that never touched down (aborted, diverged before)
     return {
         "landed": landed,
         "crashed": sum(r["status"] == "crashed" for r in rows),
+        "tipped_over": sum(r["status"] == "tipped_over" for r in rows),
         "no_touchdown": len(rows) - len(touched),
         "success_rate": landed / len(rows),
         "footprint_3sigma": dispersion_ellipse(points, 3.0),
@@ -307,9 +312,11 @@ def _landing_figure(folder: Path, rows: list[dict], landing: dict, limits: dict)
     import matplotlib.pyplot as plt
 
     touched = [r for r in rows if r.get("touchdown_miss_distance") is not None]
-    fig, ax = plt.subplots(2, 2, figsize=(11, 9))
+    legs = any(r.get("touchdown_max_leg_force") is not None for r in touched)
+    fig, ax = plt.subplots(2, 3 if legs else 2, figsize=(16 if legs else 11, 9))
     a = ax[0, 0]
-    for status, colour in (("landed", "tab:green"), ("crashed", "tab:red")):
+    for status, colour in (("landed", "tab:green"), ("crashed", "tab:red"),
+                           ("tipped_over", "tab:purple")):  # fmt: skip
         pts = [r for r in touched if r["status"] == status]
         if pts:
             a.scatter(
@@ -339,6 +346,9 @@ def _landing_figure(folder: Path, rows: list[dict], landing: dict, limits: dict)
          "touchdown horizontal speed [m/s]"),
         (ax[1, 1], "touchdown_propellant_margin", None, "propellant margin at touchdown [kg]"),
     )  # fmt: skip
+    if legs:
+        panels += ((ax[0, 2], "touchdown_max_leg_force", None, "peak leg load [N]"),)
+        ax[1, 2].axis("off")
     for a, column, limit, label in panels:
         values = np.array([r.get(column, np.nan) for r in touched], float)
         values = values[np.isfinite(values)]

@@ -43,7 +43,7 @@ NORMAL = ("ok", "impact", "landed")  # statuses of a run that ended as its scena
 #: the touchdown record's scalars as campaign-table columns (``touchdown_<name>``), SI
 TOUCHDOWN_KEYS = (
     "time", "vertical_speed", "horizontal_speed", "tilt", "angular_rate", "miss_distance",
-    "propellant", "propellant_margin",
+    "propellant", "propellant_margin", "settled_time",
 )  # fmt: skip
 
 SUMMARY_KEYS = (
@@ -82,7 +82,9 @@ def touchdown_columns(record: dict | None) -> dict[str, float]:
     scalars and the touchdown point north/east of the target (m, landing-site frame)."""
     if not record:
         return {}
-    out = {f"touchdown_{k}": float(record[k]) for k in TOUCHDOWN_KEYS if k in record}
+    out = {f"touchdown_{k}": float(record[k]) for k in TOUCHDOWN_KEYS if record.get(k) is not None}
+    if record.get("max_leg_force"):  # legs: the most loaded leg's peak normal force (N)
+        out["touchdown_max_leg_force"] = float(max(record["max_leg_force"]))
     if "position_T" in record:
         out["touchdown_north"], out["touchdown_east"] = map(float, record["position_T"])
     return out

@@ -60,7 +60,7 @@ table = "none"
 latitude_deg = 0.0
 longitude_deg = 0.0
 altitude = {alt}
-velocity_N = [{vh}, 0.0, {vz}]
+velocity_N = [{vh}, {ve}, {vz}]
 euler_deg = [0.0, 90.0, 0.0]
 [mission]
 ground_slope_deg = {slope}
@@ -80,7 +80,7 @@ FOOT_X = 0.5 + 3.0 * math.cos(math.radians(120.0))  # -1.0 m: the feet below the
 def _fly(tmp_path, vz=2.0, vh=0.0, slope=0.0, end=4.0, k=K, c=C, mu=MU, gap=0.05, angle=120.0):
     (tmp_path / "lander.toml").write_text(VEHICLE.format(k=k, c=c, mu=mu, angle=angle))
     path = tmp_path / "drop.toml"
-    path.write_text(SCENARIO.format(alt=gap - FOOT_X, vz=vz, vh=vh, slope=slope, end=end))
+    path.write_text(SCENARIO.format(alt=gap - FOOT_X, vz=vz, vh=vh, ve=0.0, slope=slope, end=end))
     p = prepare(path)
     return p, p.run()
 
@@ -163,3 +163,65 @@ def test_friction_holds_below_the_friction_angle_and_slides_above(tmp_path, monk
         assert travel > 1.0
     else:
         assert travel < 0.01
+
+
+TALL = """
+name = "tall"
+[[stages]]
+name = "hull"
+x_bottom = 0.0
+length = 10.0
+radius = 1.0
+dry_mass = 10000.0
+com = [5.0, 0.0, 0.0]
+inertia = [5.0e3, 8.0e4, 8.0e4]
+[aero]
+reference_area = 3.14
+reference_length = 10.0
+[[legs]]
+name = "leg"
+count = 4
+x = 0.5
+radius = 1.0
+length = 2.0
+mass = 50.0
+stowed_angle_deg = 150.0
+deployed_angle_deg = 150.0
+deploy_time = 1.0
+stiffness = 5.0e6
+damping = 2.0e4
+stroke = 0.5
+friction = 1.0
+"""
+
+
+@pytest.mark.parametrize("fraction, tips", [(0.6, False), (1.6, True)])
+def test_tip_over_above_the_energy_threshold(tmp_path, fraction, tips):
+    """Moving sideways at v towards the edge between two feet (distance d from the axis, CoM
+    height h above the feet), the stage pivots about that edge once the leading feet stick:
+    angular momentum about the edge M (h v - d v_z) = I_e w, I_e = I_G + M (h^2 + d^2); it tips
+    over if the rotation's energy I_e w^2 / 2 lifts the CoM over the edge,
+    M g (sqrt(h^2 + d^2) - h). Threshold v_c from that (rigid legs, no rebound); stiff struts
+    with a little damping stay up at 0.6 v_c and tip over at 1.6 v_c."""
+    (tmp_path / "lander.toml").write_text(TALL)
+    probe = tmp_path / "probe.toml"
+    vz = 0.3
+    probe.write_text(SCENARIO.format(alt=5.0, vz=vz, vh=0.0, ve=0.0, slope=0.0, end=0.1))
+    p = prepare(probe)
+    from r2m2_pin.legs import deployed_feet_A
+
+    feet = deployed_feet_A(p.layout)
+    c = p.plant.vm.centroidal(p.plant.q_local)
+    M, h = c.mass, float(c.com_A[0] - feet[:, 0].min())
+    d = float(np.hypot(*feet[0, 1:])) * math.cos(math.pi / 4)
+    g = EARTH.gm / EARTH.radius_equatorial**2
+    I_e = float(c.inertia_G_A[1, 1]) + M * (h * h + d * d)
+    lift = math.hypot(h, d) - h
+    v_c = (math.sqrt(2.0 * g * lift * I_e / M) + d * vz) / h
+    v = fraction * v_c
+    foot_x = float(feet[:, 0].min())
+    path = tmp_path / "tip.toml"
+    v_ne = v / math.sqrt(2.0)  # towards the edge between the east and north feet
+    path.write_text(SCENARIO.format(alt=0.02 - foot_x, vz=vz, vh=v_ne, ve=v_ne, slope=0.0, end=8.0))
+    r = prepare(path).run()
+    assert (r.status == "tipped_over") == tips, r.message
