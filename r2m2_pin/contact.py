@@ -11,8 +11,10 @@ the ground (inertial velocity minus omega_E x r):
 * normal force N = max(0, F_s(s) + c s_dot), F_s = k s up to ``stroke``, 100 k beyond it (the
   strut bottoms out): a spring-damper that never pulls;
 * friction: an elastic-plastic Coulomb model. The foot's contact point on the plane is tied to
-  an anchor fixed to the ground by a tangential spring-damper of the strut's own k and c; its
-  force is limited to mu N, and a foot whose spring force would exceed it slides, its anchor
+  an anchor fixed to the ground by a tangential spring-damper, k_t = LATERAL k (the leg bends
+  sideways far more easily than its strut compresses) and c_t = sqrt(LATERAL) c (the same
+  damping ratio as the strut's); its force
+  is limited to mu N, and a foot whose spring force would exceed it slides, its anchor
   following (:func:`slide_anchor`, after each accepted step). A foot that sticks is held
   exactly (no creep), a foot on a slope steeper than mu slides.
 
@@ -28,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 BOTTOMING = 100.0  # stiffness factor of a strut compressed beyond its stroke
+LATERAL = 0.125  # the foot's tangential stiffness as a fraction of the strut's
 
 
 @dataclass(frozen=True)
@@ -66,10 +69,12 @@ def absorber_force(s: float, s_dot: float, k: float, c: float, stroke: float) ->
     return max(spring + c * s_dot, 0.0)
 
 
-def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: float):
+def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: float,
+               lateral: float = LATERAL):  # fmt: skip
     """Contact of one foot (module docstring): ``p_I`` foot relative to the plane point (m),
     ``v_I`` velocity relative to the ground (m/s), ``n_I`` the upward normal, ``anchor_I`` the
-    friction anchor relative to the plane point or None (the first contact step: damping only)."""
+    friction anchor relative to the plane point or None (the first contact step: damping only);
+    ``lateral`` the tangential spring as a fraction of k (the damper: sqrt of it, of c)."""
     px, py, pz = p_I
     nx, ny, nz = n_I
     s = -(px * nx + py * ny + pz * nz)
@@ -81,14 +86,15 @@ def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: f
     # contact point on the plane and tangential velocity
     tx, ty, tz = px + s * nx, py + s * ny, pz + s * nz
     ux, uy, uz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-    fx, fy, fz = -c * ux, -c * uy, -c * uz
+    kt, ct = lateral * k, math.sqrt(lateral) * c
+    fx, fy, fz = -ct * ux, -ct * uy, -ct * uz
     if anchor_I is not None:
         ax, ay, az = anchor_I
         dx, dy, dz = tx - ax, ty - ay, tz - az
         dn = dx * nx + dy * ny + dz * nz  # the anchor lies on the plane: keep d tangential
-        fx -= k * (dx - dn * nx)
-        fy -= k * (dy - dn * ny)
-        fz -= k * (dz - dn * nz)
+        fx -= kt * (dx - dn * nx)
+        fy -= kt * (dy - dn * ny)
+        fz -= kt * (dz - dn * nz)
     f = math.sqrt(fx * fx + fy * fy + fz * fz)
     limit = mu * normal
     sliding = f > limit
@@ -99,14 +105,14 @@ def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: f
     return FootForce(force, np.array((fx, fy, fz)), normal, f, s, sliding, np.array((tx, ty, tz)))
 
 
-def slide_anchor(contact: FootForce, k: float, anchor_I):
+def slide_anchor(contact: FootForce, k_t: float, anchor_I):
     """The friction anchor after an accepted step (relative to the plane point, PCI): set at
-    the contact point on first contact, moved with a sliding foot so that its spring carries
-    the friction limit, dropped when the foot leaves the ground (None)."""
+    the contact point on first contact, moved with a sliding foot so that its spring (k_t, N/m)
+    carries the friction limit, dropped when the foot leaves the ground (None)."""
     if contact.stroke <= 0.0:
         return None
     if anchor_I is None:
         return contact.point_I.copy()
     if not contact.sliding:
         return anchor_I
-    return contact.point_I + contact.friction_I / k
+    return contact.point_I + contact.friction_I / k_t

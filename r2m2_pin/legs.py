@@ -19,11 +19,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .contact import NO_CONTACT, FootForce, GroundPlane, foot_force, slide_anchor
+from .contact import LATERAL, NO_CONTACT, FootForce, GroundPlane, foot_force, slide_anchor
 from .environment.frames import R_IE
 
 SERVO_WN = 20.0  # rad/s, deployment servo (critically damped)
-STEP_RATE = 0.5  # |lambda| h of the stiffest contact mode per RK4 substep (stable below 2.8)
+STEP_RATE = 2.0  # |lambda| h of the stiffest contact mode per RK4 substep (RK4: stable below 2.8)
 
 
 def _cross(a, b) -> np.ndarray:
@@ -149,7 +149,7 @@ class LegSystem:
         R = R_IE(self.planet, t)
         for k, c in enumerate(self.last):
             anchor = R @ self.anchors_E[k] if self.anchors_E[k] is not None else None
-            new = slide_anchor(c, self.legs[k].stiffness, anchor)
+            new = slide_anchor(c, LATERAL * self.legs[k].stiffness, anchor)
             self.anchors_E[k] = None if new is None else R.T @ new
 
     def in_contact(self) -> bool:
@@ -187,10 +187,11 @@ def stability_angle(plant) -> float:
 
 def contact_substeps(plant, dt: float) -> int:
     """RK4 substeps per step of ``dt`` (s) for the vehicle standing on its feet: the stiffest
-    mode of the rigid vehicle on its struts (vertical and lateral n k / M, roll about its axis
-    n k r^2 / I_xx on the feet's tangential springs, rocking (n k r^2 / 2 + n k h^2) / I_yy;
-    r the feet's distance from the axis, h their depth below the CoM), and the dampers' rates
-    likewise, held to |lambda| h <= STEP_RATE."""
+    mode of the rigid vehicle on its struts (vertical n k / M, lateral n k_t / M, roll about
+    its axis n k_t r^2 / I_xx on the feet's tangential springs, rocking
+    (n k r^2 / 2 + n k_t h^2) / I_yy; r the feet's distance from the axis, h their depth below
+    the CoM, k_t = LATERAL k), and the dampers' rates likewise (c_t = sqrt(LATERAL) c), held
+    to |lambda| h <= STEP_RATE."""
     lay = plant.layout
     c = plant.vm.centroidal(plant.q_local)
     m = c.mass
@@ -201,15 +202,9 @@ def contact_substeps(plant, dt: float) -> int:
     feet = deployed_feet_A(lay) - c.com_A
     r2 = float(np.mean(feet[:, 1] ** 2 + feet[:, 2] ** 2))
     h2 = float(np.mean(feet[:, 0] ** 2))
-    stiff = (
-        n * k / m,
-        n * k * r2 / inertia[0],
-        (n * k * r2 / 2 + n * k * h2) / min(inertia[1], inertia[2]),
-    )
-    damp = (
-        n * d / m,
-        n * d * r2 / inertia[0],
-        (n * d * r2 / 2 + n * d * h2) / min(inertia[1], inertia[2]),
-    )
+    kt, ct = LATERAL * k, math.sqrt(LATERAL) * d
+    rock = min(inertia[1], inertia[2])
+    stiff = (n * k / m, n * kt * r2 / inertia[0], (n * k * r2 / 2 + n * kt * h2) / rock)
+    damp = (n * d / m, n * ct * r2 / inertia[0], (n * d * r2 / 2 + n * ct * h2) / rock)
     rate = max(max(math.sqrt(s) for s in stiff), max(damp))
     return max(1, math.ceil(rate * dt / STEP_RATE))

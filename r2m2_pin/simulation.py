@@ -676,6 +676,14 @@ def _on_the_ground(run: _Run, t: float):
     nav = navigation(plant, t, run.q, run.v, run.x, run)
     tilt = math.pi / 2 - nav.euler_NB[1]
     rec = run.touchdown
+    if run.touchdown_site.points_A.size:  # the engine exits (or declared points) on the ground
+        low = touchdown_height(plant.options.planet, run.touchdown_site, t, run.q)
+        if low < 0.0:
+            rec.update(max_leg_force=list(c["max_force"]), settled_time=None)
+            return "crashed", (
+                f"the touchdown points reached the ground at t = {t:.6g} s on the legs "
+                f"({-low:.2f} m below it): the struts bottomed out"
+            )
     if tilt > c["stability_angle"]:
         rec.update(max_leg_force=list(c["max_force"]), settled_time=None)
         return "tipped_over", (
@@ -872,6 +880,7 @@ class _Recorder:
             feet = plant.legs.last
             row["leg_force"] = np.array([(f.normal, f.friction) for f in feet])
             row["leg_stroke"] = np.array([f.stroke for f in feet])
+            row["leg_sliding"] = np.array([float(f.sliding) for f in feet])
             row["leg_angle"] = run.q[plant.legs.q_idx].copy()
         for key, value in getattr(controller, "telemetry", {}).items():
             row[key] = np.asarray(value, float)

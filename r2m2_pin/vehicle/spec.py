@@ -471,6 +471,8 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
     names: dict[str, str] = {}
 
     def claim(name: str, field: str) -> None:
+        if name == "body":  # the URDF's root link: the assembly frame
+            fail(field, name, "'body' is reserved for the assembly frame's link: choose another")
         if name in names:
             fail(field, name, f"name already used by {names[name]}")
         names[name] = field

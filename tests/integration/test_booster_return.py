@@ -123,3 +123,22 @@ def test_the_mission_figures(mission, tmp_path):
     assert {"actuators.png", "trajectory.png"} <= names  # TVC and fins command vs actual
     for name in ("mission_trajectory.png", "mission_timeline.png", "touchdown.png"):
         assert (tmp_path / name).stat().st_size > 20_000
+
+
+def test_the_animation_poses_the_legs(mission):
+    """The animation's joint setter puts each recorded leg angle on its deploy joint: stowed
+    at lift-off, 135 deg at the end."""
+    import pinocchio as pin
+
+    from r2m2_pin.viz import _joint_setter
+
+    p, r = mission
+    model = pin.buildModelFromXML(r.vehicle_urdf, pin.JointModelFreeFlyer())
+    joints = _joint_setter(model, r.summary["parts"])
+    legs = r.summary["parts"]["legs"]
+    assert len(legs) == 4
+    for k, expected in ((0, 0.0), (-1, math.radians(135.0))):
+        q7 = joints(r["tvc"][k], r["fins"][k], r["leg_angle"][k])
+        for name in legs:
+            iq = model.idx_qs[model.getJointId(f"{name}_deploy")] - 7
+            assert q7[iq] == pytest.approx(expected, abs=1e-6)

@@ -115,6 +115,9 @@ def test_a_vertical_drop_matches_the_damped_oscillator(tmp_path):
     assert stroke.max() == pytest.approx(s.max(), rel=0.01)
     assert normal.max() == pytest.approx(force.max(), rel=0.01)
     np.testing.assert_allclose(stroke.max(axis=0), stroke.max(), rtol=1e-9)  # symmetric
+    # first contact: the free fall from 1 cm at 2 m/s, t = (sqrt(v^2 + 2 g gap) - v) / g; RK4
+    # integrates a free fall exactly, the event is located to 1e-9 s
+    assert t0 == pytest.approx((math.sqrt(4.0 + 2.0 * g * 0.01) - 2.0) / g, abs=1e-8)
 
 
 def test_static_equilibrium_and_energy(tmp_path, monkeypatch):
@@ -151,18 +154,21 @@ def test_the_run_ends_settled_on_its_legs(tmp_path):
 def test_friction_holds_below_the_friction_angle_and_slides_above(tmp_path, monkeypatch,
                                                                   slope, slides):  # fmt: skip
     """On a pad tilted by theta (mu = 0.3, friction angle 16.7 deg) the lander, set down
-    gently, stays when tan theta < mu (it moves by its feet springs' deflection only, < 1 cm,
-    over the last 2 s) and slides otherwise (g (sin - mu cos) = 1.5 m/s^2: metres)."""
+    gently, stays when tan theta < mu: once on all four feet no foot slides (the friction force
+    stays below mu N; it rocks on its springs) and its mean position over the last 3 s moves by
+    less than its rocking; it slides otherwise (g (sin - mu cos) = 1.5 m/s^2: metres)."""
     monkeypatch.setattr(simulation, "SETTLE_TIME", 1.0e9)
     gap = 0.02 + 3.6 * math.tan(math.radians(slope))  # the uphill feet clear the pad
-    p, r = _fly(tmp_path, slope=slope, end=5.0, gap=gap, vz=0.0, mu=0.3)
+    p, r = _fly(tmp_path, slope=slope, end=8.0, gap=gap, vz=0.0, mu=0.3)
     assert r.status not in ("tipped_over", "error", "diverged"), r.message
-    late = r["t"] > 3.0
+    t = r["t"]
+    late = t > 5.0
     travel = np.linalg.norm(r["r_I"][late][-1] - r["r_I"][late][0])
+    sliding = r["leg_sliding"][late]
     if slides:
-        assert travel > 1.0
+        assert travel > 1.0 and sliding.all()
     else:
-        assert travel < 0.01
+        assert travel < 0.1 and not sliding.any()
 
 
 TALL = """

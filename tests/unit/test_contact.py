@@ -4,9 +4,10 @@ elastic-plastic Coulomb friction that holds a sticking foot and lets a sliding o
 import numpy as np
 import pytest
 
-from r2m2_pin.contact import BOTTOMING, absorber_force, foot_force, slide_anchor
+from r2m2_pin.contact import BOTTOMING, LATERAL, absorber_force, foot_force, slide_anchor
 
 K, C, STROKE, MU = 4.0e5, 5.0e4, 0.5, 0.6
+KT = LATERAL * K  # the foot's tangential spring
 UP = np.array([0.0, 0.0, 1.0])
 
 
@@ -29,26 +30,26 @@ def test_normal_force_along_the_ground_normal():
 
 
 def test_a_sticking_foot_is_held_by_its_anchor_spring():
-    """Displaced 1 mm from its anchor with N = 40 kN: the spring's 400 N < mu N, no sliding;
+    """Displaced 1 cm from its anchor with N = 40 kN: the spring's 500 N < mu N, no sliding;
     the anchor stays where it is."""
     anchor = np.array([0.0, 0.0, 0.0])
-    c = foot_force(np.array([0.001, 0.0, -0.1]), np.zeros(3), UP, anchor, K, C, STROKE, MU)
-    np.testing.assert_allclose(c.friction_I, [-K * 0.001, 0.0, 0.0])
+    c = foot_force(np.array([0.01, 0.0, -0.1]), np.zeros(3), UP, anchor, K, C, STROKE, MU)
+    np.testing.assert_allclose(c.friction_I, [-KT * 0.01, 0.0, 0.0])
     assert not c.sliding
-    assert slide_anchor(c, K, anchor) is anchor
+    assert slide_anchor(c, KT, anchor) is anchor
 
 
 def test_a_sliding_foot_carries_mu_n_and_drags_its_anchor():
-    """Displaced 0.2 m (80 kN of spring force against mu N = 24 kN): the friction is mu N
+    """Displaced 1 m (50 kN of spring force against mu N = 24 kN): the friction is mu N
     opposite the displacement and the anchor moves to where the spring carries mu N."""
     anchor = np.array([0.0, 0.0, 0.0])
-    c = foot_force(np.array([0.2, 0.0, -0.1]), np.zeros(3), UP, anchor, K, C, STROKE, MU)
+    c = foot_force(np.array([1.0, 0.0, -0.1]), np.zeros(3), UP, anchor, K, C, STROKE, MU)
     assert c.sliding and c.friction == pytest.approx(MU * c.normal)
     np.testing.assert_allclose(c.friction_I, [-MU * c.normal, 0.0, 0.0])
-    new = slide_anchor(c, K, anchor)
-    np.testing.assert_allclose(-K * (c.point_I - new), c.friction_I)
+    new = slide_anchor(c, KT, anchor)
+    np.testing.assert_allclose(-KT * (c.point_I - new), c.friction_I)
     first = foot_force(np.array([0.2, 0.0, -0.1]), np.array([1.0, 0, 0]), UP, None, K, C,
                        STROKE, MU)  # fmt: skip
-    np.testing.assert_allclose(slide_anchor(first, K, None), first.point_I)  # set on contact
+    np.testing.assert_allclose(slide_anchor(first, KT, None), first.point_I)  # set on contact
     off = foot_force(np.array([0.0, 0.0, 0.2]), np.zeros(3), UP, anchor, K, C, STROKE, MU)
-    assert slide_anchor(off, K, anchor) is None  # dropped once the foot lifts off
+    assert slide_anchor(off, KT, anchor) is None  # dropped once the foot lifts off

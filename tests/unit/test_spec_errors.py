@@ -109,6 +109,31 @@ def test_bad_field_is_named(benchmark_raw, mutate, field, value, words):
     assert words.lower() in str(err).lower(), str(err)
 
 
+LEG = {"name": "leg", "x": 1.0, "radius": 1.8, "length": 6.0, "mass": 500.0,
+       "deployed_angle_deg": 135.0, "deploy_time": 3.0, "stiffness": 4e5, "damping": 5e4,
+       "stroke": 0.5}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "leg, field, value, words",
+    [
+        ({"deployed_angle_deg": 200.0}, "legs[0].deployed_angle", None, "within [0, 180]"),
+        ({"stiffness": -1.0}, "legs[0].stiffness", -1.0, "greater than 0"),
+        ({"radius": 9.0}, "legs[0].radius", 9.0, "leg hinge"),
+        ({"name": "body"}, "legs[0].name", "body", "reserved"),
+        ({"stroke": None}, "legs[0].stroke", None, "missing"),
+    ],
+)
+def test_bad_leg_is_named(benchmark_raw, leg, field, value, words):
+    spec = dict(LEG, **leg)
+    spec = {k: v for k, v in spec.items() if v is not None}
+    benchmark_raw["legs"] = [spec]
+    err = _error(benchmark_raw)
+    assert err.field == field and words in err.message, err
+    if value is not None:
+        assert err.value == value
+
+
 def test_missing_stage_list(benchmark_raw):
     del benchmark_raw["stages"]
     err = _error(benchmark_raw)
