@@ -23,7 +23,8 @@ from .contact import LATERAL, NO_CONTACT, FootForce, GroundPlane, foot_force, sl
 from .environment.frames import R_IE
 
 SERVO_WN = 20.0  # rad/s, deployment servo (critically damped)
-STEP_RATE = 2.0  # |lambda| h of the stiffest contact mode per RK4 substep (RK4: stable below 2.8)
+STEP_RATE = 2.5  # |lambda| h of the stiffest contact mode per RK4 substep: RK4 is stable to
+# 2.785 on the real axis (|R(-2.5)| = 0.65), where the fast, overdamped contact modes lie
 
 
 def _cross(a, b) -> np.ndarray:
@@ -57,6 +58,7 @@ class LegSystem:
         self.last: list[FootForce] = [NO_CONTACT] * len(self.legs)
         self.reach = max(g.length for g in self.legs) + 50.0
         self._zero = pin.Force.Zero()
+        self._loaded = False  # fext of the leg joints set since the last far-from-ground call
 
     # ------------------------------------------------------------------ deployment
     def reference(self, k: int, t: float) -> tuple[float, float, float]:
@@ -78,9 +80,7 @@ class LegSystem:
     def set_accelerations(self, t: float, q, v, a) -> None:
         """Joint accelerations of the deployment servos into ``a`` (nv,); stowed legs (never
         commanded) rest exactly at their stowed angle: zero, nothing computed."""
-        if self.deploy_at is None:
-            for iv in self.v_idx:
-                a[iv] = 0.0
+        if self.deploy_at is None:  # the entries stay zero: nothing else writes them
             return
         wn = SERVO_WN
         for k, (iq, iv) in enumerate(zip(self.q_idx, self.v_idx)):
@@ -92,6 +92,14 @@ class LegSystem:
         """(ground point m, upward normal) in PCI at time t."""
         R = R_IE(self.planet, t)
         return R @ self.ground.r_E, R @ self.ground.n_E
+
+    def foot_positions(self, data) -> list:
+        """Foot positions (world axes, relative to the base origin) from ``data``'s kinematics."""
+        out = []
+        for j, f in zip(self.joints, self.foot_J):
+            M = data.oMi[j]
+            out.append(M.translation + M.rotation @ f)
+        return out
 
     def feet(self, data):
         """Foot positions and velocities (world axes, inertial; relative to the base origin),
@@ -110,18 +118,19 @@ class LegSystem:
     def heights(self, t: float, q, data) -> list[float]:
         """Each foot's height above the ground plane (m), kinematics in ``data`` at q."""
         o, n = self.plane_I(t)
-        pos, _ = self.feet(data)
-        return [float(n @ (q[:3] + p - o)) for p in pos]
+        base = n @ (q[:3] - o)
+        return [float(base + n @ p) for p in self.foot_positions(data)]
 
     def apply(self, t: float, q, data, fext, altitude: float) -> None:
         """Set each leg joint's ``fext`` from its foot's contact; ``altitude`` (m) the CoM's
         geodetic altitude (nothing is computed higher than the legs' reach plus CONTACT_RANGE
         above the ground)."""
         if self.ground is None or altitude - self.ground.altitude > self.reach + CONTACT_RANGE:
-            if any(c is not NO_CONTACT for c in self.last):
+            if self._loaded:
                 for j in self.joints:
                     fext[j] = self._zero
                 self.last = [NO_CONTACT] * len(self.legs)
+                self._loaded = False
             return
         o, n = self.plane_I(t)
         w = np.array([0.0, 0.0, self.planet.rate])
@@ -142,6 +151,7 @@ class LegSystem:
             else:
                 fext[j] = self._zero
         self.last = out
+        self._loaded = True
 
     def commit(self, t: float) -> None:
         """After an accepted step: move the friction anchors (from the latest evaluation, which

@@ -623,9 +623,10 @@ def _set_ground(run: _Run) -> None:
 
 
 def _feet_height(plant: Plant, td, t: float, q) -> float:
-    """Height (m) of the lowest foot above the ground plane (the radial gap far from it)."""
+    """Height (m) of the lowest foot above the ground plane (the radial gap far from it, where
+    it stays positive: no kinematics needed)."""
     gap = math.sqrt(float(q[0] * q[0] + q[1] * q[1] + q[2] * q[2])) - td.radius
-    if gap > 1000.0:
+    if gap > plant.legs.reach + 100.0:
         return gap
     ql = plant.q_local
     ql[3:] = q[3:]
