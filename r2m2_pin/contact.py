@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
+
 BOTTOMING = 100.0  # stiffness factor of a strut compressed beyond its stroke
 LATERAL = 0.125  # the foot's tangential stiffness as a fraction of the strut's
 
@@ -116,3 +118,108 @@ def slide_anchor(contact: FootForce, k_t: float, anchor_I):
     if not contact.sliding:
         return anchor_I
     return contact.point_I + contact.friction_I / k_t
+
+
+LEG_FIELDS = 17  # hinge_A (3), R_A_L row-major (9), length, stiffness, damping, stroke, friction
+
+
+def leg_table(legs) -> np.ndarray:
+    """(n, LEG_FIELDS) kernel table of the legs (:class:`~r2m2_pin.vehicle.layout.Leg`)."""
+    rows = [
+        (*g.hinge_A, *np.asarray(g.R_A_L).ravel(), g.length, g.stiffness, g.damping, g.stroke,
+         g.friction)
+        for g in legs
+    ]  # fmt: skip
+    return np.array(rows, float).reshape(-1, LEG_FIELDS)
+
+
+@kernel
+def feet_contact(table, q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, info) -> None:
+    """Every foot's contact from the configuration and velocity alone (the legs are rigid
+    links on their deploy joints), as :func:`foot_force` does it for one foot.
+
+    ``table`` the :func:`leg_table`; ``q``/``v`` Pinocchio's configuration (base position in
+    PCI, quaternion x y z w) and velocity (base twist in body axes, joint rates); ``q_idx`` /
+    ``v_idx`` each deploy joint's indices; ``o_I``/``n_I`` the ground point and upward normal
+    (PCI); ``rate`` the planet's rotation (rad/s, about PCI z); ``anchors`` (n, 4): a flag and
+    the friction anchor relative to the ground point (PCI). Out: ``wrench`` (n, 6) force and
+    moment on each leg joint in its local frame (Pinocchio's order), ``info`` (n, 10): normal
+    force, friction magnitude, stroke, sliding (0/1), contact point relative to the ground
+    point (3, PCI), friction force (3, PCI)."""
+    qx, qy, qz, qw = q[3], q[4], q[5], q[6]
+    R = np.empty((3, 3))  # R_IB from the unit quaternion
+    R[0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
+    R[0, 1] = 2.0 * (qx * qy - qz * qw)
+    R[0, 2] = 2.0 * (qx * qz + qy * qw)
+    R[1, 0] = 2.0 * (qx * qy + qz * qw)
+    R[1, 1] = 1.0 - 2.0 * (qx * qx + qz * qz)
+    R[1, 2] = 2.0 * (qy * qz - qx * qw)
+    R[2, 0] = 2.0 * (qx * qz - qy * qw)
+    R[2, 1] = 2.0 * (qy * qz + qx * qw)
+    R[2, 2] = 1.0 - 2.0 * (qx * qx + qy * qy)
+    vx, vy, vz, wx, wy, wz = v[0], v[1], v[2], v[3], v[4], v[5]
+    nx, ny, nz = n_I[0], n_I[1], n_I[2]
+    for k in range(table.shape[0]):
+        row = table[k]
+        L, kk, cc, stroke, mu = row[12], row[13], row[14], row[15], row[16]
+        th, thd = q[q_idx[k]], v[v_idx[k]]
+        ct, st = math.cos(th), math.sin(th)
+        fl0, fl1 = L * ct, L * st  # foot in the leg frame L, and its rate
+        dl0, dl1 = -L * st * thd, L * ct * thd
+        a = np.empty(3)
+        da = np.empty(3)
+        for i in range(3):  # into A: hinge + R_A_L (.)
+            a[i] = row[i] + row[3 + 3 * i] * fl0 + row[4 + 3 * i] * fl1
+            da[i] = row[3 + 3 * i] * dl0 + row[4 + 3 * i] * dl1
+        ub0 = vx + wy * a[2] - wz * a[1] + da[0]  # foot velocity, body axes
+        ub1 = vy + wz * a[0] - wx * a[2] + da[1]
+        ub2 = vz + wx * a[1] - wy * a[0] + da[2]
+        r = np.empty(3)
+        u = np.empty(3)
+        for i in range(3):
+            r[i] = q[i] + R[i, 0] * a[0] + R[i, 1] * a[1] + R[i, 2] * a[2]
+            u[i] = R[i, 0] * ub0 + R[i, 1] * ub1 + R[i, 2] * ub2
+        u[0] += rate * r[1]  # relative to the ground: minus omega x r
+        u[1] -= rate * r[0]
+        px, py, pz = r[0] - o_I[0], r[1] - o_I[1], r[2] - o_I[2]
+        s = -(px * nx + py * ny + pz * nz)
+        for i in range(6):
+            wrench[k, i] = 0.0
+        for i in range(10):
+            info[k, i] = 0.0
+        if s <= 0.0:
+            continue
+        vn = u[0] * nx + u[1] * ny + u[2] * nz
+        spring = kk * s if s <= stroke else kk * stroke + BOTTOMING * kk * (s - stroke)
+        normal = max(spring - cc * vn, 0.0)
+        tx, ty, tz = px + s * nx, py + s * ny, pz + s * nz
+        ux, uy, uz = u[0] - vn * nx, u[1] - vn * ny, u[2] - vn * nz
+        kt, ctd = LATERAL * kk, math.sqrt(LATERAL) * cc
+        fx, fy, fz = -ctd * ux, -ctd * uy, -ctd * uz
+        if anchors[k, 0] != 0.0:
+            dx, dy, dz = tx - anchors[k, 1], ty - anchors[k, 2], tz - anchors[k, 3]
+            dn = dx * nx + dy * ny + dz * nz
+            fx -= kt * (dx - dn * nx)
+            fy -= kt * (dy - dn * ny)
+            fz -= kt * (dz - dn * nz)
+        f = math.sqrt(fx * fx + fy * fy + fz * fz)
+        limit = mu * normal
+        sliding = f > limit
+        if sliding and f > 0.0:
+            scale = limit / f
+            fx, fy, fz, f = fx * scale, fy * scale, fz * scale, limit
+        Fx, Fy, Fz = normal * nx + fx, normal * ny + fy, normal * nz + fz
+        # into the joint frame J: R_IJ = R_IB R_A_L Rz(theta)
+        b0 = R[0, 0] * Fx + R[1, 0] * Fy + R[2, 0] * Fz  # R_IB^T F
+        b1 = R[0, 1] * Fx + R[1, 1] * Fy + R[2, 1] * Fz
+        b2 = R[0, 2] * Fx + R[1, 2] * Fy + R[2, 2] * Fz
+        l0 = row[3] * b0 + row[6] * b1 + row[9] * b2  # R_A_L^T
+        l1 = row[4] * b0 + row[7] * b1 + row[10] * b2
+        l2 = row[5] * b0 + row[8] * b1 + row[11] * b2
+        j0, j1 = ct * l0 + st * l1, -st * l0 + ct * l1  # Rz(theta)^T
+        wrench[k, 0], wrench[k, 1], wrench[k, 2] = j0, j1, l2
+        wrench[k, 3], wrench[k, 4], wrench[k, 5] = 0.0, -L * l2, L * j1  # (L, 0, 0) x f
+        info[k, 0], info[k, 1], info[k, 2] = normal, f, s
+        info[k, 3] = 1.0 if sliding else 0.0
+        info[k, 4], info[k, 5], info[k, 6] = tx, ty, tz
+        info[k, 7], info[k, 8], info[k, 9] = fx, fy, fz

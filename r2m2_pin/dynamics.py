@@ -481,7 +481,7 @@ class Plant:
                 fext[j] = unit * f
         if self.legs is not None:
             self.legs.set_accelerations(t, q, v, a)
-            self.legs.apply(t, q, data, fext, float(sc[GEODETIC + 2]))
+            self.legs.apply(t, q, v, fext, float(sc[GEODETIC + 2]))
         m_gg = None
         if opts.gravity_gradient:
             pin.crba(model, data, ql)

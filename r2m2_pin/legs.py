@@ -19,21 +19,20 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .contact import LATERAL, NO_CONTACT, FootForce, GroundPlane, foot_force, slide_anchor
+from .contact import (
+    LATERAL,
+    NO_CONTACT,
+    FootForce,
+    GroundPlane,
+    feet_contact,
+    leg_table,
+    slide_anchor,
+)  # fmt: skip
 from .environment.frames import R_IE
 
 SERVO_WN = 20.0  # rad/s, deployment servo (critically damped)
 STEP_RATE = 2.5  # |lambda| h of the stiffest contact mode per RK4 substep: RK4 is stable to
 # 2.785 on the real axis (|R(-2.5)| = 0.65), where the fast, overdamped contact modes lie
-
-
-def _cross(a, b) -> np.ndarray:
-    """a x b of 3-vectors (numpy's cross costs microseconds on them)."""
-    ax, ay, az = a
-    bx, by, bz = b
-    return np.array((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
-
-
 CONTACT_RANGE = 200.0  # m: feet further than this above the ground are not checked
 
 
@@ -55,10 +54,17 @@ class LegSystem:
         self.deploy_at: float | None = None
         self.ground: GroundPlane | None = None
         self.anchors_E: list = [None] * len(self.legs)
-        self.last: list[FootForce] = [NO_CONTACT] * len(self.legs)
         self.reach = max(g.length for g in self.legs) + 50.0
         self._zero = pin.Force.Zero()
         self._loaded = False  # fext of the leg joints set since the last far-from-ground call
+        n = len(self.legs)
+        self.table = leg_table(self.legs)
+        self._anchors = np.zeros((n, 4))
+        self._wrench = np.zeros((n, 6))
+        self._info = np.zeros((n, 10))
+        self._last: list | None = [NO_CONTACT] * n
+        self._t_plane: float | None = None
+        self.ground_normal = np.zeros(3)
 
     # ------------------------------------------------------------------ deployment
     def reference(self, k: int, t: float) -> tuple[float, float, float]:
@@ -91,7 +97,9 @@ class LegSystem:
     def plane_I(self, t: float):
         """(ground point m, upward normal) in PCI at time t."""
         R = R_IE(self.planet, t)
-        return R @ self.ground.r_E, R @ self.ground.n_E
+        n = R @ self.ground.n_E
+        self.ground_normal = n
+        return R @ self.ground.r_E, n
 
     def foot_positions(self, data) -> list:
         """Foot positions (world axes, relative to the base origin) from ``data``'s kinematics."""
@@ -101,57 +109,57 @@ class LegSystem:
             out.append(M.translation + M.rotation @ f)
         return out
 
-    def feet(self, data):
-        """Foot positions and velocities (world axes, inertial; relative to the base origin),
-        from Pinocchio's kinematics already computed in ``data``."""
-        pos, vel = [], []
-        for j, f in zip(self.joints, self.foot_J):
-            M = data.oMi[j]
-            R = M.rotation
-            nu = data.v[j]
-            w = nu.angular
-            lin = nu.linear + _cross(w, f)
-            pos.append(M.translation + R @ f)
-            vel.append(R @ lin)
-        return pos, vel
-
     def heights(self, t: float, q, data) -> list[float]:
         """Each foot's height above the ground plane (m), kinematics in ``data`` at q."""
         o, n = self.plane_I(t)
         base = n @ (q[:3] - o)
         return [float(base + n @ p) for p in self.foot_positions(data)]
 
-    def apply(self, t: float, q, data, fext, altitude: float) -> None:
-        """Set each leg joint's ``fext`` from its foot's contact; ``altitude`` (m) the CoM's
-        geodetic altitude (nothing is computed higher than the legs' reach plus CONTACT_RANGE
-        above the ground)."""
+    def apply(self, t: float, q, v, fext, altitude: float) -> None:
+        """Set each leg joint's ``fext`` from its foot's contact at (q, v) (compiled:
+        :func:`~r2m2_pin.contact.feet_contact`); ``altitude`` (m) the CoM's geodetic altitude
+        (nothing is computed higher than the legs' reach plus CONTACT_RANGE above the ground)."""
         if self.ground is None or altitude - self.ground.altitude > self.reach + CONTACT_RANGE:
             if self._loaded:
                 for j in self.joints:
                     fext[j] = self._zero
-                self.last = [NO_CONTACT] * len(self.legs)
+                self._info[:] = 0.0
+                self._last = None
                 self._loaded = False
             return
         o, n = self.plane_I(t)
-        w = np.array([0.0, 0.0, self.planet.rate])
-        R = R_IE(self.planet, t)
-        pos, vel = self.feet(data)
-        out = []
-        for k, (j, f, p, u) in enumerate(zip(self.joints, self.foot_J, pos, vel)):
-            r_I = q[:3] + p
-            v_rel = u - _cross(w, r_I)
-            anchor = R @ self.anchors_E[k] if self.anchors_E[k] is not None else None
-            g = self.legs[k]
-            c = foot_force(r_I - o, v_rel, n, anchor, g.stiffness, g.damping, g.stroke, g.friction)
-            out.append(c)
-            if c.stroke > 0.0:
-                M = data.oMi[j]
-                f_local = M.rotation.T @ c.force_I
-                fext[j] = pin.Force(f_local, _cross(f, f_local))
+        anchors = self._anchors
+        R = None
+        for k, a in enumerate(self.anchors_E):
+            if a is None:
+                anchors[k, 0] = 0.0
             else:
-                fext[j] = self._zero
-        self.last = out
+                R = R_IE(self.planet, t) if R is None else R
+                anchors[k, 0] = 1.0
+                anchors[k, 1:] = R @ a
+        feet_contact(self.table, q, v, self.q_idx, self.v_idx, o, n, self.planet.rate,
+                     anchors, self._wrench, self._info)  # fmt: skip
+        info = self._info
+        for k, j in enumerate(self.joints):
+            fext[j] = pin.Force(self._wrench[k]) if info[k, 2] > 0.0 else self._zero
+        self._last = None
         self._loaded = True
+
+    @property
+    def last(self) -> list[FootForce]:
+        """Each foot's contact of the latest :meth:`apply`."""
+        if self._last is None:
+            out = []
+            for row in self._info:
+                if row[2] <= 0.0:
+                    out.append(NO_CONTACT)
+                    continue
+                n = self.ground_normal
+                fr = row[7:10].copy()
+                out.append(FootForce(row[0] * n + fr, fr, float(row[0]), float(row[1]),
+                                     float(row[2]), bool(row[3]), row[4:7].copy()))  # fmt: skip
+            self._last = out
+        return self._last
 
     def commit(self, t: float) -> None:
         """After an accepted step: move the friction anchors (from the latest evaluation, which

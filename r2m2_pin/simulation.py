@@ -659,10 +659,7 @@ def _contact_step(run: _Run, f, t: float, h: float):
     for k in range(n):
         tk = t + hs * k
         q, v, x = rkmk4_step(plant.model, f, tk, q, v, x, hs)
-        ql = plant.q_local
-        ql[3:] = q[3:]
-        pin.forwardKinematics(plant.model, plant.data, ql, v)
-        plant.legs.apply(tk + hs, q, plant.data, plant.fext, -math.inf)
+        plant.legs.apply(tk + hs, q, v, plant.fext, -math.inf)
         plant.legs.commit(tk + hs)
     return q, v, x
 

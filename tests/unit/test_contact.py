@@ -53,3 +53,59 @@ def test_a_sliding_foot_carries_mu_n_and_drags_its_anchor():
     np.testing.assert_allclose(slide_anchor(first, KT, None), first.point_I)  # set on contact
     off = foot_force(np.array([0.0, 0.0, 0.2]), np.zeros(3), UP, anchor, K, C, STROKE, MU)
     assert slide_anchor(off, KT, anchor) is None  # dropped once the foot lifts off
+
+
+def test_the_compiled_feet_contact_is_the_reference_law():
+    """feet_contact (compiled, from q and v alone) against foot_force on the kinematics that
+    Pinocchio computes for the same state, and its joint wrench against the world force moved
+    into the leg joint's frame (1e-9 relative)."""
+    import pinocchio as pin
+
+    from r2m2_pin.api import load_vehicle
+    from r2m2_pin.contact import feet_contact, leg_table
+    from r2m2_pin.model import VehicleModel
+
+    lay = load_vehicle("ring9_booster")
+    vm = VehicleModel(lay)
+    model, data = vm.model, vm.data
+    rng = np.random.default_rng(5)
+    joints = [model.getJointId(f"{g.name}_deploy") for g in lay.legs]
+    q_idx = np.array([model.idx_qs[j] for j in joints])
+    v_idx = np.array([model.idx_vs[j] for j in joints])
+    q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+    q[:3] = [6.4e6, 1.0e3, -2.0e3]
+    q[q_idx] = rng.uniform(1.5, 2.4, len(joints))
+    v = rng.normal(size=model.nv)
+    foot_J = np.array([lay.legs[0].length, 0.0, 0.0])
+    ql = q.copy()
+    ql[:3] = 0.0
+    pin.forwardKinematics(model, data, ql, v)
+    rate = 7.29e-5
+    pos = [data.oMi[j].translation + data.oMi[j].rotation @ foot_J for j in joints]
+    n_I = np.array([0.6, 0.0, 0.8])
+    o_I = q[:3] + pos[0] + 0.2 * n_I  # the first foot 0.2 m below the plane, others wherever
+    anchors = np.zeros((len(joints), 4))
+    anchors[0] = [1.0, 0.01, 0.02, 0.0]
+    wrench, info = np.zeros((len(joints), 6)), np.zeros((len(joints), 10))
+    feet_contact(leg_table(lay.legs), q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, info)
+    hit = 0
+    for k, j in enumerate(joints):
+        M, nu = data.oMi[j], data.v[j]
+        v_I = M.rotation @ (nu.linear + np.cross(nu.angular, foot_J))
+        r_I = q[:3] + pos[k]
+        v_rel = v_I - np.cross([0.0, 0.0, rate], r_I)
+        anchor = anchors[k, 1:] if anchors[k, 0] else None
+        g = lay.legs[k]
+        ref = foot_force(r_I - o_I, v_rel, n_I, anchor, g.stiffness, g.damping, g.stroke,
+                         g.friction)  # fmt: skip
+        assert info[k, 2] == pytest.approx(ref.stroke, rel=1e-9, abs=1e-12)
+        if ref.stroke <= 0.0:
+            assert np.all(wrench[k] == 0.0)
+            continue
+        hit += 1
+        assert info[k, 0] == pytest.approx(ref.normal, rel=1e-9)
+        np.testing.assert_allclose(info[k, 7:10], ref.friction_I, rtol=1e-9, atol=1e-6)
+        f_J = M.rotation.T @ ref.force_I
+        np.testing.assert_allclose(wrench[k, :3], f_J, rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(wrench[k, 3:], np.cross(foot_J, f_J), rtol=1e-9, atol=1e-6)
+    assert hit >= 1
