@@ -29,6 +29,7 @@ GUIDANCE_CONDITIONS = (
     "time_to_ignition_below",
     "impact_error_below",
     "attitude_error_below",
+    "height_below",
 )
 
 

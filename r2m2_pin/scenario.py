@@ -255,7 +255,7 @@ CONDITIONS = (
     "vertical_speed_below", "vertical_speed_above", "q_dyn_below", "q_dyn_above",
     "mach_below", "propellant_below", "usable_propellant_below", "ignition_margin_below",
     "time_to_ignition_below",
-    "impact_error_below", "attitude_error_below",
+    "impact_error_below", "attitude_error_below", "height_below",
 )  # fmt: skip
 
 
@@ -267,7 +267,8 @@ class WhenSpec(_Spec):
     (kg), usable propellant (kg the engines can still burn at their mixture ratios, above the
     residuals), the landing guidance's ignition margin (m) or time to ignition (s), the
     boostback guidance's predicted impact error along the launch azimuth (m, past the target),
-    or the attitude error (rad, ``_deg`` in files)."""
+    the attitude error (rad, ``_deg`` in files), or the height of the vehicle's lowest point
+    (engine exits or deployed feet, upright) above the pad (m)."""
 
     time: NonNeg | None = None
     elapsed: NonNeg | None = None
@@ -287,6 +288,7 @@ class WhenSpec(_Spec):
     time_to_ignition_below: float | None = None
     impact_error_below: float | None = None
     attitude_error_below: Pos | None = None
+    height_below: float | None = None
 
     def condition(self) -> tuple[str, Any]:
         given = [(k, getattr(self, k)) for k in CONDITIONS if getattr(self, k) is not None]

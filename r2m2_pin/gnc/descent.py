@@ -136,13 +136,16 @@ class MissionGuidance:
         return out
 
     def lowest_point_height(self, nav, r_T, plant) -> float:
-        """Height (m) of the lowest point of an upright vehicle above the pad plane."""
+        """Height (m) of the lowest point of an upright vehicle above the pad plane: its engine
+        exits, or its feet with the legs deployed (they touch first)."""
         lay = plant.layout
         if self._x_low is None or self._x_low[0] is not lay:  # once per vehicle (separation)
-            self._x_low = (
-                lay,
-                min((e.pivot_A[0] + e.exit_offset for e in lay.engines), default=0.0),
-            )
+            low = [e.pivot_A[0] + e.exit_offset for e in lay.engines]
+            if lay.legs:
+                from ..legs import deployed_feet_A
+
+                low += deployed_feet_A(lay)[:, 0].tolist()
+            self._x_low = (lay, min(low, default=0.0))
         x_low = self._x_low[1]
         return -float(r_T[2]) - (float(nav.com_B[0]) - x_low)
 
@@ -216,6 +219,9 @@ class MissionGuidance:
             if kind == "ignition_margin_below":
                 return margin
             return margin / max(speed, 1.0)
+        if kind == "height_below":
+            r_T, _, _ = self.site_state(t, nav, plant)
+            return self.lowest_point_height(nav, r_T, plant)
         if kind == "impact_error_below":
             hit = self.impact(t, nav, plant)
             if hit is None:
