@@ -30,7 +30,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
     print(
         f"\nwrote {path}  (Pinocchio: nq = {model.model.nq}, nv = {model.model.nv}, "
         f"{len(layout.engines)} engines, {len(layout.fins)} fins, "
-        f"{len(layout.thrusters)} RCS thrusters, {len(layout.tanks)} tanks)"
+        f"{len(layout.thrusters)} RCS thrusters, {len(layout.tanks)} tanks"
+        + (f", {len(layout.legs)} legs)" if layout.legs else ")")
     )
     return 0
 

@@ -668,4 +668,7 @@
   <material name="rcs">
     <color rgba="0.9 0.2 0.2 1.0"/>
   </material>
+  <material name="leg">
+    <color rgba="0.15 0.15 0.17 1.0"/>
+  </material>
 </robot>

@@ -4,9 +4,9 @@
   <link name="body"/>
   <link name="core">
     <inertial>
-      <origin xyz="15.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="22000.0"/>
-      <inertia ixx="37000.0" ixy="0.0" ixz="0.0" iyy="3300000.0" iyz="0.0" izz="3300000.0"/>
+      <origin xyz="16.04 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="19600.0"/>
+      <inertia ixx="28300.0" ixy="0.0" ixz="0.0" iyy="3090000.0" iyz="0.0" izz="3090000.0"/>
     </inertial>
     <visual name="core_shell">
       <geometry>
@@ -571,6 +571,110 @@
       </material>
     </visual>
   </link>
+  <link name="leg_0">
+    <inertial>
+      <origin xyz="3.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="600.0"/>
+      <inertia ixx="2.94" ixy="0.0" ixz="0.0" iyy="2450.0" iyz="0.0" izz="2450.0"/>
+    </inertial>
+    <visual name="leg_0_rod">
+      <geometry>
+        <cylinder radius="0.12" length="7.0"/>
+      </geometry>
+      <origin xyz="3.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+    <visual name="leg_0_foot">
+      <geometry>
+        <sphere radius="0.5"/>
+      </geometry>
+      <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+  </link>
+  <link name="leg_0_foot"/>
+  <link name="leg_1">
+    <inertial>
+      <origin xyz="3.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="600.0"/>
+      <inertia ixx="2.94" ixy="0.0" ixz="0.0" iyy="2450.0" iyz="0.0" izz="2450.0"/>
+    </inertial>
+    <visual name="leg_1_rod">
+      <geometry>
+        <cylinder radius="0.12" length="7.0"/>
+      </geometry>
+      <origin xyz="3.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+    <visual name="leg_1_foot">
+      <geometry>
+        <sphere radius="0.5"/>
+      </geometry>
+      <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+  </link>
+  <link name="leg_1_foot"/>
+  <link name="leg_2">
+    <inertial>
+      <origin xyz="3.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="600.0"/>
+      <inertia ixx="2.94" ixy="0.0" ixz="0.0" iyy="2450.0" iyz="0.0" izz="2450.0"/>
+    </inertial>
+    <visual name="leg_2_rod">
+      <geometry>
+        <cylinder radius="0.12" length="7.0"/>
+      </geometry>
+      <origin xyz="3.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+    <visual name="leg_2_foot">
+      <geometry>
+        <sphere radius="0.5"/>
+      </geometry>
+      <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+  </link>
+  <link name="leg_2_foot"/>
+  <link name="leg_3">
+    <inertial>
+      <origin xyz="3.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="600.0"/>
+      <inertia ixx="2.94" ixy="0.0" ixz="0.0" iyy="2450.0" iyz="0.0" izz="2450.0"/>
+    </inertial>
+    <visual name="leg_3_rod">
+      <geometry>
+        <cylinder radius="0.12" length="7.0"/>
+      </geometry>
+      <origin xyz="3.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+    <visual name="leg_3_foot">
+      <geometry>
+        <sphere radius="0.5"/>
+      </geometry>
+      <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="leg">
+        <color rgba="0.15 0.15 0.17 1.0"/>
+      </material>
+    </visual>
+  </link>
+  <link name="leg_3_foot"/>
   <link name="rcs_0">
     <visual name="rcs_0_nozzle">
       <geometry>
@@ -833,6 +937,54 @@
     <axis xyz="0.0 1.0 0.0"/>
     <limit effort="1000000.0" velocity="1.0471975511965976" lower="-0.5235987755982988" upper="0.5235987755982988"/>
   </joint>
+  <joint name="leg_0_deploy" type="revolute">
+    <parent link="body"/>
+    <child link="leg_0"/>
+    <origin xyz="2.0 1.9 0.0" rpy="0.0 -0.0 0.0"/>
+    <axis xyz="0.0 0.0 1.0"/>
+    <limit effort="10000000.0" velocity="10.0" lower="0.0" upper="2.356194490192345"/>
+  </joint>
+  <joint name="leg_0_foot_mount" type="fixed">
+    <parent link="leg_0"/>
+    <child link="leg_0_foot"/>
+    <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+  </joint>
+  <joint name="leg_1_deploy" type="revolute">
+    <parent link="body"/>
+    <child link="leg_1"/>
+    <origin xyz="2.0 0.0 1.9" rpy="1.5707963267948966 -0.0 0.0"/>
+    <axis xyz="0.0 0.0 1.0"/>
+    <limit effort="10000000.0" velocity="10.0" lower="0.0" upper="2.356194490192345"/>
+  </joint>
+  <joint name="leg_1_foot_mount" type="fixed">
+    <parent link="leg_1"/>
+    <child link="leg_1_foot"/>
+    <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+  </joint>
+  <joint name="leg_2_deploy" type="revolute">
+    <parent link="body"/>
+    <child link="leg_2"/>
+    <origin xyz="2.0 -1.9 0.0" rpy="3.141592653589793 -0.0 0.0"/>
+    <axis xyz="0.0 0.0 1.0"/>
+    <limit effort="10000000.0" velocity="10.0" lower="0.0" upper="2.356194490192345"/>
+  </joint>
+  <joint name="leg_2_foot_mount" type="fixed">
+    <parent link="leg_2"/>
+    <child link="leg_2_foot"/>
+    <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+  </joint>
+  <joint name="leg_3_deploy" type="revolute">
+    <parent link="body"/>
+    <child link="leg_3"/>
+    <origin xyz="2.0 0.0 -1.9" rpy="-1.5707963267948966 -0.0 0.0"/>
+    <axis xyz="0.0 0.0 1.0"/>
+    <limit effort="10000000.0" velocity="10.0" lower="0.0" upper="2.356194490192345"/>
+  </joint>
+  <joint name="leg_3_foot_mount" type="fixed">
+    <parent link="leg_3"/>
+    <child link="leg_3_foot"/>
+    <origin xyz="7.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+  </joint>
   <joint name="rcs_0_mount" type="fixed">
     <parent link="body"/>
     <child link="rcs_0"/>
@@ -899,5 +1051,8 @@
   </material>
   <material name="rcs">
     <color rgba="0.9 0.2 0.2 1.0"/>
+  </material>
+  <material name="leg">
+    <color rgba="0.15 0.15 0.17 1.0"/>
   </material>
 </robot>

@@ -12,7 +12,8 @@ The tree:
   ``<engine>``; an engine with zero gimbal range is fixed;
 * per fin one revolute joint ``<fin>_hinge`` about the fin frame's y-axis (outward);
 * per landing leg one revolute joint ``<leg>_deploy`` about the leg frame's z-axis (tangential),
-  the rod and its foot pad on the child link ``<leg>`` (foot at (length, 0, 0));
+  the rod and its foot pad on the child link ``<leg>``, and the foot as a massless frame
+  ``<leg>_foot`` at (length, 0, 0);
 * RCS thrusters as fixed, massless frames ``<thruster>`` with z along the exhaust.
 
 Visuals are primitives only (cylinders and boxes; engine bells and the nose as stacked
@@ -306,6 +307,13 @@ def layout_to_robot(layout: VehicleLayout) -> Robot:
                 limit=Limit(effort=1.0e7, velocity=10.0, lower=float(lo), upper=float(hi)),
             )
         )
+        links.append(Link(name=f"{leg.name}_foot"))  # a massless frame at the foot
+        joints.append(
+            Joint(
+                name=f"{leg.name}_foot_mount", type="fixed", parent=leg.name,
+                child=f"{leg.name}_foot", origin=_clean(_tf(None, leg.foot_J)),
+            )
+        )  # fmt: skip
 
     for thr in layout.thrusters:
         nozzle = Visual(

@@ -147,7 +147,7 @@ def test_the_animation_poses_the_legs(mission):
 def test_the_terminal_descent_begins_with_the_feet_at_the_gate(mission):
     """The terminal phase waits for height_below = 15 m: the deployed feet (the lowest point,
     2.65 m below the engine exits) 15 m above the pad (linear interpolation between 0.2 s
-    samples of a smooth descent: 2 cm)."""
+    samples of a descent braking at up to 10 m/s^2: a dt^2 / 8 = 5 cm)."""
     from r2m2_pin.legs import deployed_feet_A
 
     p, r = mission
@@ -156,4 +156,4 @@ def test_the_terminal_descent_begins_with_the_feet_at_the_gate(mission):
     exits = min(e.pivot_A[0] + e.exit_offset for e in p.layout.engines)
     assert x_feet < exits - 2.0
     height = -r["r_site_T"][:, 2] - (r["com_B"][:, 0] - x_feet)
-    assert np.interp(start, r["t"], height) == pytest.approx(15.0, abs=0.02)
+    assert np.interp(start, r["t"], height) == pytest.approx(15.0, abs=0.05)

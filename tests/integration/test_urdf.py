@@ -32,11 +32,13 @@ def test_urdf_loads_in_yourdfpy_and_pinocchio(name):
     robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True)
     layout = load_vehicle(name)
     gimballed = sum(e.gimballed for e in layout.engines)
-    assert len(robot.actuated_joints) == 2 * gimballed + len(layout.fins)
+    assert len(robot.actuated_joints) == 2 * gimballed + len(layout.fins) + len(layout.legs)
     model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-    assert model.nv == 6 + 2 * gimballed + len(layout.fins)
+    assert model.nv == 6 + 2 * gimballed + len(layout.fins) + len(layout.legs)
     for thr in layout.thrusters:
         assert model.existFrame(thr.name)
+    for leg in layout.legs:  # the foot is a frame at the end of the leg
+        assert model.existFrame(f"{leg.name}_foot")
 
 
 def test_benchmark_dimensions_and_limits():
