@@ -39,7 +39,8 @@ def combine(parts: list[PartProps], name: str = "total", kind: str = "total") ->
 def part_properties(
     layout: VehicleLayout, tank_masses=None, keep_empty: bool = False
 ) -> list[PartProps]:
-    """Every massive part at zero deflection; tanks at ``tank_masses`` (default: initial loads).
+    """Every massive part at zero deflection (legs at joint angle zero); tanks at
+    ``tank_masses`` (default: initial loads).
     Parts without mass are left out, except tanks when ``keep_empty`` (an empty tank is still a
     row of the mass table)."""
     if tank_masses is None:
@@ -75,6 +76,16 @@ def part_properties(
                 fin.mass,
                 fin.hinge_A + fin.R_A_F @ fin.com_F,
                 fin.R_A_F @ fin.inertia_C_F @ fin.R_A_F.T,
+            )
+        )
+    for leg in layout.legs:  # at joint angle zero (folded up along the body), like the fins
+        parts.append(
+            PartProps(
+                leg.name,
+                "leg",
+                leg.mass,
+                leg.hinge_A + leg.R_A_L @ (0.5 * leg.foot_J),
+                leg.R_A_L @ leg.inertia_C_J @ leg.R_A_L.T,
             )
         )
     return [p for p in parts if p.mass > 0.0 or (keep_empty and p.kind.startswith("tank"))]
