@@ -63,6 +63,7 @@ class FootForce:
 NO_CONTACT = FootForce(np.zeros(3), np.zeros(3), 0.0, 0.0, 0.0, False, np.zeros(3))
 
 
+@kernel
 def absorber_force(s: float, s_dot: float, k: float, c: float, stroke: float) -> float:
     """Normal force (N) of the shock absorber at stroke s (m) and stroke rate s_dot (m/s)."""
     if s <= 0.0:
@@ -71,28 +72,25 @@ def absorber_force(s: float, s_dot: float, k: float, c: float, stroke: float) ->
     return max(spring + c * s_dot, 0.0)
 
 
-def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: float,
-               lateral: float = LATERAL):  # fmt: skip
-    """Contact of one foot (module docstring): ``p_I`` foot relative to the plane point (m),
-    ``v_I`` velocity relative to the ground (m/s), ``n_I`` the upward normal, ``anchor_I`` the
-    friction anchor relative to the plane point or None (the first contact step: damping only);
-    ``lateral`` the tangential spring as a fraction of k (the damper: sqrt of it, of c)."""
-    px, py, pz = p_I
-    nx, ny, nz = n_I
-    s = -(px * nx + py * ny + pz * nz)
+@kernel
+def contact_law(p, u, n, anchored: bool, anchor, k, c, stroke, mu, lateral):
+    """The law of one foot in contact (module docstring), on 3-sequences in one frame: ``p``
+    foot relative to the plane point (m), ``u`` its velocity relative to the ground (m/s), ``n``
+    the upward normal, ``anchor`` the friction anchor relative to the plane point (used if
+    ``anchored``). Returns (stroke, normal, friction magnitude, sliding, contact point (3),
+    friction force (3)); stroke <= 0: no contact, nothing else computed."""
+    nx, ny, nz = n[0], n[1], n[2]
+    s = -(p[0] * nx + p[1] * ny + p[2] * nz)
     if s <= 0.0:
-        return NO_CONTACT
-    vx, vy, vz = v_I
-    vn = vx * nx + vy * ny + vz * nz
+        return s, 0.0, 0.0, False, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    vn = u[0] * nx + u[1] * ny + u[2] * nz
     normal = absorber_force(s, -vn, k, c, stroke)
-    # contact point on the plane and tangential velocity
-    tx, ty, tz = px + s * nx, py + s * ny, pz + s * nz
-    ux, uy, uz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+    tx, ty, tz = p[0] + s * nx, p[1] + s * ny, p[2] + s * nz  # contact point on the plane
+    ux, uy, uz = u[0] - vn * nx, u[1] - vn * ny, u[2] - vn * nz  # tangential velocity
     kt, ct = lateral * k, math.sqrt(lateral) * c
     fx, fy, fz = -ct * ux, -ct * uy, -ct * uz
-    if anchor_I is not None:
-        ax, ay, az = anchor_I
-        dx, dy, dz = tx - ax, ty - ay, tz - az
+    if anchored:
+        dx, dy, dz = tx - anchor[0], ty - anchor[1], tz - anchor[2]
         dn = dx * nx + dy * ny + dz * nz  # the anchor lies on the plane: keep d tangential
         fx -= kt * (dx - dn * nx)
         fy -= kt * (dy - dn * ny)
@@ -103,8 +101,27 @@ def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: f
     if sliding and f > 0.0:
         scale = limit / f
         fx, fy, fz, f = fx * scale, fy * scale, fz * scale, limit
-    force = np.array((normal * nx + fx, normal * ny + fy, normal * nz + fz))
-    return FootForce(force, np.array((fx, fy, fz)), normal, f, s, sliding, np.array((tx, ty, tz)))
+    return s, normal, f, sliding, (tx, ty, tz), (fx, fy, fz)
+
+
+def foot_force(p_I, v_I, n_I, anchor_I, k: float, c: float, stroke: float, mu: float,
+               lateral: float = LATERAL):  # fmt: skip
+    """Contact of one foot (:func:`contact_law`) as a :class:`FootForce`: ``p_I`` foot relative
+    to the plane point (m), ``v_I`` velocity relative to the ground (m/s), ``n_I`` the upward
+    normal, ``anchor_I`` the friction anchor relative to the plane point or None (the first
+    contact step: damping only); ``lateral`` the tangential spring as a fraction of k (the
+    damper: sqrt of it, of c)."""
+    anchored = anchor_I is not None
+    anchor = np.asarray(anchor_I, float) if anchored else np.zeros(3)
+    s, normal, f, sliding, point, friction = contact_law(
+        np.asarray(p_I, float), np.asarray(v_I, float), np.asarray(n_I, float), anchored,
+        anchor, k, c, stroke, mu, lateral,
+    )  # fmt: skip
+    if s <= 0.0:
+        return NO_CONTACT
+    fr = np.array(friction)
+    n = np.asarray(n_I, float)
+    return FootForce(normal * n + fr, fr, normal, f, s, bool(sliding), np.array(point))
 
 
 def slide_anchor(contact: FootForce, k_t: float, anchor_I):
@@ -181,33 +198,18 @@ def feet_contact(table, q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, inf
             u[i] = R[i, 0] * ub0 + R[i, 1] * ub1 + R[i, 2] * ub2
         u[0] += rate * r[1]  # relative to the ground: minus omega x r
         u[1] -= rate * r[0]
-        px, py, pz = r[0] - o_I[0], r[1] - o_I[1], r[2] - o_I[2]
-        s = -(px * nx + py * ny + pz * nz)
+        for i in range(3):
+            r[i] -= o_I[i]  # now relative to the plane point
         for i in range(6):
             wrench[k, i] = 0.0
         for i in range(10):
             info[k, i] = 0.0
+        s, normal, f, sliding, point, fr = contact_law(
+            r, u, n_I, anchors[k, 0] != 0.0, anchors[k, 1:], kk, cc, stroke, mu, LATERAL
+        )
         if s <= 0.0:
             continue
-        vn = u[0] * nx + u[1] * ny + u[2] * nz
-        spring = kk * s if s <= stroke else kk * stroke + BOTTOMING * kk * (s - stroke)
-        normal = max(spring - cc * vn, 0.0)
-        tx, ty, tz = px + s * nx, py + s * ny, pz + s * nz
-        ux, uy, uz = u[0] - vn * nx, u[1] - vn * ny, u[2] - vn * nz
-        kt, ctd = LATERAL * kk, math.sqrt(LATERAL) * cc
-        fx, fy, fz = -ctd * ux, -ctd * uy, -ctd * uz
-        if anchors[k, 0] != 0.0:
-            dx, dy, dz = tx - anchors[k, 1], ty - anchors[k, 2], tz - anchors[k, 3]
-            dn = dx * nx + dy * ny + dz * nz
-            fx -= kt * (dx - dn * nx)
-            fy -= kt * (dy - dn * ny)
-            fz -= kt * (dz - dn * nz)
-        f = math.sqrt(fx * fx + fy * fy + fz * fz)
-        limit = mu * normal
-        sliding = f > limit
-        if sliding and f > 0.0:
-            scale = limit / f
-            fx, fy, fz, f = fx * scale, fy * scale, fz * scale, limit
+        fx, fy, fz = fr
         Fx, Fy, Fz = normal * nx + fx, normal * ny + fy, normal * nz + fz
         # into the joint frame J: R_IJ = R_IB R_A_L Rz(theta)
         b0 = R[0, 0] * Fx + R[1, 0] * Fy + R[2, 0] * Fz  # R_IB^T F
@@ -221,5 +223,5 @@ def feet_contact(table, q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, inf
         wrench[k, 3], wrench[k, 4], wrench[k, 5] = 0.0, -L * l2, L * j1  # (L, 0, 0) x f
         info[k, 0], info[k, 1], info[k, 2] = normal, f, s
         info[k, 3] = 1.0 if sliding else 0.0
-        info[k, 4], info[k, 5], info[k, 6] = tx, ty, tz
+        info[k, 4], info[k, 5], info[k, 6] = point
         info[k, 7], info[k, 8], info[k, 9] = fx, fy, fz

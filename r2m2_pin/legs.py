@@ -63,7 +63,6 @@ class LegSystem:
         self._wrench = np.zeros((n, 6))
         self._info = np.zeros((n, 10))
         self._last: list | None = [NO_CONTACT] * n
-        self._t_plane: float | None = None
         self.ground_normal = np.zeros(3)
 
     # ------------------------------------------------------------------ deployment
