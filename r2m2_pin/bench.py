@@ -356,8 +356,8 @@ def step_breakdown(prepared: Prepared) -> dict[str, float]:
         for name in names:
             saved[name] = getattr(simulation, name)
             setattr(simulation, name, timers.wrap(part, saved[name]))
-    record = simulation._Recorder.record
-    simulation._Recorder.record = timers.wrap("outputs", record)
+    record = simulation.Recorder.record
+    simulation.Recorder.record = timers.wrap("outputs", record)
     plant = prepared.plant
     plant.rhs = timers.wrap("rhs", plant.rhs)
     plant.hold = timers.wrap("hold", plant.hold)
@@ -371,7 +371,7 @@ def step_breakdown(prepared: Prepared) -> dict[str, float]:
     finally:
         for name, fn in saved.items():
             setattr(simulation, name, fn)
-        simulation._Recorder.record = record
+        simulation.Recorder.record = record
         prepared.controller = controller
     steps = result.summary["t_final"] / prepared.config.dt
     out = {k: v / steps * 1e6 for k, v in sorted(timers.total.items())}

@@ -485,6 +485,28 @@ class Plant:
             self._detail(detail, v, sc, eng, fins_out, a_out, xdot, m_gg, mass)
         return a_out, xdot
 
+    def output_values(self, v, a, out) -> np.ndarray:
+        """Pinocchio's quantities of the outputs at the state the last :meth:`rhs` set up, with
+        its solved acceleration ``a``, into ``out`` (32 + nv) and returned: the CoM (0-2, m),
+        linear centroidal momentum (3-5, kg m/s), mass (6, kg, ccrba's), the base rotation
+        R_IB (7-15, row-major), the locked inertia about the CoM (16-24, kg m^2, row-major), the
+        CoM acceleration (25-27, m/s^2), the mass summed by centerOfMass (28), the angular
+        centroidal momentum (29-31, N m s), all in PCI-parallel axes about the base origin,
+        then the joint torques of RNEA (32-, N or N m; the base's are zero once solved)."""
+        model, data, ql = self.model, self.data, self.q_local
+        if self._native is not None:
+            self._native.outputs(model, data, ql, v, a, self.fext, out)
+            return out
+        out[32:] = pin.rnea(model, data, ql, v, a, self.fext)
+        pin.centerOfMass(model, data, ql, v, a, False)
+        out[25:28], out[28] = data.acom[0], data.mass[0]
+        pin.ccrba(model, data, ql, v)
+        out[0:3], out[3:6], out[6] = data.com[0], data.hg.linear, data.Ig.mass
+        out[7:16] = data.oMi[BASE_JOINT].rotation.ravel()
+        out[16:25] = data.Ig.inertia.ravel()
+        out[29:32] = data.hg.angular
+        return out
+
     def _passive_solve(self, v, a, held: bool, mass: float) -> None:
         """Base and passive-joint accelerations into ``a`` (r2m2_pin.flex): one RNEA with them
         zero, one CRBA, the compiled block solve."""

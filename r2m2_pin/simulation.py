@@ -27,7 +27,6 @@ import pinocchio as pin
 from .contact import GroundPlane
 from .dynamics import Commands, Detail, Failures, Plant
 from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
-from .environment.planet import G0
 from .errors import closest
 from .integrator import rkmk4_step
 from .jit import kernel
@@ -36,6 +35,7 @@ from .limits import AbortLimits, check_state, likely_cause
 from .navigation import NavState, navigation
 from .phases import EVENT_NAMES, condition_time, condition_value, is_state_condition
 from .propulsion import usable_propellant
+from .recording import Recorder
 from .results import Result
 from .touchdown import height as touchdown_height
 from .touchdown import record as touchdown_record
@@ -216,7 +216,7 @@ def simulate(
         Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
         held=config.on_pad,
     )
-    recorder = _Recorder()
+    recorder = Recorder(config.t_end / config.output_dt + 4)
     pending = sorted(config.events, key=lambda e: e.time)
     events_log: list[dict] = []
     status, message = "ok", f"reached t_end = {config.t_end:g} s"
@@ -829,118 +829,6 @@ def _transfer(run: _Run, new: Plant) -> None:
     run.plant, run.q, run.v, run.x = new, q, v, x
 
 
-def _rcs_applied(plant: Plant, x, held_in) -> np.ndarray:
-    """Fraction of full thrust each RCS thruster applies: its valve state (first-order valves)
-    or open/closed, zero when stuck closed."""
-    if plant.state_layout.n_valves:
-        return x[plant.state_layout.valves] * held_in.rcs_ok
-    return np.asarray(held_in.rcs_open, float)
-
-
-class _Recorder:
-    def __init__(self):
-        self.rows: dict[str, list] = {}
-        self.times: list[float] = []
-
-    def record(self, run: _Run, t: float, cmd: Commands, held_in, controller) -> dict:
-        """Record one output sample; returns it (channel -> value)."""
-        plant = run.plant
-        d = Detail()
-        plant.rhs(t, run.q, run.v, run.x, held_in, run.held, d)
-        val = d.values
-        nav = navigation(plant, t, run.q, run.v, run.x, run)
-        aero, loads = val["aero"], val["loads"]
-        tvc = np.zeros((plant.ne, 2))
-        tvc_cmd = np.zeros((plant.ne, 2))
-        for slot, k in enumerate(plant.gimballed_index):
-            tvc[k] = run.q[plant.gimbal_q[2 * slot : 2 * slot + 2]]
-            tvc_cmd[k] = cmd.gimbal[2 * slot : 2 * slot + 2]
-        rcs = _rcs_applied(plant, run.x, held_in)
-        row = {
-            "t": t,
-            "latitude": nav.lat,
-            "longitude": nav.lon,
-            "altitude": nav.alt,
-            "r_I": nav.r_I,
-            "v_I": nav.v_I,
-            "v_rel_N": nav.v_rel_N,
-            "r_base_I": run.q[:3].copy(),
-            "quat_IB": run.q[3:7].copy(),
-            "euler_NB": np.array(nav.euler_NB),
-            "omega_B": run.v[3:6].copy(),
-            "mass": val["mass"],
-            "com_B": val["com_B"],
-            "inertia_C_B": val["inertia_C_B"],
-            "density": val["atmosphere"].density,
-            "pressure": val["atmosphere"].pressure,
-            "mach": aero.mach if aero else 0.0,
-            "q_dyn": aero.q_dyn if aero else 0.0,
-            "alpha": aero.alpha if aero else 0.0,
-            "beta": aero.beta if aero else 0.0,
-            "alpha_tot": aero.alpha_tot if aero else 0.0,
-            "thrust": val["thrust"],
-            "throttle": np.asarray(cmd.throttle, float) * run.failures.engine_on,
-            "tvc": tvc.ravel(),
-            "tvc_cmd": tvc_cmd.ravel(),
-            "fins": run.q[plant.fin_q].copy(),
-            "fins_cmd": np.asarray(cmd.fins, float),
-            "rcs": rcs,
-            "rcs_cmd": np.asarray(cmd.rcs, float),
-            "rcs_thrust": rcs * plant.rcs_thrust_max,
-            "hinge_torque": val["hinge"][plant.joint_v - 6],
-            "propellant": run.x[plant.state_layout.tanks].copy(),
-            "F_aero_B": np.array(loads.F_B),
-            "M_aero_B": np.array(loads.M_C_B),
-            "v_air_B": np.array((aero.u, aero.v, aero.w)) if aero else np.zeros(3),
-            "aero_clamped": float(loads.clamped),
-            "fin_force": val["fin_force"],
-            "fin_hinge_moment": val["fin_hinge"],
-            "fin_alpha": val["fin_alpha"],
-            "F_thrust_B": _thrust_vector_B(plant, run.q, val["thrust"]),
-            "M_jet_B": np.zeros(3) if val["m_jet"] is None else np.array(val["m_jet"]),
-            "M_Idot_B": np.zeros(3) if val["m_idot"] is None else np.array(val["m_idot"]),
-            "h_G_I": val["h_G"][3:],
-            "f_sensed_B": val["f_sensed_B"],
-            "load_factor": float(np.linalg.norm(val["f_sensed_B"])) / G0,
-        }
-        if run.phase >= 0:
-            row["phase"] = float(run.phase)
-        for key in ("slosh_angle", "slosh_force", "bending_angle", "bending_modes",
-                    "tip_deflection"):  # fmt: skip
-            if key in val:
-                row[key] = val[key]
-        if plant.legs is not None:  # each foot: normal and friction force (N), stroke (m)
-            feet = plant.legs.last
-            row["leg_force"] = np.array([(f.normal, f.friction) for f in feet])
-            row["leg_stroke"] = np.array([f.stroke for f in feet])
-            row["leg_sliding"] = np.array([float(f.sliding) for f in feet])
-            row["leg_angle"] = run.q[plant.legs.q_idx].copy()
-        for key, value in getattr(controller, "telemetry", {}).items():
-            row[key] = np.asarray(value, float)
-        if self.times and abs(self.times[-1] - t) < 1e-12:
-            return row
-        self.times.append(t)
-        for key, value in row.items():
-            self.rows.setdefault(key, []).append(value)
-        return row
-
-    def channels(self) -> dict[str, np.ndarray]:
-        out = {}
-        for key, values in self.rows.items():
-            if len(values) != len(self.times):
-                continue
-            try:
-                out[key] = np.array(values, dtype=float)
-            except ValueError:  # shapes changed at a separation: pad with NaN
-                width = max(np.size(v) for v in values)
-                arr = np.full((len(values), width), np.nan)
-                for i, v in enumerate(values):
-                    flat = np.ravel(v)
-                    arr[i, : flat.size] = flat
-                out[key] = arr
-        return out
-
-
 def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run, startup: float) -> dict:
     plant = run.plant
     speed_rel = float(np.linalg.norm(ch["v_rel_N"][-1])) if len(ch["t"]) else math.nan
@@ -984,7 +872,7 @@ def simulate_adaptive(
         plant, q0, v0, x0, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)), held=False
     )
     nq, nv = plant.nq, plant.nv
-    recorder = _Recorder()
+    recorder = Recorder()
     events_log: list[dict] = []
     status, message = "ok", f"reached t_end = {config.t_end:g} s"
     pending = sorted(config.events, key=lambda e: e.time)

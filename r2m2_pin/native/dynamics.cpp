@@ -92,10 +92,27 @@ void centroidal(const Model &model, Data &data, const Eigen::Ref<const Vec> &q,
     }
 }
 
+// The outputs' Pinocchio quantities at a solved state (q, v, a, fext): RNEA -> tau (joint
+// torques, the hinge moments), centerOfMass (acceleration level) and ccrba. out = (centroidal's
+// 25 values, the CoM acceleration (3), the mass summed by centerOfMass, the angular centroidal
+// momentum (3), tau (nv)), world axes.
+void outputs(const Model &model, Data &data, const Eigen::Ref<const Vec> &q,
+             const Eigen::Ref<const Vec> &v, const Eigen::Ref<const Vec> &a,
+             const ForceVector &fext, Eigen::Ref<Vec> out) {
+  const Eigen::Index nv = model.nv;
+  out.segment(32, nv) = pin::rnea(model, data, q, v, a, fext);
+  pin::centerOfMass(model, data, q, v, a, false);
+  out.segment<3>(25) = data.acom[0];
+  out[28] = data.mass[0];
+  centroidal(model, data, q, v, out);
+  out.segment<3>(29) = data.hg.angular();
+}
+
 BOOST_PYTHON_MODULE(MODULE_NAME) {
   eigenpy::enableEigenPy();
   bp::import("pinocchio");
   bp::def("kinematics", &kinematics);
   bp::def("base_acceleration", &base_acceleration);
   bp::def("centroidal", &centroidal);
+  bp::def("outputs", &outputs);
 }
