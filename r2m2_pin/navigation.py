@@ -125,17 +125,22 @@ def navigation(plant, t: float, q, v, x, run=None) -> NavState:
     record) supplies the failures and the lift-off time. On a flexible vehicle the attitude and
     rate are those of the beam segment holding the gyro (``[structure] gyro_x``), so the
     controller senses the local rotation of the bending structure (body axes = its axes)."""
-    model, data = plant.model, plant.data
-    plant.vm.set_tank_masses(x[: plant.nt])
+    model, data, vm = plant.model, plant.data, plant.vm
     ql = plant.q_local
     ql[3:] = q[3:]
     imu, native = plant.imu_joint, plant._native
-    if native is not None:  # ccrba and its reads in one call (r2m2_pin.native)
+    if native is not None:  # the base inertia, ccrba and its reads in one call
+        if vm.flex is None:
+            params = vm.tank_parameters(x[: plant.nt])
+        else:
+            vm.set_tank_masses(x[: plant.nt])
+            params = plant._no_params
         c = np.empty(25)
-        native.centroidal(model, data, ql, v, c)
+        native.centroidal(model, data, params, ql, v, c)
         com, h_lin, mass, inertia = c[0:3], c[3:6], float(c[6]), c[16:25].reshape(3, 3)
         R_IB = c[7:16].reshape(3, 3)
     else:
+        vm.set_tank_masses(x[: plant.nt])
         pin.ccrba(model, data, ql, v)
         com, h_lin, inertia = data.com[0], data.hg.linear, data.Ig.inertia
         mass, R_IB = float(data.Ig.mass), data.oMi[1].rotation.copy()

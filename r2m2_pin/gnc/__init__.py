@@ -42,6 +42,8 @@ from .allocation import TVC as TVC_MODES
 from .allocation import fins_and_tvc
 from .control import pd_moment, scheduled_gains
 from .filters import RateFilter, design
+from .profiles import guidance_attitude, reference_values
+from .profiles import pack as profiles_pack
 
 # ---------------------------------------------------------------------------- frames
 
@@ -108,17 +110,35 @@ class ProfileGuidance:
     yaw: Profile
     roll: Profile
 
-    def __call__(self, t: float, nav, plant: Plant) -> Reference:
-        base = self.throttle(t) if self.throttle is not None else 1.0
-        throttle = np.full(plant.ne, base)
+    def _packed(self, ne: int) -> tuple:
+        """The profiles as one table (r2m2_pin.gnc.profiles.pack): roll, pitch, yaw, the common
+        throttle, the engines' own; each engine's throttle profile index (-1: full)."""
+        key = (self.roll, self.pitch, self.yaw, self.throttle)
         for k, prof in self.throttle_engines.items():
-            throttle[k] = prof(t)
-        h = 0.05
-        att = (self.roll(t), self.pitch(t), self.yaw(t))
-        # rate feed-forward of the pitch programme, G axes: the tilt turns about +y_G, so the
-        # rate is -d(pitch)/dt (central difference of the piecewise-linear table)
-        pitch_rate = (self.pitch(t + h) - self.pitch(max(t - h, 0.0))) / (t + h - max(t - h, 0.0))
-        return Reference(throttle, att, np.array([0.0, -pitch_rate, 0.0]))
+            key += (k, prof)
+        memo = getattr(self, "_memo", None)
+        if (memo is None or len(memo[0]) != len(key) or memo[4].size != ne
+                or any(a is not b and a != b for a, b in zip(memo[0], key))):  # fmt: skip
+            profiles = [self.roll, self.pitch, self.yaw]
+            common = -1
+            if self.throttle is not None:
+                common = len(profiles)
+                profiles.append(self.throttle)
+            engine = np.full(ne, common, np.int64)
+            for k, prof in self.throttle_engines.items():
+                engine[k] = len(profiles)
+                profiles.append(prof)
+            memo = (key, *profiles_pack(profiles), engine)
+            self._memo = memo
+        return memo
+
+    def __call__(self, t: float, nav, plant: Plant) -> Reference:
+        _, times, values, offsets, engine = self._packed(plant.ne)
+        throttle, out = np.empty(plant.ne), np.empty(6)
+        # the rate feed-forward of the pitch programme, G axes: the tilt turns about +y_G, so
+        # the rate is -d(pitch)/dt (central difference of the piecewise-linear table)
+        reference_values(times, values, offsets, engine, float(t), 0.05, throttle, out)
+        return Reference(throttle, (float(out[0]), float(out[1]), float(out[2])), out[3:6])
 
 
 # ---------------------------------------------------------------------------- navigation
@@ -238,16 +258,40 @@ class PdInversion:
         w = min(max((mass - self.mass_empty) / span, 0.0), 1.0)
         return self.inertia_empty + w * (self.inertia_full - self.inertia_empty)
 
+    def _gain_table(self) -> tuple:
+        """(times, kp rows, kd rows) the law interpolates: a mission phase's gains or the
+        constants as a one-row table, else the schedule (rebuilt when the gains change)."""
+        source = self.override if self.override is not None else self.schedule
+        if source is None:
+            source = (self.kp, self.kd)
+        key = (source, self.inertia_full, self.inertia_empty, self.mass_full, self.mass_empty)
+        memo = getattr(self, "_table_memo", None)
+        if memo is None or any(a is not b for a, b in zip(memo[0], key)):
+            if len(source) == 3:
+                table = tuple(np.ascontiguousarray(a, float) for a in source)
+            else:
+                kp, kd = (np.asarray(g, float).reshape(1, 3) for g in source)
+                table = (np.zeros(1), kp, kd)
+            span = max(self.mass_full - self.mass_empty, 1e-9)
+            empty = np.asarray(self.inertia_empty, float)
+            d = np.asarray(self.inertia_full, float) - empty
+            memo = (key, table, span, empty, d, np.zeros(3))
+            self._table_memo = memo
+        return memo
+
     def __call__(self, t: float, nav, ref: Reference, R_GB: np.ndarray):
         R_cmd = ref.R_GB if ref.R_GB is not None else R_GB_from(*ref.attitude)
-        kp, kd = self.gains(t)
-        inertia = np.diag(nav.inertia_C_B).copy() if self.nav_inertia else self.inertia(nav.mass)
+        _, (times, kp, kd), span, empty, d_inertia, zero = self._gain_table()
+        if self.nav_inertia:
+            inertia0, d_inertia, w = np.diag(nav.inertia_C_B).copy(), zero, 0.0
+        else:
+            inertia0, w = empty, min(max((nav.mass - self.mass_empty) / span, 0.0), 1.0)
         slew = self.slew_acceleration if self.slew_acceleration is not None else 0.0
         M, err = np.empty(3), np.empty(3)
         pd_moment(
             np.ascontiguousarray(R_GB), np.ascontiguousarray(R_cmd), np.asarray(ref.rate, float),
-            nav.omega_B, nav.omega_planet_B, np.asarray(kp, float), np.asarray(kd, float),
-            float(self.max_rate), float(slew), inertia, M, err,
+            nav.omega_B, nav.omega_planet_B, times, kp, kd, float(t), float(self.max_rate),
+            float(slew), inertia0, d_inertia, w, M, err,
         )  # fmt: skip
         return M, err
 
@@ -364,9 +408,8 @@ class Gnc:
         """(M_cmd_B N m, attitude error rad, reference, R_GB, throttle) from navigation."""
         planet = plant.options.planet
         theta = planet.rotation_angle0 + planet.rate * t
-        c, s = math.cos(theta), math.sin(theta)
-        R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        R_GB = self.R_EG.T @ R_IE.T @ nav.R_IB
+        R_GB, self._euler_G = np.empty((3, 3)), np.empty(3)
+        guidance_attitude(self.R_EG, theta, nav.R_IB, R_GB, self._euler_G)
         ref = self.guidance(t, nav, plant)
         M_cmd, err = self.controller(t, nav, ref, R_GB)
         throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
@@ -381,10 +424,9 @@ class Gnc:
             nav = replace(nav, omega_B=self.rate_filter(t, nav.omega_B))
         M_cmd, err, ref, R_GB, throttle = self.moment_command(t, nav, plant)
         gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
-        actual = attitude_G(R_GB)
         self.telemetry = {
             "euler_cmd": np.array(ref.attitude if ref.R_GB is None else attitude_G(ref.R_GB)),
-            "euler_G": np.array(actual),
+            "euler_G": self._euler_G,
             "attitude_error": err,
             "M_cmd_B": M_cmd,
         }
@@ -565,7 +607,12 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
 def _load_kernels() -> None:
     """Compile or load the control kernels now (at set-up), not inside the first flight."""
     z3, e = np.zeros(3), np.eye(3)
-    pd_moment(e, e, z3, z3, z3, np.ones(3), np.ones(3), 0.2, 0.0, np.ones(3), np.empty(3),
+    guidance_attitude(e, 0.0, e, np.empty((3, 3)), np.empty(3))
+    i4 = np.array([0, 2, 4, 6], np.int64)
+    reference_values(np.zeros(6), np.zeros(6), i4, np.zeros(1, np.int64), 0.5, 0.05,
+                     np.empty(1), np.empty(6))  # fmt: skip
+    z1, o13 = np.zeros(1), np.ones((1, 3))
+    pd_moment(e, e, z3, z3, z3, z1, o13, o13, 0.0, 0.2, 0.0, np.ones(3), z3, 0.0, np.empty(3),
               np.empty(3))  # fmt: skip
     scheduled_gains(np.zeros(2), np.zeros((2, 3)), np.zeros((2, 3)), 0.5, np.empty(3),
                     np.empty(3))  # fmt: skip

@@ -10,13 +10,21 @@ from ..jit import kernel
 
 
 @kernel
-def pd_moment(R_GB, R_cmd, rate_G, omega_B, omega_planet_B, kp, kd, max_rate: float,
-              slew: float, inertia, M, err) -> None:  # fmt: skip
+def pd_moment(R_GB, R_cmd, rate_G, omega_B, omega_planet_B, times, kp_table, kd_table,
+              t: float, max_rate: float, slew: float, inertia0, d_inertia, w: float, M,
+              err) -> None:  # fmt: skip
     """Commanded moment (N m, body axes) into ``M`` and the attitude error rotation vector
     (rad, body axes) into ``err``: E = R_GB^T R_cmd, err its rotation vector; rate command
     clip(kp / kd err, +-max_rate), held to sqrt(2 slew |err|) when ``slew`` > 0 (rad/s^2);
     alpha = kd (rate_cmd + R_GB^T rate_G - (omega_B - omega_planet_B)); M = I alpha +
-    omega x I omega with the diagonal ``inertia`` (kg m^2)."""
+    omega x I omega with the diagonal inertia I = inertia0 + w d_inertia (kg m^2). The gains
+    (kp, kd) are the rows of the gain table (times, kp_table, kd_table) at t (s), see
+    :func:`scheduled_gains` (one row: constant gains)."""
+    kp, kd = np.empty(3), np.empty(3)
+    scheduled_gains(times, kp_table, kd_table, t, kp, kd)
+    inertia = np.empty(3)
+    for i in range(3):
+        inertia[i] = inertia0[i] + w * d_inertia[i]
     E = R_GB.T @ R_cmd
     e0 = 0.5 * (E[2, 1] - E[1, 2])
     e1 = 0.5 * (E[0, 2] - E[2, 0])

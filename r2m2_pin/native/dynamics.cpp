@@ -77,8 +77,8 @@ void base_acceleration(Model &model, Data &data, const Eigen::Ref<const Vec> &q,
 
 // ccrba (q, v): out = (com (3), linear centroidal momentum (3), mass, the base's rotation
 // (9, row-major), the locked inertia about the CoM (9, row-major)), world axes.
-void centroidal(const Model &model, Data &data, const Eigen::Ref<const Vec> &q,
-                const Eigen::Ref<const Vec> &v, Eigen::Ref<Vec> out) {
+void ccrba_values(const Model &model, Data &data, const Eigen::Ref<const Vec> &q,
+                  const Eigen::Ref<const Vec> &v, Eigen::Ref<Vec> out) {
   pin::ccrba(model, data, q, v);
   out.segment<3>(0) = data.com[0];
   out.segment<3>(3) = data.hg.linear();
@@ -104,8 +104,17 @@ void outputs(const Model &model, Data &data, const Eigen::Ref<const Vec> &q,
   pin::centerOfMass(model, data, q, v, a, false);
   out.segment<3>(25) = data.acom[0];
   out[28] = data.mass[0];
-  centroidal(model, data, q, v, out);
+  ccrba_values(model, data, q, v, out);
   out.segment<3>(29) = data.hg.angular();
+}
+
+// The base inertia from its 10 dynamic parameters (if `params` has them), then ccrba_values.
+void centroidal(Model &model, Data &data, const Eigen::Ref<const Vec> &params,
+                const Eigen::Ref<const Vec> &q, const Eigen::Ref<const Vec> &v,
+                Eigen::Ref<Vec> out) {
+  if (params.size() == 10)
+    model.inertias[1] = pin::Inertia::FromDynamicParameters(Eigen::Matrix<double, 10, 1>(params));
+  ccrba_values(model, data, q, v, out);
 }
 
 BOOST_PYTHON_MODULE(MODULE_NAME) {
