@@ -45,6 +45,7 @@ from .environment.frames import pci_to_geodetic
 from .environment.gravity import gravity_gradient_torque, zonal_terms
 from .environment.planet import EARTH, G0, Planet
 from .environment.wind import Wind
+from .environment.wind import pack as pack_wind
 from .flex import BendingModes, passive_joints, passive_solve
 from .forces import (
     AERO_SET,
@@ -63,6 +64,7 @@ from .forces import (
     M_JET,
     N_SCALARS,
     VCOM_I,
+    WIND_N,
     WRENCH,
     ForceTables,
     applied_forces_packed,
@@ -334,6 +336,8 @@ class Plant:
             drag_area=options.drag.area if options.drag is not None else 0.0,
         )
         prop = self.prop
+        # the scenario's wind from compiled tables (a Wind), else evaluated here and passed
+        self._table_wind = isinstance(options.wind, Wind)
         self.tables = ForceTables(
             env=np.array([float(env[k]) for k in ENV_FIELDS]),
             aero=options.aero.packed if options.aero is not None else NO_AERO,
@@ -351,13 +355,16 @@ class Plant:
             C=np.ascontiguousarray(prop.C, float),
             D=np.ascontiguousarray(prop.D, float),
             rcs_wrench=self.rcs_wrench,
-        )
+            **dict(zip(("wind_profile", "wind_gusts", "wind_turbulence", "wind_params"),
+                       pack_wind(options.wind if self._table_wind else None))),
+        )  # fmt: skip
         self._gimbal_thrust = [(k, j) for k, j in enumerate(self.engine_yaw_joint) if j is not None]
         self._fins = list(zip(self.fin_joints, self.fin_unit))
         self._thrust_set = [None] * ne
         self._thrust_stale = False
         self._packed = pack_tables(self.tables)  # the kernel's tables as two flat buffers
-        self._sizes = np.array([ne, len(self.joint_q), nr], np.int64)
+        self._sizes = np.array([ne, len(self.joint_q), nr, int(self._table_wind)], np.int64)
+        self._sizes_given_wind = np.array([ne, len(self.joint_q), nr, 0], np.int64)
         # Pinocchio's calls from C++ when the extension can be had (r2m2_pin.native)
         self._native = native.load()
         self._kin = np.zeros(7)
@@ -380,7 +387,7 @@ class Plant:
         self._fins_out = np.zeros((3, nf))
         self._fin_v = np.zeros((nf, 6))
         self._no_wind = np.zeros(3)
-        self._wind = np.zeros(3)
+        self._wind = self._sc[WIND_N : WIND_N + 3]  # the wind at the CoM, as last evaluated
         # Passive joints (slosh, bending): the mixed solve's data and scratch (r2m2_pin.flex).
         self.passive = passive_joints(self.vm)
         n_u = 6 + (self.passive.v_idx.size if self.passive is not None else 0)
@@ -553,20 +560,22 @@ class Plant:
             for k, (j, _) in enumerate(self._fins):
                 fin_v[k] = dv[j].vector
         mass, com_W = float(kin[6]), kin[0:3]
-        if wind_N is None and opts.wind is not None:  # the profile needs the CoM altitude
+        sizes = self._sizes  # the kernel evaluates a Wind itself, at the CoM altitude
+        if wind_N is not None:
+            sizes = self._sizes_given_wind
+        elif opts.wind is not None and not self._table_wind:  # another callable: here
             p = opts.planet
             r = q[:3] + com_W
             a, e2, rate, angle0 = p.radius_equatorial, p.e2, p.rate, p.rotation_angle0
             alt = pci_to_geodetic(a, e2, rate, angle0, t, r[0], r[1], r[2])[2]
-            wind_N = self._wind
-            wind_N[:] = opts.wind(alt, t)
-        elif wind_N is None:
+            wind_N, sizes = np.array(opts.wind(alt, t), float), self._sizes_given_wind
+        else:
             wind_N = self._no_wind
         sc, eng, fins_out, a = self._sc, self._engines_out, self._fins_out, self.a_full
         xdot = np.zeros(self._x_size)
         floats, ints, layout = self._packed
         applied_forces_packed(
-            floats, ints, layout, self._sizes, t, q, v, x, kin, fin_v, wind_N, held_in.packed,
+            floats, ints, layout, sizes, t, q, v, x, kin, fin_v, wind_N, held_in.packed,
             vm.tank_states, sc, eng, fins_out, a, xdot,
         )  # fmt: skip
         fext = self.fext

@@ -24,6 +24,7 @@ COM_B, COM_I (3)     CoM in B and in I (m); VCOM_I (3) inertial CoM velocity in 
 ATTITUDE (9)         R_IB, row-major
 M_JET, M_IDOT (3+1)  jet-damping and -Idot w couples (N m), each followed by a 1 if applied
 F_CORIOLIS (3+1)     Coriolis force at the CoM (N), then a 1 if applied
+WIND_N (3)           the wind at the CoM (m/s, NED)
 ===================  =====================================================================
 
 ``engines_out`` (3, n_engines): applied thrust (N), vacuum thrust (N), mass flow (kg/s).
@@ -44,6 +45,7 @@ from .aero.loads import aero_state, body_loads_of, drag_force, fin_load
 from .environment.atmosphere import coesa1976, vacuum
 from .environment.frames import pci_to_geodetic
 from .environment.gravity import gravity_xyz
+from .environment.wind import wind_at
 from .jit import kernel
 from .propulsion import ambient_thrust, engine_thrust
 from .variable_mass import exhaust_terms, inertia_rate
@@ -51,7 +53,7 @@ from .variable_mass import exhaust_terms, inertia_rate
 # Offsets into ``sc`` (module docstring); module constants are compile-time constants in numba.
 WRENCH, GRAVITY, GEODETIC, ATMOSPHERE, AERO_STATE, AERO_SET = 0, 6, 9, 12, 17, 26
 LOADS, COM_B, COM_I, VCOM_I, ATTITUDE = 27, 37, 40, 43, 46
-M_JET, M_IDOT, F_CORIOLIS, N_SCALARS = 55, 59, 63, 67
+M_JET, M_IDOT, F_CORIOLIS, WIND_N, N_SCALARS = 55, 59, 63, 67, 70
 
 # ForceTables.env: plant options and planet constants, and their indices.
 ENV_FIELDS = (
@@ -74,7 +76,9 @@ class ForceTables(NamedTuple):
     (n_engines, 6) base wrench per newton of a fixed engine (zero rows for gimballed ones);
     ``g0_isp`` (n_engines,) m/s; ``exit_area`` (n_engines,) m^2; ``feed`` (n_tanks, n_engines);
     ``tanks`` the model's tank table; ``joints`` the servo table; ``A B C D`` engine dynamics;
-    ``rcs_wrench`` (n_thrusters, 6) base wrench of each open thruster.
+    ``rcs_wrench`` (n_thrusters, 6) base wrench of each open thruster; ``wind_profile``,
+    ``wind_gusts``, ``wind_turbulence``, ``wind_params`` the scenario's wind
+    (:func:`r2m2_pin.environment.wind.pack`).
     """
 
     env: np.ndarray
@@ -93,6 +97,10 @@ class ForceTables(NamedTuple):
     C: np.ndarray
     D: np.ndarray
     rcs_wrench: np.ndarray
+    wind_profile: np.ndarray
+    wind_gusts: np.ndarray
+    wind_turbulence: np.ndarray
+    wind_params: np.ndarray
 
 
 def fin_table(fins, fin_q) -> np.ndarray:
@@ -142,6 +150,7 @@ def applied_forces(
     vcom_W,
     fin_v,
     wind_N,
+    table_wind,
     thrust_cmd,
     engine_on,
     targets,
@@ -161,7 +170,8 @@ def applied_forces(
 
     ``mass`` (kg), ``com_W``/``vcom_W`` Pinocchio's CoM relative to the base origin and inertial
     CoM velocity, world (PCI-parallel) axes; ``fin_v`` (n_fins, 6) each hinge joint's spatial
-    velocity [linear, angular] in its local frame; ``wind_N`` wind (m/s, NED) at the CoM; the
+    velocity [linear, angular] in its local frame; ``wind_N`` wind (m/s, NED) at the CoM, or
+    with ``table_wind`` the scenario's wind at the CoM from the tables instead; the
     held inputs: commanded thrust (N), engines on, joint targets (rad), jams, RCS valves
     commanded open, thrusters not stuck, the held RCS wrench; ``tank_states`` (n_tanks, 7).
     """
@@ -188,7 +198,13 @@ def applied_forces(
     atm = coesa1976(alt) if env[COESA] != 0.0 else vacuum(alt)
     gx, gy, gz = gravity_xyz(env[GM], env[RADIUS], env[J2], env[J3], rx, ry, rz)
     ux, uy, uz = -w_e * ry, w_e * rx, 0.0  # the air moves with the planet ...
-    wn, we, wd = wind_N[0], wind_N[1], wind_N[2]
+    if table_wind:
+        wn, we, wd = wind_at(
+            tb.wind_profile, tb.wind_gusts, tb.wind_turbulence, tb.wind_params, alt, t
+        )
+    else:
+        wn, we, wd = wind_N[0], wind_N[1], wind_N[2]
+    _set3(sc, WIND_N, wn, we, wd)
     if wn != 0.0 or we != 0.0 or wd != 0.0:  # ... plus the wind, N -> E -> I
         theta = env[ANGLE0] + w_e * t
         ct, st = math.cos(theta), math.sin(theta)
@@ -392,6 +408,10 @@ TABLE_LEAVES = (
     ("C", 2, False),
     ("D", 2, False),
     ("rcs_wrench", 2, False),
+    ("wind_profile", 2, False),
+    ("wind_gusts", 2, False),
+    ("wind_turbulence", 2, False),
+    ("wind_params", 1, False),
 )
 
 
@@ -451,7 +471,8 @@ def unpack_tables(floats, ints, layout) -> ForceTables:
         _f1(floats, L[0]), aero, _f2(floats, L[9]), _f2(floats, L[10]), _f2(floats, L[11]),
         _f2(floats, L[12]), _f1(floats, L[13]), _f1(floats, L[14]), _f2(floats, L[15]),
         _f2(floats, L[16]), _f2(floats, L[17]), _f2(floats, L[18]), _f2(floats, L[19]),
-        _f2(floats, L[20]), _f2(floats, L[21]), _f2(floats, L[22]),
+        _f2(floats, L[20]), _f2(floats, L[21]), _f2(floats, L[22]), _f2(floats, L[23]),
+        _f2(floats, L[24]), _f2(floats, L[25]), _f1(floats, L[26]),
     )  # fmt: skip
 
 
@@ -467,8 +488,9 @@ def applied_forces_packed(
     engines_out, fins_out, a, xdot,
 ) -> None:  # fmt: skip
     """:func:`applied_forces` with the tables packed (:func:`pack_tables`), the held inputs in
-    one buffer (HELD_FIELDS; ``sizes`` = n_engines, n_joints, n_thrusters) and the CoM in
-    ``kin`` = (com_W (3), vcom_W (3), mass) as the native kinematics write it."""
+    one buffer (HELD_FIELDS; ``sizes`` = n_engines, n_joints, n_thrusters, 1 for the tables'
+    wind instead of ``wind_N``) and the CoM in ``kin`` = (com_W (3), vcom_W (3), mass) as the
+    native kinematics write it."""
     tb = unpack_tables(floats, ints, layout)
     ne, nj, nr = sizes[0], sizes[1], sizes[2]
     o = 0
@@ -486,7 +508,8 @@ def applied_forces_packed(
     o += nr
     rcs_wrench = held[o : o + 6]
     applied_forces(
-        tb, t, q, v, x, kin[6], kin[0:3], kin[3:6], fin_v, wind_N, thrust_cmd, engine_on,
+        tb, t, q, v, x, kin[6], kin[0:3], kin[3:6], fin_v, wind_N, sizes[3] != 0, thrust_cmd,
+        engine_on,
         targets, jammed, rcs_open, rcs_ok, rcs_wrench, tank_states, sc, engines_out, fins_out,
         a, xdot,
     )  # fmt: skip

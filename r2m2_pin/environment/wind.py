@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import MISSING, SpecError
 from ..fileio import read_text
+from ..jit import kernel
 
 MAX_PROFILE_ROWS = 100_000  # rows of a wind profile CSV
 
@@ -249,6 +250,69 @@ class Wind:
             tn, te, td = self.turbulence(alt)
             n, e, d = n + tn, e + te, d + td
         return n, e, d
+
+
+# ---------------------------------------------------------------------------- compiled
+def pack(wind: Wind | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The tables of :func:`wind_at`: profile (n, 4) altitude, north, east, down; gusts (g, 7)
+    amplitude, length, start, direction (3), 1 if triggered by altitude; turbulence (m, 3)
+    north, east, down at the altitudes 0, spacing, ...; params (7): 1 if there is a wind,
+    scale, cos and sin of the direction rotation, turbulence spacing and altitude_max, 1 if
+    there is turbulence."""
+    if wind is None:
+        return np.zeros((1, 4)), np.zeros((0, 7)), np.zeros((2, 3)), np.zeros(7)
+    p = wind.profile
+    profile = np.column_stack([p.altitudes, p.north, p.east, p.down]).astype(float)
+    gusts = np.array(
+        [[g.amplitude, g.length, g.start, *g.direction_N, float(g.trigger == "altitude")]
+         for g in wind.gusts], float,
+    ).reshape(-1, 7)  # fmt: skip
+    turb = wind.turbulence
+    table = np.array(turb._table, float) if turb is not None else np.zeros((2, 3))
+    params = np.array([
+        1.0, p.scale, p._cs[0], p._cs[1], turb.spacing if turb else 1.0,
+        turb.altitude_max if turb else 0.0, float(turb is not None),
+    ])  # fmt: skip
+    return profile, gusts, table, params
+
+
+@kernel
+def wind_at(profile, gusts, turbulence, params, alt: float, t: float):
+    """(north, east, down) wind (m/s) at altitude ``alt`` (m) and time ``t`` (s) from the
+    :func:`pack` tables: the same arithmetic as :meth:`Wind.__call__`."""
+    if params[0] == 0.0:
+        return 0.0, 0.0, 0.0
+    n_rows = profile.shape[0]
+    if alt <= profile[0, 0]:
+        k, w = 0, 0.0
+    elif alt >= profile[n_rows - 1, 0]:
+        k, w = n_rows - 1, 0.0
+    else:
+        k = np.searchsorted(profile[:, 0], alt, side="right") - 1
+        w = (alt - profile[k, 0]) / (profile[k + 1, 0] - profile[k, 0])
+    j = min(k + 1, n_rows - 1)
+    n = profile[k, 1] + w * (profile[j, 1] - profile[k, 1])
+    e = profile[k, 2] + w * (profile[j, 2] - profile[k, 2])
+    d = profile[k, 3] + w * (profile[j, 3] - profile[k, 3])
+    c, s, scale = params[2], params[3], params[1]
+    n, e, d = scale * (c * n - s * e), scale * (s * n + c * e), scale * d
+    for i in range(gusts.shape[0]):
+        g = gusts[i]
+        x = (alt if g[6] != 0.0 else t) - g[2]
+        if x <= 0.0 or x >= g[1]:
+            continue
+        m = 0.5 * g[0] * (1.0 - math.cos(2.0 * math.pi * x / g[1]))
+        if m != 0.0:
+            n, e, d = n + m * g[3], e + m * g[4], d + m * g[5]
+    if params[6] != 0.0 and 0.0 < alt < params[5]:
+        x = alt / params[4]
+        k = int(x)
+        w = x - k
+        a, b = turbulence[k], turbulence[k + 1]
+        n = n + (a[0] + w * (b[0] - a[0]))
+        e = e + (a[1] + w * (b[1] - a[1]))
+        d = d + (a[2] + w * (b[2] - a[2]))
+    return n, e, d
 
 
 def air_relative_velocity_I(r_I, v_I, omega_planet: float, wind_I) -> np.ndarray:

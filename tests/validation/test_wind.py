@@ -111,3 +111,24 @@ def test_air_moves_with_the_planet():
     np.testing.assert_allclose(
         air_relative_velocity_I(s.r_I, s.v_I, EARTH.omega, wind_I), -wind_I, atol=1e-9
     )
+
+
+def test_compiled_wind_equals_the_wind_objects():
+    """The force kernel's wind (packed tables) gives exactly what Wind.__call__ gives (the same
+    operations), for a scaled and turned profile, an altitude- and a time-triggered gust and
+    turbulence, below, inside and above every table, and nothing without a wind."""
+    from r2m2_pin.environment.wind import pack, wind_at
+
+    profile = WindProfile((0.0, 1000.0, 3000.0, 12000.0), (0.0, 10.0, 0.0, 30.0),
+                          (5.0, 5.0, 25.0, -4.0), (0.0, 0.0, 1.0, 0.5), 1.3, 0.4)  # fmt: skip
+    gusts = (Gust(10.0, 1500.0, 2000.0, (0.0, 1.0, 0.2)),
+             Gust(4.0, 3.0, 20.0, (1.0, 0.0, 0.0), trigger="time"))  # fmt: skip
+    turbulence = DrydenTurbulence(2.0, 1.0, altitude_max=8000.0, seed=3)
+    wind = Wind(profile, gusts, turbulence)
+    tables = pack(wind)
+    rng = np.random.default_rng(0)
+    for alt, t in [(-10.0, 0.0), (0.0, 21.0), (1000.0, 5.0), (2500.0, 21.5), (7999.0, 22.9),
+                   (8000.0, 1.0), (5e4, 30.0), *zip(rng.uniform(-100, 13000, 200),
+                   rng.uniform(0, 30, 200))]:  # fmt: skip
+        assert wind_at(*tables, float(alt), float(t)) == wind(float(alt), float(t))
+    assert wind_at(*pack(None), 1000.0, 0.0) == (0.0, 0.0, 0.0)
