@@ -400,8 +400,49 @@ class Plant:
         if beam is not None:
             self.modes = BendingModes.of(self.vm, self.passive)
             self._tip = np.array([beam.x_top - beam.frames[-1], 0.0, 0.0])
+        self._xdot = np.zeros(self._x_size)
+        self._fast = self._native_rhs()
 
     # ------------------------------------------------------------------ helpers
+    def _native_rhs(self):
+        """The whole right-hand side in one native call (``NativeRhs``, r2m2_pin.native) on
+        this plant's buffers, where it applies: a rigid vehicle without legs or gravity-gradient
+        torque whose wind, if any, the force kernel evaluates. None elsewhere, or without the
+        extension or the compiled callbacks."""
+        opts, native_mod = self.options, self._native
+        if (native_mod is None or not hasattr(native_mod, "NativeRhs") or self.passive is not None
+                or self.legs is not None or opts.gravity_gradient
+                or (opts.wind is not None and not self._table_wind)):  # fmt: skip
+            return None
+        try:
+            from .native import callbacks
+
+            addresses = [callbacks.tanks.address, callbacks.forces.address]
+        except Exception:  # noqa: BLE001 - no compiled callbacks (e.g. NUMBA_DISABLE_JIT)
+            return None
+        vm = self.vm
+        floats, ints, layout = self._packed
+        held = 2 * self.ne + 2 * len(self.joint_q) + 2 * self.nr + 6
+        dims = np.array([
+            floats.size, ints.size, layout.shape[0], self.nq, self.nv, self._x_size, self.ne,
+            self.nf, self.nt, held, vm.tank_table.shape[1],
+        ], np.int64)  # fmt: skip
+        arrays = [
+            (vm.params_dry, np.float64), (vm.tank_table, np.float64), (vm.tank_masses, np.float64),
+            (vm.params, np.float64), (vm.tank_states, np.float64), (floats, np.float64),
+            (ints, np.int64), (layout, np.int64), (self._sizes, np.int64), (self._kin, np.float64),
+            (self._fin_v, np.float64), (self._no_wind, np.float64), (self._sc, np.float64),
+            (self._engines_out, np.float64), (self._fins_out, np.float64),
+            (self.a_full, np.float64), (self._xdot, np.float64), (dims, np.int64),
+        ]  # fmt: skip
+        for arr, dtype in arrays:  # the C++ keeps their addresses: the buffers themselves
+            if arr.dtype != dtype or not arr.flags.c_contiguous:
+                return None
+        self._fast_dims = dims
+        addresses += [arr.ctypes.data for arr, _ in arrays]
+        return native_mod.NativeRhs(addresses, self._fin_joint_ids, self._fin_units,
+                                    self._thrust_joint_ids, self._thrust_engines)  # fmt: skip
+
     def set_aero(self, aero: AeroDatabase | None) -> None:
         """Fly on another aerodynamic table from now on (a mission phase changes regime)."""
         self.options = replace(self.options, aero=aero)
@@ -411,6 +452,7 @@ class Plant:
             env=env, aero=aero.packed if aero is not None else NO_AERO
         )
         self._packed = pack_tables(self.tables)
+        self._fast = self._native_rhs()  # on the new tables
 
     def warm_up(self) -> float:
         """Compile the kernels (first run on a machine) or load them from the cache, by one
@@ -469,6 +511,11 @@ class Plant:
 
         ``held`` keeps the base still (on the pad); ``detail`` collects every intermediate
         quantity for outputs; ``wind_N`` replaces the scenario's wind (see :meth:`applied`)."""
+        if self._fast is not None and not held and wind_N is None and detail is None:
+            self._fast.evaluate(self.model, self.data, self.fext, t, q, self.q_local, v, x,
+                                held_in.packed)  # fmt: skip
+            self._thrust_stale = True  # the native call set fext's thrust entries
+            return self.a_full.copy(), self._xdot.copy()
         native = self._native is not None and self.passive is None and not held
         xdot, m_gg, mass = self.applied(t, q, v, x, held_in, wind_N, not native)
         model, data, a, fext = self.model, self.data, self.a_full, self.fext

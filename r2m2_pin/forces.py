@@ -333,7 +333,7 @@ def applied_forces(
         for e in range(ne):
             flow += tb.feed[tnk, e] * mdot[e]
         xdot[tnk] = -flow
-    for i in range(M_JET, N_SCALARS):
+    for i in range(M_JET, WIND_N):
         sc[i] = 0.0
     if any_flow:
         if env[JET_DAMPING] != 0.0 or env[CORIOLIS] != 0.0:

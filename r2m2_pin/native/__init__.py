@@ -28,6 +28,14 @@ import tempfile
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("dynamics.cpp")
+#: compiler flags besides the paths; NDEBUG as Pinocchio's own build (its debug assertions
+#: abort the process on a non-finite state, which the simulation reports as a divergence)
+FLAGS = (
+    "-O2", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-w",
+    "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
+    "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+    "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
+)  # fmt: skip
 _state: dict = {}
 
 
@@ -46,8 +54,8 @@ def _key() -> str:
     import numpy
     import pinocchio
 
-    versions = f"{pinocchio.__version__} {numpy.__version__} {sys.version}"
-    text = SOURCE.read_bytes() + versions.encode()
+    versions = f"{pinocchio.__version__} {numpy.__version__} {sys.version} "
+    text = SOURCE.read_bytes() + versions.encode() + " ".join(FLAGS).encode()
     return hashlib.sha256(text).hexdigest()[:16]
 
 
@@ -85,10 +93,7 @@ def _compile(name: str) -> Path:
     if not (prefix / "include" / "eigen3").is_dir():
         raise FileNotFoundError("Eigen's headers are missing (pip install cmeel-eigen)")
     flags = [
-        "-O2", "-std=c++17", "-shared", "-fPIC", "-w",
-        "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
-        "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
-        "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", f"-DMODULE_NAME={name}",
+        *FLAGS, f"-DMODULE_NAME={name}",
         f"-I{prefix / 'include'}", f"-I{prefix / 'include' / 'eigen3'}",
         f"-I{sysconfig.get_paths()['include']}", f"-I{numpy.get_include()}",
     ]  # fmt: skip

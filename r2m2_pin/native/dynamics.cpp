@@ -15,6 +15,10 @@
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include <boost/python.hpp>
+#include <algorithm>
+#include <cstdint>
+#include <stdexcept>
+#include <vector>
 
 namespace bp = boost::python;
 namespace pin = pinocchio;
@@ -117,6 +121,92 @@ void centroidal(Model &model, Data &data, const Eigen::Ref<const Vec> &params,
   ccrba_values(model, data, q, v, out);
 }
 
+// A whole right-hand side of a rigid vehicle in one call: the tank callback (base inertia),
+// kinematics, the force callback (r2m2_pin.native.callbacks) and base_acceleration, on arrays
+// the caller owns and registers once by address (they must outlive this object).
+class NativeRhs {
+ public:
+  using TanksFn = void (*)(double *, double *, const double *, double *, double *, double *,
+                           int64_t *);
+  using ForcesFn = void (*)(double, double *, int64_t *, int64_t *, int64_t *, const double *,
+                            const double *, const double *, double *, double *, double *,
+                            const double *, double *, double *, double *, double *, double *,
+                            double *, int64_t *);
+
+  // `addresses`: tanks and forces callbacks, then the arrays params_dry, tank_table,
+  // tank_masses, params, tank_states, floats, ints, layout, sizes, kin, fin_v, wind, sc,
+  // engines_out, fins_out, a, xdot, dims.
+  NativeRhs(bp::list addresses, const Eigen::Ref<const IntVec> &fin_joints,
+            const Eigen::Ref<const RowMat> &fin_units, const Eigen::Ref<const IntVec> &thrust_joints,
+            const Eigen::Ref<const IntVec> &thrust_engines)
+      : fin_joints_(fin_joints), fin_units_(fin_units), thrust_joints_(thrust_joints),
+        thrust_engines_(thrust_engines) {
+    std::vector<uintptr_t> p;
+    for (bp::ssize_t i = 0; i < bp::len(addresses); ++i)
+      p.push_back(bp::extract<uintptr_t>(addresses[i]));
+    if (p.size() != 20) throw std::invalid_argument("NativeRhs: 20 addresses expected");
+    tanks_ = reinterpret_cast<TanksFn>(p[0]);
+    forces_ = reinterpret_cast<ForcesFn>(p[1]);
+    auto d = [&](int i) { return reinterpret_cast<double *>(p[i]); };
+    auto n = [&](int i) { return reinterpret_cast<int64_t *>(p[i]); };
+    params_dry_ = d(2), tank_table_ = d(3), tank_masses_ = d(4), params_ = d(5);
+    tank_states_ = d(6), floats_ = d(7), ints_ = n(8), layout_ = n(9), sizes_ = n(10);
+    kin_ = d(11), fin_v_ = d(12), wind_ = d(13), sc_ = d(14), engines_ = d(15);
+    fins_ = d(16), a_ = d(17), xdot_ = d(18), dims_ = n(19);
+  }
+
+  // (q, v, x) under the held inputs `held`: Pinocchio's base at the origin in `q_local`
+  // (q_local[3:] = q[3:]); the joint accelerations into the registered `a`, the extra-state
+  // derivative into `xdot`, the kernel's outputs into its registered buffers, fext set.
+  void evaluate(Model &model, Data &data, ForceVector &fext, double t,
+                const Eigen::Ref<const Vec> &q, Eigen::Ref<Vec> q_local,
+                const Eigen::Ref<const Vec> &v, const Eigen::Ref<const Vec> &x,
+                const Eigen::Ref<const Vec> &held) {
+    const Eigen::Index nq = model.nq, nv = model.nv;
+    q_local.tail(nq - 3) = q.tail(nq - 3);
+    tanks_(params_dry_, tank_table_, x.data(), tank_masses_, params_, tank_states_, dims_);
+    model.inertias[1] =
+        pin::Inertia::FromDynamicParameters(Eigen::Map<const Eigen::Matrix<double, 10, 1>>(params_));
+    pin::forwardKinematics(model, data, q_local, v);
+    pin::centerOfMass(model, data, pin::VELOCITY, false);
+    Eigen::Map<Vec>(kin_, 3) = data.com[0];
+    Eigen::Map<Vec>(kin_ + 3, 3) = data.vcom[0];
+    kin_[6] = data.mass[0];
+    for (Eigen::Index k = 0; k < fin_joints_.size(); ++k)
+      Eigen::Map<Vec6>(fin_v_ + 6 * k) = data.v[fin_joints_[k]].toVector();
+    std::fill(xdot_, xdot_ + dims_[5], 0.0);  // dims[nx]
+    forces_(t, floats_, ints_, layout_, sizes_, q.data(), v.data(), x.data(), kin_, fin_v_, wind_,
+            held.data(), tank_states_, sc_, engines_, fins_, a_, xdot_, dims_);
+    Eigen::Map<Vec> a(a_, nv);
+    model.gravity.linear(Eigen::Map<const Eigen::Vector3d>(sc_ + 6));  // sc[GRAVITY]
+    for (Eigen::Index k = 0; k < thrust_joints_.size(); ++k) {
+      Vec6 f = Vec6::Zero();
+      f[0] = engines_[thrust_engines_[k]];  // engines_out[0, e]: the applied thrust
+      fext[thrust_joints_[k]] = Force(f);
+    }
+    const double *fin_force = fins_;  // fins_out[0, k]
+    for (Eigen::Index k = 0; k < fin_joints_.size(); ++k)
+      fext[fin_joints_[k]] = Force(Vec6(fin_units_.row(k).transpose())) * fin_force[k];
+    fext[1] = Force(Vec6(Eigen::Map<const Vec6>(sc_)));  // sc[WRENCH]
+    a.head<6>().setZero();
+    const Vec &tau = pin::rnea(model, data, q_local, v, a, fext);
+    pin::crba(model, data, q_local, pin::Convention::LOCAL);
+    const Eigen::Matrix<double, 6, 6> inverse = data.Ycrb[1].inverse();
+    const Vec6 base = tau.head<6>();
+    a.head<6>() = -(inverse * base);
+  }
+
+ private:
+  TanksFn tanks_;
+  ForcesFn forces_;
+  double *params_dry_, *tank_table_, *tank_masses_, *params_, *tank_states_, *floats_;
+  int64_t *ints_, *layout_, *sizes_, *dims_;
+  double *kin_, *fin_v_, *wind_, *sc_, *engines_, *fins_, *a_, *xdot_;
+  IntVec fin_joints_;
+  RowMat fin_units_;
+  IntVec thrust_joints_, thrust_engines_;
+};
+
 BOOST_PYTHON_MODULE(MODULE_NAME) {
   eigenpy::enableEigenPy();
   bp::import("pinocchio");
@@ -124,4 +214,9 @@ BOOST_PYTHON_MODULE(MODULE_NAME) {
   bp::def("base_acceleration", &base_acceleration);
   bp::def("centroidal", &centroidal);
   bp::def("outputs", &outputs);
+  bp::class_<NativeRhs, boost::noncopyable>(
+      "NativeRhs", bp::init<bp::list, const Eigen::Ref<const IntVec> &,
+                            const Eigen::Ref<const RowMat> &, const Eigen::Ref<const IntVec> &,
+                            const Eigen::Ref<const IntVec> &>())
+      .def("evaluate", &NativeRhs::evaluate);
 }

@@ -65,3 +65,33 @@ def test_without_the_extension_the_python_path_flies():
                          env=dict(os.environ, R2M2_NATIVE="0"), timeout=300)  # fmt: skip
     assert run.returncode == 0, run.stderr[-1500:]
     assert "None disabled by R2M2_NATIVE=0" in run.stdout and run.stdout.split()[-1] != "error"
+
+
+@pytest.mark.parametrize("wind", [False, True])
+def test_one_call_rhs_equals_the_separate_calls(wind):
+    """The whole right-hand side in one native call (tank and force kernels as C callbacks)
+    gives the accelerations, state derivatives, loads and wind of the separate calls exactly
+    (the same compiled code on the same inputs), with and without a scenario wind; it is used
+    only where it applies (not on legs or a flexible vehicle)."""
+    if native.load() is None:
+        pytest.skip(native.why_not())
+    over = {"wind.profile": "wind/representative.csv", "wind.scale": 1.2} if wind else None
+    prepared = prepare("benchmark-ascent", over)
+    plant = prepared.plant
+    assert plant._fast is not None
+    q, v, x, held = _state(plant, prepared)
+    r0 = q[:3].copy()
+    for t, alt in ((10.0, 4000.0), (40.0, 11000.0)):  # up through the wind profile
+        q[:3] = r0 * (1.0 + alt / np.linalg.norm(r0))
+        a_one, xd_one = plant.rhs(t, q, v, x, held)
+        sc_one = plant._sc.copy()
+        fast, plant._fast = plant._fast, None
+        a_sep, xd_sep = plant.rhs(t, q, v, x, held)
+        plant._fast = fast
+        np.testing.assert_array_equal(a_one, a_sep)
+        np.testing.assert_array_equal(xd_one, xd_sep)
+        np.testing.assert_array_equal(sc_one, plant._sc)
+        assert np.abs(a_one[:6]).max() > 1.0
+        assert (np.abs(plant._wind).max() > 0.5) == wind
+    assert prepare("booster-return").plant._fast is None  # legs: their contact model in Python
+    assert prepare("benchmark-ascent-flex").plant._fast is None  # passive joints: mixed solve
