@@ -6,7 +6,10 @@ of 561.15 kN at a constant Isp of 282 s (no back-pressure correction), C_D = 0.4
 on pi 1.85^2 m^2, no lift and no moments; vertical from Kourou (5.24 deg N, 52.78 deg W, 0 m),
 US 1976 atmosphere, J2 gravity, rotating Earth. r2m2-pin flies the shipped benchmark vehicle
 (the same masses, engines and loads) with its aerodynamic table and fins off and the exact
-drag force, RKMK4 at 40 ms; RocketPy (1.13.0) its default LSODA; JSBSim (1.3.3) at 120 Hz.
+drag force, with its variable-step integrator (scipy's DOP853 at rtol 1e-6, the depletion
+located as an event), as RocketPy (1.13.0) takes its default variable-step LSODA; JSBSim
+(1.3.3) steps at 120 Hz. r2m2-pin's fixed-step RKMK4 at 40 ms (what its controlled flights
+use) is timed in the same rounds, for information.
 
 Timing covers the integration alone (model building and set-up excluded), interleaved in one
 process (RocketPy, r2m2-pin, JSBSim, r2m2-pin, ... for ``--rounds`` rounds). Each tool reports
@@ -46,8 +49,9 @@ LB, FT, SLUG_FT2 = 0.45359237, 0.3048, 1.3558179483  # kg, m, kg m^2
 
 
 # ----------------------------------------------------------------------------- r2m2-pin
-def r2m2_case():
-    """(prepared run, function of a result giving the altitude gained at T_END)."""
+def r2m2_case(method: str = "adaptive"):
+    """(prepared run, function of a result giving the altitude gained at T_END); ``method``
+    "adaptive" (DOP853, rtol 1e-6) or "rk4" (RKMK4, 40 ms)."""
     from r2m2_pin.api import resolve_spec
     from r2m2_pin.run import prepare
     from r2m2_pin.vehicle.spec import load_spec_raw
@@ -74,7 +78,10 @@ def r2m2_case():
         "abort": {},  # no abort limits: an uncontrolled flight to 112 s
         "integrator.output_dt": 1.0,
         "end.time": T_END,
+        "initial.on_pad": False,  # thrust exceeds weight 2.1 times: it climbs from t = 0
     }
+    if method == "adaptive":
+        overrides.update({"integrator.method": "adaptive", "integrator.rtol": 1e-6})
 
     def build():
         return prepare("benchmark-ascent", overrides, vehicle_raw=raw,
@@ -269,17 +276,20 @@ def main(argv=None) -> int:
     parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args(argv)
     build, gained = r2m2_case()
+    fixed_step = r2m2_case("rk4")
     fly_rocketpy = rocketpy_case()
     with tempfile.TemporaryDirectory() as tmp:
         fly_jsbsim = jsbsim_case(Path(tmp))
-        times = {"RocketPy": [], "r2m2-pin": [], "JSBSim": []}
+        times = {"RocketPy": [], "r2m2-pin": [], "JSBSim": [], "r2m2 RKMK4": []}
         heights = {}
         for _ in range(args.rounds):
-            for name in ("RocketPy", "r2m2-pin", "JSBSim", "r2m2-pin"):
+            for name in ("RocketPy", "r2m2-pin", "JSBSim", "r2m2-pin", "r2m2 RKMK4"):
                 if name == "RocketPy":
                     wall, h = fly_rocketpy()
                 elif name == "JSBSim":
                     wall, h, _ = fly_jsbsim()
+                elif name == "r2m2 RKMK4":
+                    wall, h = run_r2m2(*fixed_step)
                 else:
                     wall, h = run_r2m2(build, gained)
                 times[name].append(wall)
@@ -289,7 +299,7 @@ def main(argv=None) -> int:
     for name, walls in times.items():
         wall = statistics.median(walls)
         rtf[name] = T_END / wall
-        print(f"  {name:<9} median wall {wall:7.3f} s  real-time factor {rtf[name]:8.1f}  "
+        print(f"  {name:<10} median wall {wall:7.3f} s  real-time factor {rtf[name]:8.1f}  "
               f"altitude gained {heights[name] / 1000:9.3f} km")  # fmt: skip
     faster = max(rtf["RocketPy"], rtf["JSBSim"])
     print(f"  r2m2-pin / faster peer: {rtf['r2m2-pin'] / faster:.2f} x; altitude differences: "

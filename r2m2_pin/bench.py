@@ -134,7 +134,9 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     ``variable_mass`` (jet damping, Coriolis, inertia rate), ``tank_models``. With passive
     joints (slosh, bending) ``mass_kernel`` is the segments' and pendulums' update and
     ``passive_solve`` the compiled block solve (r2m2_pin.flex). ``python`` is the rest: the
-    RHS's own Python lines.
+    RHS's own Python lines. Where the whole RHS is one native call (``native_call``: the tank
+    and force kernels called back from C++ between Pinocchio's algorithms), ``pinocchio`` and
+    the kernels are still timed separately, and ``python`` is what the RHS adds around the call.
     """
     plant = prepared.plant
     q, v, x = initial_configuration(plant, prepared.initial)
@@ -302,10 +304,16 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     out["tank_models"] = _time_inside(
         lambda n: _loop_tanks(n, vm.params_dry, tb.tanks, masses, scratch_params, scratch_states)
     )
-    out["python"] = (
-        out["rhs_total"] - out["pinocchio"] - out["force_kernel"] - out["mass_kernel"]
-        - out.get("passive_solve", 0.0)
-    )  # fmt: skip
+    if plant._fast is not None:  # the whole RHS in one native call: Python is what is around it
+        out["native_call"] = _time(
+            lambda: plant._fast.evaluate(model, data, fext, t, q, ql, v, x, held.packed)
+        )
+        out["python"] = out["rhs_total"] - out["native_call"]
+    else:
+        out["python"] = (
+            out["rhs_total"] - out["pinocchio"] - out["force_kernel"] - out["mass_kernel"]
+            - out.get("passive_solve", 0.0)
+        )  # fmt: skip
     out["ratio_total_to_pinocchio"] = out["rhs_total"] / out["pinocchio"]
     return out
 

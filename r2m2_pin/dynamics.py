@@ -33,6 +33,7 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -414,11 +415,13 @@ class Plant:
                 or self.legs is not None or opts.gravity_gradient
                 or (opts.wind is not None and not self._table_wind)):  # fmt: skip
             return None
+        if numba.config.DISABLE_JIT:  # every kernel as Python: the callbacks would be compiled
+            return None
         try:
             from .native import callbacks
 
             addresses = [callbacks.tanks.address, callbacks.forces.address]
-        except Exception:  # noqa: BLE001 - no compiled callbacks (e.g. NUMBA_DISABLE_JIT)
+        except Exception:  # noqa: BLE001 - no compiled callbacks: the separate calls
             return None
         vm = self.vm
         floats, ints, layout = self._packed

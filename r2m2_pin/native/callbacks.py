@@ -3,7 +3,9 @@
 r2m2_pin.forces.applied_forces_packed) behind a C signature of plain pointers, so one call from
 Python runs the whole evaluation. numba compiles them once and caches them like the kernels.
 
-Every array is passed by its data pointer; ``dims`` (N_DIMS,) gives their sizes in this order:
+Every array is passed by its data pointer; ``dims`` (N_DIMS,) gives their sizes, in DIMS
+order: the packed tables' float and integer buffers and layout rows, nq, nv, the extra state,
+engines, fins, tanks, the held-input buffer and the tank table's columns.
 """
 
 from __future__ import annotations
