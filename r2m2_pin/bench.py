@@ -304,7 +304,7 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     out["tank_models"] = _time_inside(
         lambda n: _loop_tanks(n, vm.params_dry, tb.tanks, masses, scratch_params, scratch_states)
     )
-    if plant._fast is not None:  # the whole RHS in one native call: Python is what is around it
+    if plant._fast is not None:  # the whole RHS in one native call: Python is what's around it
         out["native_call"] = _time(
             lambda: plant._fast.evaluate(model, data, fext, t, q, ql, v, x, held.packed)
         )

@@ -240,6 +240,9 @@ class Detail:
     values: dict = field(default_factory=dict)
 
 
+_PENDING = object()  # Plant._fast not set up yet
+
+
 class Plant:
     """Fixed data and scratch buffers of one run's dynamics (one per run; never shared)."""
 
@@ -402,7 +405,7 @@ class Plant:
             self.modes = BendingModes.of(self.vm, self.passive)
             self._tip = np.array([beam.x_top - beam.frames[-1], 0.0, 0.0])
         self._xdot = np.zeros(self._x_size)
-        self._fast = self._native_rhs()
+        self._fast = _PENDING  # the one-call RHS, set up at the first evaluation
 
     # ------------------------------------------------------------------ helpers
     def _native_rhs(self):
@@ -455,7 +458,7 @@ class Plant:
             env=env, aero=aero.packed if aero is not None else NO_AERO
         )
         self._packed = pack_tables(self.tables)
-        self._fast = self._native_rhs()  # on the new tables
+        self._fast = _PENDING  # on the new tables
 
     def warm_up(self) -> float:
         """Compile the kernels (first run on a machine) or load them from the cache, by one
@@ -514,8 +517,11 @@ class Plant:
 
         ``held`` keeps the base still (on the pad); ``detail`` collects every intermediate
         quantity for outputs; ``wind_N`` replaces the scenario's wind (see :meth:`applied`)."""
-        if self._fast is not None and not held and wind_N is None and detail is None:
-            self._fast.evaluate(self.model, self.data, self.fext, t, q, self.q_local, v, x,
+        fast = self._fast
+        if fast is _PENDING:  # here, not at construction: its callbacks may need compiling
+            fast = self._fast = self._native_rhs()
+        if fast is not None and not held and wind_N is None and detail is None:
+            fast.evaluate(self.model, self.data, self.fext, t, q, self.q_local, v, x,
                                 held_in.packed)  # fmt: skip
             self._thrust_stale = True  # the native call set fext's thrust entries
             return self.a_full.copy(), self._xdot.copy()

@@ -78,8 +78,9 @@ def test_one_call_rhs_equals_the_separate_calls(wind):
     over = {"wind.profile": "wind/representative.csv", "wind.scale": 1.2} if wind else None
     prepared = prepare("benchmark-ascent", over)
     plant = prepared.plant
-    assert plant._fast is not None
     q, v, x, held = _state(plant, prepared)
+    plant.rhs(0.0, q, v, x, held)  # sets it up
+    assert plant._fast is not None
     r0 = q[:3].copy()
     for t, alt in ((10.0, 4000.0), (40.0, 11000.0)):  # up through the wind profile
         q[:3] = r0 * (1.0 + alt / np.linalg.norm(r0))
@@ -93,5 +94,5 @@ def test_one_call_rhs_equals_the_separate_calls(wind):
         np.testing.assert_array_equal(sc_one, plant._sc)
         assert np.abs(a_one[:6]).max() > 1.0
         assert (np.abs(plant._wind).max() > 0.5) == wind
-    assert prepare("booster-return").plant._fast is None  # legs: their contact model in Python
-    assert prepare("benchmark-ascent-flex").plant._fast is None  # passive joints: mixed solve
+    assert prepare("booster-return").plant._native_rhs() is None  # legs: contact in Python
+    assert prepare("benchmark-ascent-flex").plant._native_rhs() is None  # passive: mixed solve
