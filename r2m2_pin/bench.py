@@ -352,7 +352,9 @@ STEP_PARTS = {
 def step_breakdown(prepared: Prepared) -> dict[str, float]:
     """Microseconds per step (dt) of one flight, by part: ``rhs`` (every right-hand side,
     outputs' included), ``integrator`` (RKMK4's own work), ``controller`` (guidance, control,
-    allocation), ``navigation``, ``events`` (state events, their location and the state checks),
+    allocation), ``rhs_integrator_native`` (a whole RKMK4 step, its four RHS included, in one
+    native call where the vehicle allows), ``navigation``, ``events`` (state events, their
+    location and the state checks),
     ``outputs`` (recording, besides its RHS and navigation), ``hold`` (preparing the held
     inputs) and ``loop`` (the step loop itself). Timing wrappers add about 0.3 us per call."""
     from . import simulation
@@ -368,6 +370,7 @@ def step_breakdown(prepared: Prepared) -> dict[str, float]:
     simulation.Recorder.record = timers.wrap("outputs", record)
     plant = prepared.plant
     plant.rhs = timers.wrap("rhs", plant.rhs)
+    plant.native_step = timers.wrap("rhs_integrator_native", plant.native_step)
     plant.hold = timers.wrap("hold", plant.hold)
     controller = prepared.controller
     timed = timers.wrap("controller", controller.__call__)

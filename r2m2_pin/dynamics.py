@@ -424,6 +424,8 @@ class Plant:
             from .native import callbacks
 
             addresses = [callbacks.tanks.address, callbacks.forces.address]
+            steps = [callbacks.stage.address, callbacks.next_stage.address,
+                     callbacks.finish.address]  # fmt: skip
         except Exception:  # noqa: BLE001 - no compiled callbacks: the separate calls
             return None
         vm = self.vm
@@ -445,7 +447,7 @@ class Plant:
             if arr.dtype != dtype or not arr.flags.c_contiguous:
                 return None
         self._fast_dims = dims
-        addresses += [arr.ctypes.data for arr, _ in arrays]
+        addresses += [arr.ctypes.data for arr, _ in arrays] + steps
         return native_mod.NativeRhs(addresses, self._fin_joint_ids, self._fin_units,
                                     self._thrust_joint_ids, self._thrust_engines)  # fmt: skip
 
@@ -569,6 +571,21 @@ class Plant:
         out[16:25] = data.Ig.inertia.ravel()
         out[29:32] = data.hg.angular
         return out
+
+    def native_step(self, t: float, q, v, x, h: float, held_in: HeldInputs, held: bool):
+        """(q, v, x) after one RKMK4 step of size h from (t, q, v, x) under ``held_in``, made
+        in one native call (r2m2_pin.integrator.rkmk4_step's arithmetic, four evaluations of
+        :meth:`rhs`), or None where the one-call RHS does not apply (then rkmk4_step does it)."""
+        fast = self._fast
+        if fast is _PENDING:
+            fast = self._fast = self._native_rhs()
+        if fast is None or held:
+            return None
+        q1, v1, x1 = np.empty(self.nq), np.empty(self.nv), np.empty(self._x_size)
+        fast.rk4_step(self.model, self.data, self.fext, t, h, q, self.q_local, v, x,
+                      held_in.packed, q1, v1, x1)  # fmt: skip
+        self._thrust_stale = True
+        return q1, v1, x1
 
     def _passive_solve(self, v, a, held: bool, mass: float) -> None:
         """Base and passive-joint accelerations into ``a`` (r2m2_pin.flex): one RNEA with them

@@ -257,7 +257,12 @@ def simulate(
                 _phase_on_event(run, config, "liftoff", t, events_log, controller, plant_factory)
                 before = None
             if h > 1e-12:
-                if run.contact is None and config.substeps == 1:
+                native = None
+                if run.contact is None and config.substeps == 1:  # one native call, if it can
+                    native = run.plant.native_step(t, run.q, run.v, run.x, h, held_in, run.held)
+                if native is not None:
+                    (q1, v1, x1), run.rhs_calls = native, run.rhs_calls + 4
+                elif run.contact is None and config.substeps == 1:
                     q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
                 elif run.contact is None:
                     q1, v1, x1 = _substeps(run, f, t, h, config.substeps)

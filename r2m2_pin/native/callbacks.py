@@ -1,7 +1,8 @@
-"""The tank and force kernels as C callbacks of the native right-hand side (``NativeRhs`` in
-``dynamics.cpp``): the same compiled functions (r2m2_pin.model.base_parameters,
-r2m2_pin.forces.applied_forces_packed) behind a C signature of plain pointers, so one call from
-Python runs the whole evaluation. numba compiles them once and caches them like the kernels.
+"""The tank, force and RKMK4 kernels as C callbacks of the native right-hand side and step
+(``NativeRhs`` in ``dynamics.cpp``): the same compiled functions (r2m2_pin.model.base_parameters,
+r2m2_pin.forces.applied_forces_packed, r2m2_pin.integrator's stage algebra) behind a C signature
+of plain pointers, so one call from Python runs a whole evaluation, or a whole step. numba
+compiles them once and caches them like the kernels.
 
 Every array is passed by its data pointer; ``dims`` (N_DIMS,) gives their sizes, in DIMS
 order: the packed tables' float and integer buffers and layout rows, nq, nv, the extra state,
@@ -13,6 +14,7 @@ from __future__ import annotations
 from numba import carray, cfunc, types
 
 from ..forces import N_SCALARS, applied_forces_packed
+from ..integrator import _finish, _next_stage, _stage
 from ..model import base_parameters
 
 #: the entries of ``dims``
@@ -58,3 +60,34 @@ def forces(t, floats, ints, layout, sizes, q, v, x, kin, fin_v, wind, held, tank
         carray(sc, (N_SCALARS,)), carray(engines_out, (3, ne)), carray(fins_out, (3, nf)),
         carray(a, (nv,)), carray(xdot, (nx,)),
     )  # fmt: skip
+
+
+@cfunc(types.void(types.float64, types.int64, types.int64, _f8p, _f8p, _f8p, _f8p, _f8p, _f8p,
+                  _f8p, _f8p), **OPTIONS)  # fmt: skip
+def stage(c, nv, nx, k, v, a, x, xd, xi, v_s, x_s):
+    """r2m2_pin.integrator._stage on the arrays at these pointers."""
+    _stage(
+        c, carray(k, (nv,)), carray(v, (nv,)), carray(a, (nv,)), carray(x, (nx,)),
+        carray(xd, (nx,)), carray(xi, (nv,)), carray(v_s, (nv,)), carray(x_s, (nx,)),
+    )  # fmt: skip
+
+
+@cfunc(types.void(types.float64, types.int64, types.int64, _f8p, _f8p, _f8p, _f8p, _f8p, _f8p,
+                  _f8p, _f8p), **OPTIONS)  # fmt: skip
+def next_stage(c, nv, nx, xi, v_s, k, v, a, x, xd, x_s):
+    """r2m2_pin.integrator._next_stage on the arrays at these pointers."""
+    _next_stage(
+        c, carray(xi, (nv,)), carray(v_s, (nv,)), carray(k, (nv,)), carray(v, (nv,)),
+        carray(a, (nv,)), carray(x, (nx,)), carray(xd, (nx,)), carray(x_s, (nx,)),
+    )  # fmt: skip
+
+
+@cfunc(types.void(types.float64, types.int64, types.int64, *([_f8p] * 18)), **OPTIONS)
+def finish(h6, nv, nx, xi, v_s, k2, k3, k4, v, a1, a2, a3, a4, x, x1, x2, x3, x4, step, v_new,
+           x_new):  # fmt: skip
+    """r2m2_pin.integrator._finish on the arrays at these pointers."""
+    _finish(h6, carray(xi, (nv,)), carray(v_s, (nv,)), carray(k2, (nv,)), carray(k3, (nv,)),
+            carray(k4, (nv,)), carray(v, (nv,)), carray(a1, (nv,)), carray(a2, (nv,)),
+            carray(a3, (nv,)), carray(a4, (nv,)), carray(x, (nx,)), carray(x1, (nx,)),
+            carray(x2, (nx,)), carray(x3, (nx,)), carray(x4, (nx,)), carray(step, (nv,)),
+            carray(v_new, (nv,)), carray(x_new, (nx,)))  # fmt: skip

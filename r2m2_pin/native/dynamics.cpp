@@ -11,6 +11,7 @@
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
@@ -132,10 +133,17 @@ class NativeRhs {
                             const double *, const double *, double *, double *, double *,
                             const double *, double *, double *, double *, double *, double *,
                             double *, int64_t *);
+  // the stage callbacks write some of their arrays: all are passed as plain pointers
+  using StageFn = void (*)(double, int64_t, int64_t, double *, double *, double *, double *,
+                           double *, double *, double *, double *);
+  using FinishFn = void (*)(double, int64_t, int64_t, double *, double *, double *, double *,
+                            double *, double *, double *, double *, double *, double *,
+                            double *, double *, double *, double *, double *, double *,
+                            double *, double *);
 
   // `addresses`: tanks and forces callbacks, then the arrays params_dry, tank_table,
   // tank_masses, params, tank_states, floats, ints, layout, sizes, kin, fin_v, wind, sc,
-  // engines_out, fins_out, a, xdot, dims.
+  // engines_out, fins_out, a, xdot, dims; then the RKMK4 callbacks stage, next_stage, finish.
   NativeRhs(bp::list addresses, const Eigen::Ref<const IntVec> &fin_joints,
             const Eigen::Ref<const RowMat> &fin_units, const Eigen::Ref<const IntVec> &thrust_joints,
             const Eigen::Ref<const IntVec> &thrust_engines)
@@ -144,7 +152,7 @@ class NativeRhs {
     std::vector<uintptr_t> p;
     for (bp::ssize_t i = 0; i < bp::len(addresses); ++i)
       p.push_back(bp::extract<uintptr_t>(addresses[i]));
-    if (p.size() != 20) throw std::invalid_argument("NativeRhs: 20 addresses expected");
+    if (p.size() != 23) throw std::invalid_argument("NativeRhs: 23 addresses expected");
     tanks_ = reinterpret_cast<TanksFn>(p[0]);
     forces_ = reinterpret_cast<ForcesFn>(p[1]);
     auto d = [&](int i) { return reinterpret_cast<double *>(p[i]); };
@@ -153,6 +161,48 @@ class NativeRhs {
     tank_states_ = d(6), floats_ = d(7), ints_ = n(8), layout_ = n(9), sizes_ = n(10);
     kin_ = d(11), fin_v_ = d(12), wind_ = d(13), sc_ = d(14), engines_ = d(15);
     fins_ = d(16), a_ = d(17), xdot_ = d(18), dims_ = n(19);
+    stage_ = reinterpret_cast<StageFn>(p[20]);
+    next_stage_ = reinterpret_cast<StageFn>(p[21]);
+    finish_ = reinterpret_cast<FinishFn>(p[22]);
+  }
+
+  // One RKMK4 step of size h from (q, v, x) under `held`, as r2m2_pin.integrator.rkmk4_step
+  // makes it (the same stage algebra, as callbacks; Pinocchio's integrate on the manifold):
+  // the new state into q_new, v_new, x_new.
+  void rk4_step(Model &model, Data &data, ForceVector &fext, double t, double h,
+                const Eigen::Ref<const Vec> &q, Eigen::Ref<Vec> q_local,
+                const Eigen::Ref<const Vec> &v, const Eigen::Ref<const Vec> &x,
+                const Eigen::Ref<const Vec> &held, Eigen::Ref<Vec> q_new, Eigen::Ref<Vec> v_new,
+                Eigen::Ref<Vec> x_new) {
+    const int64_t nv = model.nv, nx = dims_[5];
+    if (a1_.size() != nv || x1_.size() != nx) {
+      for (Vec *w : {&a1_, &a2_, &a3_, &a4_, &xi_, &v_s_, &k2_, &k3_, &k4_, &step_})
+        w->resize(nv);
+      for (Vec *w : {&x1_, &x2_, &x3_, &x4_, &x_s_}) w->resize(nx);
+    }
+    const Eigen::Map<const Vec> a(a_, nv), xd(xdot_, nx);
+    double *v0 = const_cast<double *>(v.data()), *x0 = const_cast<double *>(x.data());
+    evaluate(model, data, fext, t, q, q_local, v, x, held);
+    a1_ = a, x1_ = xd;
+    stage_(0.5 * h, nv, nx, v0, v0, a1_.data(), x0, x1_.data(), xi_.data(), v_s_.data(),
+           x_s_.data());
+    Vec q_s = pin::integrate(model, q, xi_);
+    evaluate(model, data, fext, t + 0.5 * h, q_s, q_local, v_s_, x_s_, held);
+    a2_ = a, x2_ = xd;
+    next_stage_(0.5 * h, nv, nx, xi_.data(), v_s_.data(), k2_.data(), v0, a2_.data(), x0,
+                x2_.data(), x_s_.data());
+    q_s = pin::integrate(model, q, xi_);
+    evaluate(model, data, fext, t + 0.5 * h, q_s, q_local, v_s_, x_s_, held);
+    a3_ = a, x3_ = xd;
+    next_stage_(h, nv, nx, xi_.data(), v_s_.data(), k3_.data(), v0, a3_.data(), x0, x3_.data(),
+                x_s_.data());
+    q_s = pin::integrate(model, q, xi_);
+    evaluate(model, data, fext, t + h, q_s, q_local, v_s_, x_s_, held);
+    a4_ = a, x4_ = xd;
+    finish_(h / 6.0, nv, nx, xi_.data(), v_s_.data(), k2_.data(), k3_.data(), k4_.data(), v0,
+            a1_.data(), a2_.data(), a3_.data(), a4_.data(), x0, x1_.data(), x2_.data(),
+            x3_.data(), x4_.data(), step_.data(), v_new.data(), x_new.data());
+    q_new = pin::integrate(model, q, step_);
   }
 
   // (q, v, x) under the held inputs `held`: Pinocchio's base at the origin in `q_local`
@@ -199,6 +249,9 @@ class NativeRhs {
  private:
   TanksFn tanks_;
   ForcesFn forces_;
+  StageFn stage_, next_stage_;
+  FinishFn finish_;
+  Vec a1_, a2_, a3_, a4_, x1_, x2_, x3_, x4_, xi_, v_s_, x_s_, k2_, k3_, k4_, step_;
   double *params_dry_, *tank_table_, *tank_masses_, *params_, *tank_states_, *floats_;
   int64_t *ints_, *layout_, *sizes_, *dims_;
   double *kin_, *fin_v_, *wind_, *sc_, *engines_, *fins_, *a_, *xdot_;
@@ -218,5 +271,6 @@ BOOST_PYTHON_MODULE(MODULE_NAME) {
       "NativeRhs", bp::init<bp::list, const Eigen::Ref<const IntVec> &,
                             const Eigen::Ref<const RowMat> &, const Eigen::Ref<const IntVec> &,
                             const Eigen::Ref<const IntVec> &>())
-      .def("evaluate", &NativeRhs::evaluate);
+      .def("evaluate", &NativeRhs::evaluate)
+      .def("rk4_step", &NativeRhs::rk4_step);
 }

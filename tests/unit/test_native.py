@@ -96,3 +96,28 @@ def test_one_call_rhs_equals_the_separate_calls(wind):
         assert (np.abs(plant._wind).max() > 0.5) == wind
     assert prepare("booster-return").plant._native_rhs() is None  # legs: contact in Python
     assert prepare("benchmark-ascent-flex").plant._native_rhs() is None  # passive: mixed solve
+
+
+def test_one_call_step_equals_the_python_step():
+    """A whole RKMK4 step in one native call (its stage algebra as callbacks, Pinocchio's
+    integrate) gives exactly the state of rkmk4_step over the same right-hand side, and is
+    refused on the pad (the held base takes the separate path)."""
+    from r2m2_pin.integrator import rkmk4_step
+
+    if native.load() is None:
+        pytest.skip(native.why_not())
+    prepared = prepare("benchmark-ascent")
+    plant = prepared.plant
+    q, v, x, held = _state(plant, prepared)
+    one = plant.native_step(30.0, q, v, x, 0.04, held, False)
+    fast, plant._fast = plant._fast, None  # the RHS from its separate calls
+
+    def f(tt, qq, vv, xx):
+        return plant.rhs(tt, qq, vv, xx, held, False)
+
+    two = rkmk4_step(plant.model, f, 30.0, q, v, x, 0.04)
+    plant._fast = fast
+    for a, b in zip(one, two):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(one[1] - v).max() > 1e-3  # it moved
+    assert plant.native_step(30.0, q, v, x, 0.04, held, True) is None
