@@ -410,12 +410,12 @@ class Plant:
     # ------------------------------------------------------------------ helpers
     def _native_rhs(self):
         """The whole right-hand side in one native call (``NativeRhs``, r2m2_pin.native) on
-        this plant's buffers, where it applies: a rigid vehicle without legs or gravity-gradient
-        torque whose wind, if any, the force kernel evaluates. None elsewhere, or without the
-        extension or the compiled callbacks."""
+        this plant's buffers, where it applies: a rigid vehicle without gravity-gradient torque
+        whose wind, if any, the force kernel evaluates, and whose legs, if any, are idle (see
+        :meth:`rhs`). None elsewhere, or without the extension or the compiled callbacks."""
         opts, native_mod = self.options, self._native
         if (native_mod is None or not hasattr(native_mod, "NativeRhs") or self.passive is not None
-                or self.legs is not None or opts.gravity_gradient
+                or opts.gravity_gradient
                 or (opts.wind is not None and not self._table_wind)):  # fmt: skip
             return None
         if numba.config.DISABLE_JIT:  # every kernel as Python: the callbacks would be compiled
@@ -522,11 +522,15 @@ class Plant:
         fast = self._fast
         if fast is _PENDING:  # here, not at construction: its callbacks may need compiling
             fast = self._fast = self._native_rhs()
-        if fast is not None and not held and wind_N is None and detail is None:
+        legs = self.legs
+        if (fast is not None and not held and wind_N is None and detail is None
+                and (legs is None or legs.idle(math.inf))):  # fmt: skip
             fast.evaluate(self.model, self.data, self.fext, t, q, self.q_local, v, x,
-                                held_in.packed)  # fmt: skip
+                          held_in.packed)  # fmt: skip
             self._thrust_stale = True  # the native call set fext's thrust entries
-            return self.a_full.copy(), self._xdot.copy()
+            if legs is None or legs.idle(float(self._sc[GEODETIC + 2])):
+                return self.a_full.copy(), self._xdot.copy()
+            # near the ground: evaluated again below, with the legs' contact model
         native = self._native is not None and self.passive is None and not held
         xdot, m_gg, mass = self.applied(t, q, v, x, held_in, wind_N, not native)
         model, data, a, fext = self.model, self.data, self.a_full, self.fext
@@ -581,6 +585,11 @@ class Plant:
             fast = self._fast = self._native_rhs()
         if fast is None or held:
             return None
+        legs = self.legs
+        if legs is not None:  # idle at every stage: the last evaluation's altitude, a margin
+            speed = math.sqrt(float(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
+            if not legs.idle(float(self._sc[GEODETIC + 2]), 2.0 * speed * h + 1000.0):
+                return None
         q1, v1, x1 = np.empty(self.nq), np.empty(self.nv), np.empty(self._x_size)
         fast.rk4_step(self.model, self.data, self.fext, t, h, q, self.q_local, v, x,
                       held_in.packed, q1, v1, x1)  # fmt: skip

@@ -92,6 +92,16 @@ class LegSystem:
             ang, rate, acc = self.reference(k, t)
             a[iv] = acc + wn * wn * (ang - q[iq]) + 2.0 * wn * (rate - v[iv])
 
+    def idle(self, altitude: float, margin: float = 0.0) -> bool:
+        """Whether the legs add nothing to an evaluation with the CoM at ``altitude`` (m) or
+        anywhere within ``margin`` (m) below it: stowed (no deployment commanded), no contact
+        force set, and above the height where :meth:`apply` looks for the ground."""
+        if self.deploy_at is not None or self._loaded:
+            return False
+        return self.ground is None or (
+            altitude - margin - self.ground.altitude > self.reach + CONTACT_RANGE
+        )
+
     # ------------------------------------------------------------------ contact
     def plane_I(self, t: float):
         """(ground point m, upward normal) in PCI at time t."""

@@ -12,6 +12,7 @@ import pytest
 
 from r2m2_pin import native
 from r2m2_pin.dynamics import Commands, Failures
+from r2m2_pin.forces import GEODETIC
 from r2m2_pin.run import prepare
 from r2m2_pin.simulation import initial_configuration
 
@@ -94,8 +95,31 @@ def test_one_call_rhs_equals_the_separate_calls(wind):
         np.testing.assert_array_equal(sc_one, plant._sc)
         assert np.abs(a_one[:6]).max() > 1.0
         assert (np.abs(plant._wind).max() > 0.5) == wind
-    assert prepare("booster-return").plant._native_rhs() is None  # legs: contact in Python
     assert prepare("benchmark-ascent-flex").plant._native_rhs() is None  # passive: mixed solve
+
+
+def test_legs_take_the_one_call_path_only_while_idle():
+    """A vehicle with landing legs evaluates in one native call while its legs are stowed and
+    far above the ground (the same numbers as the separate calls); once deployment is
+    commanded, a whole native step is refused and every evaluation takes the legs' model."""
+    if native.load() is None:
+        pytest.skip(native.why_not())
+    prepared = prepare("booster-return")
+    plant = prepared.plant
+    q, v, x, held = _state(plant, prepared)
+    a_one, xd_one = plant.rhs(50.0, q, v, x, held)
+    assert plant._fast is not None and plant.legs.idle(float(plant._sc[GEODETIC + 2]))
+    fast, plant._fast = plant._fast, None
+    a_sep, xd_sep = plant.rhs(50.0, q, v, x, held)
+    plant._fast = fast
+    np.testing.assert_array_equal(a_one, a_sep)
+    np.testing.assert_array_equal(xd_one, xd_sep)
+    assert plant.native_step(50.0, q, v, x, 0.02, held, False) is not None
+    plant.legs.deploy_at = 40.0
+    assert not plant.legs.idle(1e9)
+    assert plant.native_step(50.0, q, v, x, 0.02, held, False) is None
+    a_dep, _ = plant.rhs(50.0, q, v, x, held)
+    assert np.abs(a_dep[plant.legs.v_idx]).max() > 0.0  # the deployment servos act
 
 
 def test_one_call_step_equals_the_python_step():
