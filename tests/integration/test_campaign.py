@@ -144,7 +144,8 @@ def test_summary_outputs_keep_rows_and_summaries_without_time_series(campaign_di
 
 
 def test_killed_campaign_resumes_without_losing_runs(tmp_path):
-    path = write(tmp_path, runs=8, end=10.0)
+    n = 40  # 100 s flights, about 6 s on two workers: the kill lands mid-campaign
+    path = write(tmp_path, runs=n, end=100.0)
     out = tmp_path / "out"
     cmd = [
         sys.executable,
@@ -164,18 +165,18 @@ def test_killed_campaign_resumes_without_losing_runs(tmp_path):
     )
     deadline = time.time() + 240
     while time.time() < deadline and len(finished_runs(out)) < 2:
-        time.sleep(0.2)
+        time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     before = finished_runs(out)
-    assert 2 <= len(before) < 8, f"{len(before)} runs were done when killed"
+    assert 2 <= len(before) < n, f"{len(before)} runs were done when killed"
     stamps = {
         k: (out / "runs" / f"run_{k:05d}" / "timeseries.npz").stat().st_mtime_ns for k in before
     }
     run = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     after = finished_runs(out)
-    assert sorted(after) == list(range(8))
+    assert sorted(after) == list(range(n))
     for k, stamp in stamps.items():  # finished runs were kept, not flown again
         assert (out / "runs" / f"run_{k:05d}" / "timeseries.npz").stat().st_mtime_ns == stamp
     assert not list((out / "runs").glob(".tmp-*"))
