@@ -353,13 +353,14 @@ class Allocator:
             self.tvc_min_effectiveness, geo["gimbal_limit"], fins, gimbal, achieved,
         )  # fmt: skip
         rcs = np.zeros(plant.nr, bool)
-        if plant.nr and self.rcs_enabled:
-            residual = M_cmd - achieved
-            mag = np.abs(residual)
-            self._axis_active = (mag > self.rcs_deadband) | (
-                self._axis_active & (mag > self.rcs_deadband - self.rcs_hysteresis)
-            )
-            if self._axis_active.any():
+        if plant.nr and self.rcs_enabled:  # per axis: on past the deadband, off below it
+            residual = [m - a for m, a in zip(np.asarray(M_cmd, float).tolist(), achieved.tolist())]
+            on, off = self.rcs_deadband, self.rcs_deadband - self.rcs_hysteresis
+            was = self._axis_active.tolist()
+            active = [abs(r) > on or (w and abs(r) > off) for r, w in zip(residual, was)]
+            if active != was:
+                self._axis_active = np.array(active)
+            if any(active):
                 demand = np.where(self._axis_active, residual, 0.0)
                 f = geo["rcs_force"]
                 A = (
