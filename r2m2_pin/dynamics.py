@@ -70,6 +70,7 @@ from .forces import (
     ForceTables,
     applied_forces_packed,
     fin_table,
+    held_bounds,
     pack_tables,
 )
 from .jit import kernel
@@ -367,6 +368,8 @@ class Plant:
         self._thrust_set = [None] * ne
         self._thrust_stale = False
         self._packed = pack_tables(self.tables)  # the kernel's tables as two flat buffers
+        self._held_bounds = held_bounds(ne, len(self.joint_q), nr)
+        self._held_slices = [slice(i, j) for i, j in zip(self._held_bounds, self._held_bounds[1:])]
         self._sizes = np.array([ne, len(self.joint_q), nr, int(self._table_wind)], np.int64)
         self._sizes_given_wind = np.array([ne, len(self.joint_q), nr, 0], np.int64)
         # Pinocchio's calls from C++ when the extension can be had (r2m2_pin.native)
@@ -430,7 +433,7 @@ class Plant:
             return None
         vm = self.vm
         floats, ints, layout = self._packed
-        held = 2 * self.ne + 2 * len(self.joint_q) + 2 * self.nr + 6
+        held = self._held_bounds[-1]
         dims = np.array([
             floats.size, ints.size, layout.shape[0], self.nq, self.nv, self._x_size, self.ne,
             self.nf, self.nt, held, vm.tank_table.shape[1],
@@ -485,12 +488,8 @@ class Plant:
         """Inputs constant over a controller period (zero-order hold), prepared once: commanded
         thrust per engine (F = xi delta F_max, delta clipped to [min_throttle, 1], 0 = off),
         clipped joint targets, the jams, RCS wrench of the open valves."""
-        ne, nj, nr = self.ne, len(self.joint_q), self.nr
-        buf = np.empty(2 * ne + 2 * nj + 2 * nr + 6)  # HELD_FIELDS' order
-        thrust, on = buf[:ne], buf[ne : 2 * ne]
-        targets, jammed = buf[2 * ne : 2 * ne + nj], buf[2 * ne + nj : 2 * ne + 2 * nj]
-        o = 2 * ne + 2 * nj
-        rcs_open, rcs_ok, wrench = buf[o : o + nr], buf[o + nr : o + 2 * nr], buf[o + 2 * nr :]
+        buf = np.empty(self._held_bounds[-1])  # HELD_FIELDS' order
+        thrust, on, targets, jammed, rcs_open, rcs_ok, wrench = [buf[s] for s in self._held_slices]
         held_commands(
             np.asarray(cmd.throttle, float), failures.derating, self.prop.thrust_max,
             failures.engine_on, float(self.prop.min_throttle), np.asarray(cmd.gimbal, float),
@@ -615,6 +614,14 @@ class Plant:
             flex.slosh, accel, ql, v, a, self._work, self._rhs_u,
         )  # fmt: skip
 
+    def native_parameters(self, x) -> np.ndarray:
+        """The tank masses of ``x`` set up for a native call: the base body's dynamic
+        parameters (10,) for the call to set, or (flexible bodies) set here and none given."""
+        if self.vm.flex is None:
+            return self.vm.tank_parameters(x[: self.nt])
+        self.vm.set_tank_masses(x[: self.nt])
+        return self._no_params
+
     def applied(self, t: float, q, v, x, held_in: HeldInputs, wind_N=None, set_fext=True):
         """Everything the multibody solve takes, at state (t, q, v, x): Pinocchio's kinematics
         and CoM set up with the base at the origin, the force kernel's outputs (base wrench,
@@ -627,11 +634,7 @@ class Plant:
         ql[3:] = q[3:]
         fin_v, kin = self._fin_v, self._kin
         if self._native is not None:  # the same calls, from C++ (r2m2_pin.native)
-            if vm.flex is None:  # the base inertia's parameters, set by the native call
-                params = vm.tank_parameters(x[: self.nt])
-            else:
-                vm.set_tank_masses(x[: self.nt])
-                params = self._no_params
+            params = self.native_parameters(x)
             self._native.kinematics(model, data, params, ql, v, self._fin_joint_ids, fin_v, kin)
         else:
             vm.set_tank_masses(x[: self.nt])

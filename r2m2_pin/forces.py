@@ -483,6 +483,24 @@ HELD_FIELDS = ("thrust_cmd", "engine_on", "targets", "jammed", "rcs_open", "rcs_
 
 
 @kernel
+def held_bounds(ne: int, nj: int, nr: int):
+    """Where each of HELD_FIELDS starts in the held-input buffer, then its length (8 ints), for
+    ne engines, nj driven joints and nr thrusters."""
+    o = 2 * ne + 2 * nj
+    return 0, ne, 2 * ne, 2 * ne + nj, o, o + nr, o + 2 * nr, o + 2 * nr + 6
+
+
+@kernel
+def unpack_held(held, ne: int, nj: int, nr: int):
+    """The HELD_FIELDS of the buffer ``held`` as views, in that order."""
+    b = held_bounds(ne, nj, nr)
+    return (
+        held[b[0] : b[1]], held[b[1] : b[2]], held[b[2] : b[3]], held[b[3] : b[4]],
+        held[b[4] : b[5]], held[b[5] : b[6]], held[b[6] : b[7]],
+    )  # fmt: skip
+
+
+@kernel
 def applied_forces_packed(
     floats, ints, layout, sizes, t: float, q, v, x, kin, fin_v, wind_N, held, tank_states, sc,
     engines_out, fins_out, a, xdot,
@@ -492,21 +510,9 @@ def applied_forces_packed(
     wind instead of ``wind_N``) and the CoM in ``kin`` = (com_W (3), vcom_W (3), mass) as the
     native kinematics write it."""
     tb = unpack_tables(floats, ints, layout)
-    ne, nj, nr = sizes[0], sizes[1], sizes[2]
-    o = 0
-    thrust_cmd = held[o : o + ne]
-    o += ne
-    engine_on = held[o : o + ne]
-    o += ne
-    targets = held[o : o + nj]
-    o += nj
-    jammed = held[o : o + nj]
-    o += nj
-    rcs_open = held[o : o + nr]
-    o += nr
-    rcs_ok = held[o : o + nr]
-    o += nr
-    rcs_wrench = held[o : o + 6]
+    thrust_cmd, engine_on, targets, jammed, rcs_open, rcs_ok, rcs_wrench = unpack_held(
+        held, sizes[0], sizes[1], sizes[2]
+    )
     applied_forces(
         tb, t, q, v, x, kin[6], kin[0:3], kin[3:6], fin_v, wind_N, sizes[3] != 0, thrust_cmd,
         engine_on,

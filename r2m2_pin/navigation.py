@@ -130,13 +130,8 @@ def navigation(plant, t: float, q, v, x, run=None) -> NavState:
     ql[3:] = q[3:]
     imu, native = plant.imu_joint, plant._native
     if native is not None:  # the base inertia, ccrba and its reads in one call
-        if vm.flex is None:
-            params = vm.tank_parameters(x[: plant.nt])
-        else:
-            vm.set_tank_masses(x[: plant.nt])
-            params = plant._no_params
         c = np.empty(25)
-        native.centroidal(model, data, params, ql, v, c)
+        native.centroidal(model, data, plant.native_parameters(x), ql, v, c)
         com, h_lin, mass, inertia = c[0:3], c[3:6], float(c[6]), c[16:25].reshape(3, 3)
         R_IB = c[7:16].reshape(3, 3)
     else:

@@ -215,35 +215,18 @@ class NativeRhs {
     const Eigen::Index nq = model.nq, nv = model.nv;
     q_local.tail(nq - 3) = q.tail(nq - 3);
     tanks_(params_dry_, tank_table_, x.data(), tank_masses_, params_, tank_states_, dims_);
-    model.inertias[1] =
-        pin::Inertia::FromDynamicParameters(Eigen::Map<const Eigen::Matrix<double, 10, 1>>(params_));
-    pin::forwardKinematics(model, data, q_local, v);
-    pin::centerOfMass(model, data, pin::VELOCITY, false);
-    Eigen::Map<Vec>(kin_, 3) = data.com[0];
-    Eigen::Map<Vec>(kin_ + 3, 3) = data.vcom[0];
-    kin_[6] = data.mass[0];
-    for (Eigen::Index k = 0; k < fin_joints_.size(); ++k)
-      Eigen::Map<Vec6>(fin_v_ + 6 * k) = data.v[fin_joints_[k]].toVector();
+    const Eigen::Index nf = fin_joints_.size(), ne = dims_[6];
+    Eigen::Map<RowMat> fin_v(fin_v_, nf, 6);
+    kinematics(model, data, Eigen::Map<const Vec>(params_, 10), q_local, v, fin_joints_, fin_v,
+               Eigen::Map<Vec>(kin_, 7));
     std::fill(xdot_, xdot_ + dims_[5], 0.0);  // dims[nx]
     forces_(t, floats_, ints_, layout_, sizes_, q.data(), v.data(), x.data(), kin_, fin_v_, wind_,
             held.data(), tank_states_, sc_, engines_, fins_, a_, xdot_, dims_);
-    Eigen::Map<Vec> a(a_, nv);
-    model.gravity.linear(Eigen::Map<const Eigen::Vector3d>(sc_ + 6));  // sc[GRAVITY]
-    for (Eigen::Index k = 0; k < thrust_joints_.size(); ++k) {
-      Vec6 f = Vec6::Zero();
-      f[0] = engines_[thrust_engines_[k]];  // engines_out[0, e]: the applied thrust
-      fext[thrust_joints_[k]] = Force(f);
-    }
-    const double *fin_force = fins_;  // fins_out[0, k]
-    for (Eigen::Index k = 0; k < fin_joints_.size(); ++k)
-      fext[fin_joints_[k]] = Force(Vec6(fin_units_.row(k).transpose())) * fin_force[k];
-    fext[1] = Force(Vec6(Eigen::Map<const Vec6>(sc_)));  // sc[WRENCH]
-    a.head<6>().setZero();
-    const Vec &tau = pin::rnea(model, data, q_local, v, a, fext);
-    pin::crba(model, data, q_local, pin::Convention::LOCAL);
-    const Eigen::Matrix<double, 6, 6> inverse = data.Ycrb[1].inverse();
-    const Vec6 base = tau.head<6>();
-    a.head<6>() = -(inverse * base);
+    // fins_out[0] the fin forces, engines_out[0] the applied thrust, sc[WRENCH], sc[GRAVITY]
+    base_acceleration(model, data, q_local, v, Eigen::Map<Vec>(a_, nv), fext, thrust_joints_,
+                      thrust_engines_, Eigen::Map<const Vec>(engines_, ne), fin_joints_,
+                      fin_units_, Eigen::Map<const Vec>(fins_, nf), Eigen::Map<const Vec>(sc_, 6),
+                      Eigen::Map<const Vec>(sc_ + 6, 3));
   }
 
  private:
