@@ -73,6 +73,7 @@ from .forces import (
     held_bounds,
     pack_tables,
 )
+from .integrator import RkScratch
 from .jit import kernel
 from .legs import LegSystem
 from .model import BASE_JOINT, VehicleModel
@@ -388,6 +389,7 @@ class Plant:
         self.a_full = np.zeros(self.nv)
         self._thrust_max = prop.thrust_max.tolist()
         self._x_size = self.state_layout.size
+        self.rk_scratch = RkScratch(self.nv, self._x_size)  # rkmk4_step's stage arrays
         # scratch outputs of the kernel
         self._sc = np.zeros(N_SCALARS)
         self._engines_out = np.zeros((3, ne))

@@ -86,20 +86,36 @@ def _finish(h6, xi, v_s, k2, k3, k4, v, a1, a2, a3, a4, x, x1, x2, x3, x4, step,
         x_new[i] = x[i] + h6 * (x1[i] + 2.0 * x2[i] + 2.0 * x3[i] + x4[i])
 
 
-_WORK: dict = {}  # scratch arrays of rkmk4_step by (nv, nx): stage inputs and slopes
+class RkScratch:
+    """Scratch arrays of :func:`rkmk4_step` for one state size: the stage inputs (xi, v_s,
+    x_s), the slopes k2..k4 and the configuration increment. Owned by one run (its plant), never
+    shared: two runs in two threads each step on their own."""
+
+    __slots__ = ("nv", "nx", "arrays")
+
+    def __init__(self, nv: int, nx: int):
+        self.nv, self.nx = nv, nx
+        self.arrays = tuple(np.empty(n) for n in (nv, nv, nx, nv, nv, nv, nv))
 
 
 def rkmk4_step(
-    model: pin.Model, f: Rhs, t: float, q: np.ndarray, v: np.ndarray, x: np.ndarray, h: float
+    model: pin.Model,
+    f: Rhs,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    x: np.ndarray,
+    h: float,
+    scratch: RkScratch | None = None,
 ):
     """One RKMK4 step of size h: returns (q, v, x) at t + h. The Lie-group algebra (dexp^-1,
     stage inputs, weighted sums) runs in compiled kernels; Pinocchio integrates on the
-    manifold. The stage arrays are scratch (a stage's q, v, x are not kept by f's callers)."""
+    manifold. ``scratch`` holds the stage arrays (the caller's, sized for v and x; None: new
+    ones for this step); a stage's q, v, x are not kept by f's callers."""
     nv, nx = v.shape[0], x.shape[0]
-    work = _WORK.get((nv, nx))
-    if work is None:
-        work = _WORK[(nv, nx)] = tuple(np.empty(n) for n in (nv, nv, nx, nv, nv, nv, nv))
-    xi, v_s, x_s, k2, k3, k4, step = work
+    if scratch is None or scratch.nv != nv or scratch.nx != nx:
+        scratch = RkScratch(nv, nx)
+    xi, v_s, x_s, k2, k3, k4, step = scratch.arrays
     a1, x1 = f(t, q, v, x)
     _stage(0.5 * h, v, v, a1, x, x1, xi, v_s, x_s)
     a2, x2 = f(t + 0.5 * h, pin.integrate(model, q, xi), v_s, x_s)

@@ -263,7 +263,9 @@ def simulate(
                 if native is not None:
                     (q1, v1, x1), run.rhs_calls = native, run.rhs_calls + 4
                 elif run.contact is None and config.substeps == 1:
-                    q1, v1, x1 = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h)
+                    q1, v1, x1 = rkmk4_step(
+                        run.plant.model, f, t, run.q, run.v, run.x, h, run.plant.rk_scratch
+                    )
                 elif run.contact is None:
                     q1, v1, x1 = _substeps(run, f, t, h, config.substeps)
                 else:  # on the legs: substeps for the stiff contact, anchors moved after each
@@ -553,7 +555,7 @@ def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
         else:  # bisection (e.g. the ground value was skipped while climbing)
             trial = 0.5 * (lo + hi)
         trial = min(max(trial, lo + 1e-12), hi)
-        s = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, trial)
+        s = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, trial, run.plant.rk_scratch)
         g = _event_values(run, config, t + trial, *s, held_in, up).get(key, 0.0)
         if g > 0.0:
             lo, glo = trial, g
@@ -681,7 +683,7 @@ def _substeps(run: _Run, f, t: float, h: float, n: int):
     """One step of h in n RK4 steps of the dynamics."""
     q, v, x, hs = run.q, run.v, run.x, h / n
     for k in range(n):
-        q, v, x = rkmk4_step(run.plant.model, f, t + hs * k, q, v, x, hs)
+        q, v, x = rkmk4_step(run.plant.model, f, t + hs * k, q, v, x, hs, run.plant.rk_scratch)
     return q, v, x
 
 
@@ -694,7 +696,7 @@ def _contact_step(run: _Run, f, t: float, h: float):
     hs = h / n
     for k in range(n):
         tk = t + hs * k
-        q, v, x = rkmk4_step(plant.model, f, tk, q, v, x, hs)
+        q, v, x = rkmk4_step(plant.model, f, tk, q, v, x, hs, plant.rk_scratch)
         plant.legs.apply(tk + hs, q, v, plant.fext, -math.inf)
         plant.legs.commit(tk + hs)
     return q, v, x
