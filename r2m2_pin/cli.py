@@ -86,9 +86,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .fileio import ensure_folder
     from .run import prepare
 
+    build_time = _native_extension()
     prepared = prepare(args.scenario, _overrides(args.set))
     out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
-    compile_time = _compile_kernels(prepared)
+    compile_time = _compile_kernels(prepared) + build_time
     t_end = prepared.config.t_end
     bar = None
     if not args.quiet and sys.stderr.isatty() or args.progress:
@@ -125,6 +126,34 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+NATIVE_BUILD_NOTE = (
+    "r2m2: building the native extension (once per installation: about 40 s on two cores, "
+    "up to 1.4 GB of memory)"
+)
+KERNELS_NOTE = "r2m2: compiling the kernels (once per installation: about 30 s on two cores)"
+
+
+def _native_extension() -> float:
+    """Build (first run on a machine) or load the native extension before anything is
+    prepared, saying so first when building, and saying once on stderr when the runs will fly
+    without it; seconds taken."""
+    import time
+
+    from . import native
+
+    t0 = time.perf_counter()
+    if not native.cached():
+        print(NATIVE_BUILD_NOTE, file=sys.stderr, flush=True)
+    if native.load() is None and os.environ.get("R2M2_NATIVE", "1") != "0":
+        print(
+            f"r2m2: no native extension ({native.why_not()}): flying on the Python path, about "
+            "3.4x slower",
+            file=sys.stderr,
+            flush=True,
+        )
+    return time.perf_counter() - t0
+
+
 def _compile_kernels(prepared) -> float:
     """Compile (first run on a machine) or load the kernels before the clock and the progress
     bar start, saying so first when compiling; seconds taken."""
@@ -132,8 +161,7 @@ def _compile_kernels(prepared) -> float:
     from .simulation import warm_up
 
     if not kernels_cached():
-        print("r2m2: compiling the kernels (once per installation, about 20 s)", file=sys.stderr)
-        sys.stderr.flush()
+        print(KERNELS_NOTE, file=sys.stderr, flush=True)
     return warm_up(prepared.plant, prepared.initial)
 
 
@@ -156,10 +184,17 @@ def _print_summary(result, out, figures) -> None:
     if s.get("startup_time", 0.0) > 0.5:  # the first run on a machine compiles the kernels
         rows.append(
             (
-                "compiling the kernels",
-                f"{s['startup_time']:.1f} s (first run; cached for later runs)",
+                "first-run builds",
+                f"{s['startup_time']:.1f} s (native extension and kernels; cached for later runs)",
             )
         )
+    path = s.get("native")
+    if path:
+        rows.append((
+            "dynamics path",
+            f"{path['path']} ({path['one_call_steps']} of {path['steps']} steps in one native call)"
+            + (f"; {path['reason']}" if path["reason"] else ""),
+        ))  # fmt: skip
     rows.append(("RHS evaluations", f"{s['rhs_evaluations']}"))
     for e in result.events:
         rows.append(
@@ -195,6 +230,7 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
         raise SpecError("--times", "times", args.times, "expected seconds, e.g. 10,30,60") from None
     if not times or any(not (t >= 0.0) for t in times):
         raise SpecError("--times", "times", args.times, "expected times >= 0 s, e.g. 10,30,60")
+    _native_extension()
     prepared = prepare(args.scenario, _overrides(args.set))
     if args.analysis and prepared.scenario.controller.type != "pd":
         raise SpecError(
@@ -264,8 +300,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from .run import prepare
 
     overrides = _overrides(args.set)
+    _native_extension()
     prepared = prepare(args.scenario, overrides)
+    path = prepared.plant.native_path()
     parts = rhs_breakdown(prepared)
+    print(f"dynamics path: {path['path']}" + (f" ({path['reason']})" if path["reason"] else ""))
     print(
         f"right-hand side of '{prepared.scenario.name}' ({prepared.layout.name}, "
         f"nv = {prepared.plant.nv}), microseconds per call:"
@@ -287,7 +326,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
         f"events, controller and outputs"
     )
-    report = {"rhs_us": parts, "step_us": steps, "flight": flight}
+    report = {"path": path, "rhs_us": parts, "step_us": steps, "flight": flight}
     if args.convergence:
         from .bench import convergence_study
 
@@ -319,12 +358,11 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("results") / campaign.spec.name
     check_resume(campaign, out)  # before anything is created or changed
     ensure_folder(out, "campaign folder", create=False)  # created once the cluster answers
-    if not kernels_cached() and args.scheduler is None:
-        print(
-            "r2m2: compiling the kernels here before the workers start (once per installation, "
-            "about 20 s)",
-            file=sys.stderr,
-        )
+    if args.scheduler is None:  # the workers of this installation use what is built here
+        _native_extension()
+        if not kernels_cached():
+            print(KERNELS_NOTE.replace("kernels", "kernels here before the workers start"),
+                  file=sys.stderr, flush=True)  # fmt: skip
     bar = None
     if not args.quiet:
         from tqdm import tqdm

@@ -411,6 +411,7 @@ class Plant:
             self._tip = np.array([beam.x_top - beam.frames[-1], 0.0, 0.0])
         self._xdot = np.zeros(self._x_size)
         self._fast = _PENDING  # the one-call RHS, set up at the first evaluation
+        self.one_call_reason: str | None = None  # why the one-call RHS does not apply, if not
 
     # ------------------------------------------------------------------ helpers
     def _native_rhs(self):
@@ -419,19 +420,27 @@ class Plant:
         whose wind, if any, the force kernel evaluates, and whose legs, if any, are idle (see
         :meth:`rhs`). None elsewhere, or without the extension or the compiled callbacks."""
         opts, native_mod = self.options, self._native
-        if (native_mod is None or not hasattr(native_mod, "NativeRhs") or self.passive is not None
-                or opts.gravity_gradient
-                or (opts.wind is not None and not self._table_wind)):  # fmt: skip
-            return None
-        if numba.config.DISABLE_JIT:  # every kernel as Python: the callbacks would be compiled
-            return None
+        reasons = (
+            (native_mod is None, f"no native extension ({native.why_not()})"),
+            (native_mod is not None and not hasattr(native_mod, "NativeRhs"),
+             "the native extension has no NativeRhs"),
+            (self.passive is not None, "passive joints (slosh, bending): the mixed solve"),
+            (opts.gravity_gradient, "the gravity-gradient torque"),
+            (opts.wind is not None and not self._table_wind, "a wind the kernel cannot evaluate"),
+            (numba.config.DISABLE_JIT, "NUMBA_DISABLE_JIT (no compiled callbacks)"),
+        )  # fmt: skip
+        for applies, reason in reasons:
+            if applies:
+                self.one_call_reason = reason
+                return None
         try:
             from .native import callbacks
 
             addresses = [callbacks.tanks.address, callbacks.forces.address]
             steps = [callbacks.stage.address, callbacks.next_stage.address,
                      callbacks.finish.address]  # fmt: skip
-        except Exception:  # noqa: BLE001 - no compiled callbacks: the separate calls
+        except Exception as exc:  # noqa: BLE001 - no compiled callbacks: the separate calls
+            self.one_call_reason = f"the compiled callbacks failed ({type(exc).__name__}: {exc})"
             return None
         vm = self.vm
         floats, ints, layout = self._packed
@@ -450,7 +459,9 @@ class Plant:
         ]  # fmt: skip
         for arr, dtype in arrays:  # the C++ keeps their addresses: the buffers themselves
             if arr.dtype != dtype or not arr.flags.c_contiguous:
+                self.one_call_reason = "a buffer of the wrong type or layout"
                 return None
+        self.one_call_reason = None
         self._fast_dims = dims
         addresses += [arr.ctypes.data for arr, _ in arrays] + steps
         return native_mod.NativeRhs(addresses, self._fin_joint_ids, self._fin_units,
@@ -576,6 +587,19 @@ class Plant:
         out[16:25] = data.Ig.inertia.ravel()
         out[29:32] = data.hg.angular
         return out
+
+    def native_path(self) -> dict:
+        """Which path this plant's dynamics take: "one-call" (the whole RHS and step in one
+        native call), "extension" (Pinocchio's calls from C++, the kernels from Python) or
+        "python" (every call from Python), and why not a faster one (None if none is)."""
+        fast = self._fast
+        if fast is _PENDING:
+            fast = self._fast = self._native_rhs()
+        if fast is not None:
+            return {"path": "one-call", "reason": None}
+        if self._native is not None:
+            return {"path": "extension", "reason": self.one_call_reason}
+        return {"path": "python", "reason": self.one_call_reason}
 
     def native_step(self, t: float, q, v, x, h: float, held_in: HeldInputs, held: bool):
         """(q, v, x) after one RKMK4 step of size h from (t, q, v, x) under ``held_in``, made

@@ -24,6 +24,7 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from . import native
 from .contact import GroundPlane
 from .dynamics import Commands, Detail, Failures, Plant
 from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
@@ -134,6 +135,8 @@ class _Run:
     held: bool
     t_liftoff: float | None = None
     rhs_calls: int = 0
+    steps: int = 0  # integration steps taken (each event location's trials not counted)
+    one_call_steps: int = 0  # of which in one native call
     phase: int = -1  # index of the active mission phase (-1: no phases)
     phase_start: float = 0.0
     phases: list = field(default_factory=list)  # summary records of the phases flown
@@ -260,8 +263,10 @@ def simulate(
                 native = None
                 if run.contact is None and config.substeps == 1:  # one native call, if it can
                     native = run.plant.native_step(t, run.q, run.v, run.x, h, held_in, run.held)
+                run.steps += 1
                 if native is not None:
                     (q1, v1, x1), run.rhs_calls = native, run.rhs_calls + 4
+                    run.one_call_steps += 1
                 elif run.contact is None and config.substeps == 1:
                     q1, v1, x1 = rkmk4_step(
                         run.plant.model, f, t, run.q, run.v, run.x, h, run.plant.rk_scratch
@@ -856,6 +861,12 @@ def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run, startup
         "real_time_factor": t / wall if wall > 0 else math.inf,
         "startup_time": startup,
         "rhs_evaluations": rhs_calls,
+        "native": {
+            **plant.native_path(),
+            "extension_why_not": native.why_not(),
+            "steps": run.steps,
+            "one_call_steps": run.one_call_steps,
+        },
         **({"phases": run.phases} if run.phases else {}),
         **({"touchdown": run.touchdown} if run.touchdown is not None else {}),
     }

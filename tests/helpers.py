@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -91,3 +92,20 @@ def space_state(omega=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), euler=(0.0, 0.0
 
 def rel(a, b):
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / np.max(np.abs(np.asarray(b))))
+
+
+def stand_in_compiler(tmp: Path, real: Path | None, fail: bool = False, delay: float = 0.0) -> Path:
+    """A compiler stand-in: --version answers, a build appends a line to calls.txt, then
+    fails or copies ``real`` to its -o target after ``delay`` seconds."""
+    script = tmp / "fakecc"
+    action = "echo 'error: stand-in failure' >&2; exit 1" if fail else f'cp "{real}" "$out"'
+    script.write_text(
+        "#!/bin/sh\n"
+        'if [ "$1" = "--version" ]; then echo "fakecc 1.0"; exit 0; fi\n'
+        f'echo build >> "{tmp / "calls.txt"}"\n'
+        f"sleep {delay}\n"
+        'out=""; prev=""; for a in "$@"; do [ "$prev" = "-o" ] && out="$a"; prev="$a"; done\n'
+        f"{action}\n"
+    )
+    script.chmod(0o755)
+    return script

@@ -8,10 +8,24 @@ results equal to round-off).
 
 The extension is compiled against the installed ``pin`` wheel's own headers and libraries (and
 the headers of the ``cmeel-eigen`` package) the first time it is needed, with the system's C++
-compiler (``CXX``, default ``g++``), in about 10 s, and kept in a cache keyed by its source, the
-Pinocchio, NumPy and Python versions: beside this file when the installation is writable, else
-in ``$XDG_CACHE_HOME/r2m2-pin`` (``~/.cache``). Without a compiler, headers, or with
-``R2M2_NATIVE=0``, :func:`load` returns None and the dynamics make the same calls from Python.
+compiler (``CXX``, default ``g++``): about 40 s on two cores and up to about 1.4 GB of memory. It
+is kept in a cache keyed by its source, the flags, the Pinocchio, NumPy, cmeel-eigen, Python and
+compiler versions: beside this file when the installation is writable, else in
+``$XDG_CACHE_HOME/r2m2-pin`` (``~/.cache``), or only in ``R2M2_NATIVE_CACHE`` if set.
+
+* One build at a time per cache folder and key (a file lock): a process that waits uses the
+  build the first one made.
+* A failed build is remembered for its key (a ``.failed`` file with the compiler's last line),
+  so every later process falls back at once instead of compiling again; ``R2M2_NATIVE_RETRY=1``
+  (or deleting the file) tries again. A new compiler or library version is a new key.
+* A cached library that fails to load is rebuilt once.
+* Builds of other keys are kept while recently used (``KEEP_DAYS``), so two environments
+  sharing a cache folder do not delete each other's; older ones and leftover temporary build
+  folders are removed.
+
+Without a compiler, headers, or with ``R2M2_NATIVE=0``, :func:`load` returns None (the reason
+in :func:`why_not`) and the dynamics make the same calls from Python, about 3.4x slower: a
+run's summary says which path flew (``summary["native"]``) and the CLI says so on stderr.
 """
 
 from __future__ import annotations
@@ -25,6 +39,8 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("dynamics.cpp")
@@ -36,7 +52,11 @@ FLAGS = (
     "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
     "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
 )  # fmt: skip
-_state: dict = {}
+MODULE = "_dynamics"  # the module's own name; each build's file is named by its key
+KEEP_DAYS = 30  # builds of other keys unused this long are removed from a cache folder
+STALE_BUILD_S = 3600.0  # a temporary build folder older than this is a leftover
+_LOCK = threading.Lock()  # one load per process; _LOADED is written only under it
+_LOADED: dict = {}  # "module" (or None) and "why": the process's one loaded extension
 
 
 def _prefix() -> Path:
@@ -50,50 +70,154 @@ def _prefix() -> Path:
     raise FileNotFoundError("pinocchio is not the pin wheel's (no cmeel.prefix)")
 
 
+def _compiler() -> str:
+    return os.environ.get("CXX", "g++")
+
+
+def _compiler_version(cxx: str) -> str:
+    """First line of ``cxx --version`` ("none" without the compiler)."""
+    if shutil.which(cxx) is None:
+        return "none"
+    try:
+        run = subprocess.run([cxx, "--version"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return "none"
+    return (run.stdout.strip().splitlines() or ["unknown"])[0]
+
+
+def _package_version(name: str) -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return "none"
+
+
 def _key() -> str:
     import numpy
     import pinocchio
 
-    versions = f"{pinocchio.__version__} {numpy.__version__} {sys.version} "
-    text = SOURCE.read_bytes() + versions.encode() + " ".join(FLAGS).encode()
+    versions = (
+        f"{pinocchio.__version__} {numpy.__version__} {sys.version} "
+        f"eigen {_package_version('cmeel-eigen')} {_compiler_version(_compiler())} "
+    )
+    text = SOURCE.read_bytes() + versions.encode() + " ".join((*FLAGS, MODULE)).encode()
     return hashlib.sha256(text).hexdigest()[:16]
 
 
 def _cache_dirs() -> list[Path]:
+    """Where builds are kept: ``R2M2_NATIVE_CACHE`` alone if set, else beside this file, then
+    the user's cache."""
+    if os.environ.get("R2M2_NATIVE_CACHE"):
+        return [Path(os.environ["R2M2_NATIVE_CACHE"])]
     user = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "r2m2-pin"
     return [Path(__file__).resolve().parent / "__pycache__", user]
 
 
+def _library(folder: Path, name: str) -> Path:
+    return folder / (name + sysconfig.get_config_var("EXT_SUFFIX"))
+
+
 def _built(name: str) -> Path | None:
     for folder in _cache_dirs():
-        path = folder / (name + sysconfig.get_config_var("EXT_SUFFIX"))
+        path = _library(folder, name)
         if path.is_file():
             return path
     return None
 
 
+def _failed(name: str) -> str | None:
+    """The remembered reason a build of ``name`` failed, if any (and retries are not asked)."""
+    if os.environ.get("R2M2_NATIVE_RETRY", "0") == "1":
+        return None
+    for folder in _cache_dirs():
+        try:
+            return (folder / f"{name}.failed").read_text().strip() or "failed"
+        except OSError:
+            continue
+    return None
+
+
 def cached() -> bool:
-    """Whether the extension is built for this installation (or disabled: nothing to build)."""
+    """Whether nothing is left to build: the extension is built for this installation, its
+    build failed before (remembered), or it is disabled."""
     if os.environ.get("R2M2_NATIVE", "1") == "0":
         return True
     try:
-        return _built(f"_dynamics_{_key()}") is not None
+        name = f"_dynamics_{_key()}"
+        return _built(name) is not None or _failed(name) is not None
     except (OSError, ImportError):
         return True
 
 
-def _compile(name: str) -> Path:
+def _prune(folder: Path, keep: Path) -> None:
+    """Remove builds of other keys unused for KEEP_DAYS and leftover temporary build folders
+    (a build in progress elsewhere is younger than STALE_BUILD_S)."""
+    now = time.time()
+    for path in folder.glob("_dynamics_*"):
+        try:
+            age = now - path.stat().st_mtime
+            if path.name.startswith(keep.name.split(".")[0]):
+                continue
+            if path.is_dir() and path.name.startswith("_dynamics_build") and age > STALE_BUILD_S:
+                shutil.rmtree(path, ignore_errors=True)
+            elif path.is_file() and age > KEEP_DAYS * 86400.0:
+                path.unlink(missing_ok=True)
+        except OSError:
+            continue
+
+
+class _FileLock:
+    """An exclusive advisory lock on a file (POSIX flock; a no-op where there is none)."""
+
+    def __init__(self, path: Path):
+        self.path, self.fd = path, None
+
+    def __enter__(self):
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            import fcntl
+
+            fcntl.flock(self.fd, fcntl.LOCK_EX)
+        except ImportError:  # no flock on this platform: builds may race; os.replace keeps
+            pass  # the library whole
+        return self
+
+    def __exit__(self, *exc):
+        os.close(self.fd)  # closing releases the lock
+
+
+def _compile_into(folder: Path, name: str) -> Path:
+    """Build ``name`` into ``folder`` under its lock (or use the build another process made
+    while this one waited); a failure is remembered there."""
+    folder.mkdir(parents=True, exist_ok=True)
+    target = _library(folder, name)
+    with _FileLock(folder / f"{name}.lock"):
+        if target.is_file():
+            return target  # built by the process that held the lock
+        try:
+            _run_compiler(folder, target, name)
+        except RuntimeError as exc:
+            (folder / f"{name}.failed").write_text(f"{exc}\n")
+            raise
+    (folder / f"{name}.failed").unlink(missing_ok=True)
+    _prune(folder, target)
+    return target
+
+
+def _run_compiler(folder: Path, target: Path, name: str) -> None:
     prefix = _prefix()
     import numpy
 
     major, minor = sys.version_info[:2]
-    cxx = os.environ.get("CXX", "g++")
+    cxx = _compiler()
     if shutil.which(cxx) is None:
-        raise FileNotFoundError(f"no C++ compiler {cxx!r}")
+        raise RuntimeError(f"no C++ compiler {cxx!r} (install g++ or set CXX)")
     if not (prefix / "include" / "eigen3").is_dir():
-        raise FileNotFoundError("Eigen's headers are missing (pip install cmeel-eigen)")
+        raise RuntimeError("Eigen's headers are missing (pip install cmeel-eigen)")
     flags = [
-        *FLAGS, f"-DMODULE_NAME={name}",
+        *FLAGS, f"-DMODULE_NAME={MODULE}",
         f"-I{prefix / 'include'}", f"-I{prefix / 'include' / 'eigen3'}",
         f"-I{sysconfig.get_paths()['include']}", f"-I{numpy.get_include()}",
     ]  # fmt: skip
@@ -101,52 +225,76 @@ def _compile(name: str) -> Path:
         f"-L{prefix / 'lib'}", "-lpinocchio_default", f"-lboost_python{major}{minor}",
         "-leigenpy", f"-Wl,-rpath,{prefix / 'lib'}",
     ]  # fmt: skip
+    with tempfile.TemporaryDirectory(dir=folder, prefix="_dynamics_build") as tmp:
+        out = Path(tmp) / target.name
+        try:
+            run = subprocess.run(
+                [cxx, *flags, str(SOURCE), "-o", str(out), *libs],
+                capture_output=True, text=True, timeout=900,
+            )  # fmt: skip
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise RuntimeError(f"{cxx}: {exc}") from exc
+        if run.returncode != 0:
+            last = (run.stderr.strip().splitlines() or ["failed"])[-1]
+            raise RuntimeError(f"{cxx} exited {run.returncode}: {last}")
+        os.replace(out, target)  # atomic: a reader finds it whole or not at all
+
+
+def _compile(name: str) -> Path:
+    """Build ``name`` in the first cache folder that can hold it."""
     errors = []
     for folder in _cache_dirs():
         try:
-            folder.mkdir(parents=True, exist_ok=True)
-            target = folder / (name + sysconfig.get_config_var("EXT_SUFFIX"))
-            with tempfile.TemporaryDirectory(dir=folder) as tmp:
-                out = Path(tmp) / target.name
-                run = subprocess.run(
-                    [cxx, *flags, str(SOURCE), "-o", str(out), *libs],
-                    capture_output=True, text=True, timeout=900,
-                )  # fmt: skip
-                if run.returncode != 0:
-                    raise RuntimeError(run.stderr.strip().splitlines()[-1:] or ["failed"])
-                os.replace(out, target)  # atomic: a concurrent build finds it whole or not at all
-            for stale in folder.glob("_dynamics_*"):  # builds of other sources or versions
-                if stale != target:
-                    stale.unlink(missing_ok=True)
-            return target
-        except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
+            return _compile_into(folder, name)
+        except RuntimeError as exc:  # the compiler failed: the same anywhere else
+            raise RuntimeError(str(exc)) from None
+        except OSError as exc:  # this folder is not writable: the next one
             errors.append(f"{folder}: {exc}")
-    raise RuntimeError("; ".join(errors))
+    raise RuntimeError("no writable cache folder: " + "; ".join(errors))
+
+
+def _import(path: Path):
+    loader = importlib.machinery.ExtensionFileLoader(MODULE, str(path))
+    spec = importlib.util.spec_from_file_location(MODULE, path, loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+def _load(name: str):
+    path = _built(name)
+    if path is not None:
+        try:
+            module = _import(path)
+            os.utime(path)  # recently used: kept by other environments' pruning
+            return module
+        except ImportError:  # a broken or foreign library: build it again
+            path.unlink(missing_ok=True)
+    reason = _failed(name)
+    if reason is not None:
+        raise RuntimeError(f"the build failed before ({reason}); R2M2_NATIVE_RETRY=1 retries")
+    return _import(_compile(name))
 
 
 def load():
     """The compiled module (built on first use), or None if it cannot be had (the reason in
-    :func:`why_not`)."""
-    if "module" in _state:
-        return _state["module"]
-    module = None
-    if os.environ.get("R2M2_NATIVE", "1") == "0":
-        _state["why"] = "disabled by R2M2_NATIVE=0"
-    else:
-        try:
-            name = f"_dynamics_{_key()}"
-            path = _built(name) or _compile(name)
-            loader = importlib.machinery.ExtensionFileLoader(name, str(path))
-            spec = importlib.util.spec_from_file_location(name, path, loader=loader)
-            module = importlib.util.module_from_spec(spec)
-            loader.exec_module(module)
-        except Exception as exc:  # noqa: BLE001 - any failure: the Python path does the same
-            _state["why"] = f"{type(exc).__name__}: {exc}"
-            module = None
-    _state["module"] = module
-    return module
+    :func:`why_not`). Thread-safe: one load per process."""
+    with _LOCK:
+        if "module" in _LOADED:
+            return _LOADED["module"]
+        module = None
+        if os.environ.get("R2M2_NATIVE", "1") == "0":
+            _LOADED["why"] = "disabled by R2M2_NATIVE=0"
+        else:
+            try:
+                module = _load(f"_dynamics_{_key()}")
+            except Exception as exc:  # noqa: BLE001 - any failure: the Python path does the same
+                _LOADED["why"] = f"{type(exc).__name__}: {exc}"
+                module = None
+        _LOADED["module"] = module
+        return module
 
 
 def why_not() -> str | None:
     """Why :func:`load` gave None (None if it gave the module or was not called)."""
-    return _state.get("why")
+    return _LOADED.get("why")

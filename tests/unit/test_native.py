@@ -17,7 +17,19 @@ from r2m2_pin.run import prepare
 from r2m2_pin.simulation import initial_configuration
 
 
-@pytest.mark.skipif(shutil.which(os.environ.get("CXX", "g++")) is None, reason="no compiler")
+def _require_native() -> None:
+    """Skip a test of the native path where the extension cannot be had; in CI (CI=true) that
+    is a failure: .ci/run installs the compiler, so a missing path is a broken build."""
+    if native.load() is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"the native extension is missing in CI: {native.why_not()}")
+        pytest.skip(native.why_not())
+
+
+@pytest.mark.skipif(
+    shutil.which(os.environ.get("CXX", "g++")) is None and os.environ.get("CI") != "true",
+    reason="no compiler",
+)
 def test_the_extension_builds_where_a_compiler_is():
     assert native.load() is not None, native.why_not()
     assert native.cached()
@@ -43,8 +55,7 @@ def test_native_rhs_equals_the_python_calls(scenario):
     """Base and joint accelerations and state derivatives with the native calls equal those
     of the same calls from Python to 1e-13 relative (Eigen's 6x6 product against NumPy's:
     round-off), for a vehicle with fins and gimbals and one with legs."""
-    if native.load() is None:
-        pytest.skip(native.why_not())
+    _require_native()
     prepared = prepare(scenario)
     plant = prepared.plant
     q, v, x, held = _state(plant, prepared)
@@ -74,8 +85,7 @@ def test_one_call_rhs_equals_the_separate_calls(wind):
     gives the accelerations, state derivatives, loads and wind of the separate calls exactly
     (the same compiled code on the same inputs), with and without a scenario wind; it is used
     only where it applies (not on legs or a flexible vehicle)."""
-    if native.load() is None:
-        pytest.skip(native.why_not())
+    _require_native()
     over = {"wind.profile": "wind/representative.csv", "wind.scale": 1.2} if wind else None
     prepared = prepare("benchmark-ascent", over)
     plant = prepared.plant
@@ -102,8 +112,7 @@ def test_legs_take_the_one_call_path_only_while_idle():
     """A vehicle with landing legs evaluates in one native call while its legs are stowed and
     far above the ground (the same numbers as the separate calls); once deployment is
     commanded, a whole native step is refused and every evaluation takes the legs' model."""
-    if native.load() is None:
-        pytest.skip(native.why_not())
+    _require_native()
     prepared = prepare("booster-return")
     plant = prepared.plant
     q, v, x, held = _state(plant, prepared)
@@ -128,8 +137,7 @@ def test_one_call_step_equals_the_python_step():
     refused on the pad (the held base takes the separate path)."""
     from r2m2_pin.integrator import rkmk4_step
 
-    if native.load() is None:
-        pytest.skip(native.why_not())
+    _require_native()
     prepared = prepare("benchmark-ascent")
     plant = prepared.plant
     q, v, x, held = _state(plant, prepared)
