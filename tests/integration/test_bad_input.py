@@ -450,7 +450,7 @@ def test_there_are_enough_cases():
 def test_the_entry_point_behaves_the_same_from_outside(name, tmp_path):
     argv, code, words = CASES[name](tmp_path)
     before = snapshot(tmp_path)
-    run = subprocess.run([*R2M2, *argv], cwd=tmp_path, capture_output=True, text=True)
+    run = subprocess.run([*R2M2, *argv], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert run.returncode == code, run.stderr
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in run.stderr, run.stderr
@@ -462,7 +462,11 @@ def test_shipped_files_are_untouched_by_these_tests():
     """The cases above never write into the repository's vehicles/ or urdf/."""
     for top in ("vehicles", "urdf"):
         tracked = subprocess.run(
-            ["git", "status", "--porcelain", top], cwd=ROOT, capture_output=True, text=True
+            ["git", "status", "--porcelain", top],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=600,
         )
         if tracked.returncode == 0:  # a git checkout
             assert tracked.stdout == "", tracked.stdout
@@ -491,10 +495,17 @@ def test_disk_full_leaves_no_half_written_result(tmp_path, flown):
         "--out",
         str(tmp_path / "w"),
     ]
-    subprocess.run([*warm, "--no-plots", "--quiet"], check=True, capture_output=True)  # cached
+    subprocess.run(
+        [*warm, "--no-plots", "--quiet"], check=True, capture_output=True, timeout=600
+    )  # cached
     shutil.rmtree(tmp_path / "w")
     run = subprocess.run(
-        cmd, cwd=tmp_path, capture_output=True, text=True, preexec_fn=_limit_file_size(16384)
+        cmd,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        preexec_fn=_limit_file_size(16384),
+        timeout=600,
     )
     assert run.returncode == 3, run.stderr
     lines = run.stderr.strip().splitlines()
@@ -523,16 +534,18 @@ def read_only_folder(base: Path):
         return
     mnt = base / "ro-mount"
     mnt.mkdir()
-    bind = subprocess.run(["mount", "--bind", str(ro), str(mnt)], capture_output=True)
+    bind = subprocess.run(["mount", "--bind", str(ro), str(mnt)], capture_output=True, timeout=600)
     if bind.returncode != 0:
         pytest.skip("root without mount rights: no way to make a read-only folder")
     try:
-        remount = subprocess.run(["mount", "-o", "remount,ro,bind", str(mnt)], capture_output=True)
+        remount = subprocess.run(
+            ["mount", "-o", "remount,ro,bind", str(mnt)], capture_output=True, timeout=600
+        )
         if remount.returncode != 0:
             pytest.skip("root without remount rights: no way to make a read-only folder")
         yield mnt
     finally:
-        subprocess.run(["umount", str(mnt)], capture_output=True)
+        subprocess.run(["umount", str(mnt)], capture_output=True, timeout=600)
 
 
 def test_read_only_output_folder_is_refused(tmp_path):

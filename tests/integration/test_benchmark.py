@@ -15,6 +15,8 @@ from r2m2_pin.run import prepare
 
 from ..conftest import ROOT
 
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
+
 DEG = np.pi / 180.0
 
 
@@ -35,6 +37,7 @@ def benchmark(tmp_path_factory):
         capture_output=True,
         text=True,
         cwd=ROOT,
+        timeout=600,
     )
     assert run.returncode == 0, run.stderr[-3000:]
     return Result.load(out), out, run.stdout

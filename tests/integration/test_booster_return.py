@@ -13,6 +13,8 @@ from r2m2_pin.campaign.runner import prepare_case, run_campaign
 from r2m2_pin.campaign.spec import validate_cases
 from r2m2_pin.run import prepare
 
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
+
 PHASES = [
     "ascent", "meco", "separation", "flip", "boostback", "coast", "entry_burn",
     "aero_descent", "final_descent", "landing_burn", "terminal", "on_the_legs",

@@ -19,6 +19,8 @@ from r2m2_pin.results import Result
 
 from ..conftest import ROOT
 
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
+
 CAMPAIGN = """
 name = "short"
 scenario = "benchmark-ascent"
@@ -167,7 +169,7 @@ def test_killed_campaign_resumes_without_losing_runs(tmp_path):
     while time.time() < deadline and len(finished_runs(out)) < 2:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc.wait(timeout=60)
     before = finished_runs(out)
     assert 2 <= len(before) < n, f"{len(before)} runs were done when killed"
     stamps = {

@@ -25,6 +25,8 @@ from r2m2_pin.campaign.runner import case_files
 
 from ..conftest import VEHICLES
 
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
+
 CAMPAIGN = """
 name = "cluster"
 scenario = "benchmark-ascent"
@@ -98,7 +100,7 @@ def scheduler(tmp_path_factory):
                 proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+                proc.wait(timeout=60)
 
 
 def _campaign(tmp_path, out: Path, *extra) -> subprocess.CompletedProcess:

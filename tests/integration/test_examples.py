@@ -9,6 +9,8 @@ import pytest
 
 from ..conftest import ROOT
 
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
+
 EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 
 

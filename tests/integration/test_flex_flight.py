@@ -85,6 +85,7 @@ def test_a_step_too_large_for_the_bending_modes_is_refused(tmp_path):
         [sys.executable, "-m", "r2m2_pin.cli", "simulate", "benchmark-ascent-flex",
          "--set", "integrator.substeps=1", "--out", str(tmp_path / "x")],
         capture_output=True, text=True,
+        timeout=600,
     )  # fmt: skip
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert "integrator.substeps" in run.stderr

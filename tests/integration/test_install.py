@@ -18,6 +18,8 @@ import pytest
 
 from ..conftest import ROOT
 
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
+
 
 def _tree_digest(folder: Path) -> str:
     digest = hashlib.sha256()
@@ -49,6 +51,7 @@ def installed(tmp_path_factory) -> Path:
         capture_output=True,
         text=True,
         check=True,
+        timeout=600,
     ).stdout.strip()
     deps = sysconfig.get_paths()["purelib"]  # this environment's packages, .pth files included
     (Path(site) / "_r2m2_test_deps.pth").write_text(f"import site; site.addsitedir({deps!r})\n")
@@ -69,6 +72,7 @@ def _package_dir(bin_dir: Path) -> Path:
         text=True,
         check=True,
         cwd="/",
+        timeout=600,
     ).stdout.strip()
     return Path(out).parent
 

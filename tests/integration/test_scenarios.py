@@ -144,6 +144,7 @@ def test_cli_simulate_bad_override_one_line(tmp_path):
         capture_output=True,
         text=True,
         cwd=ROOT,
+        timeout=600,
     )
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert "planet.bodyy" in run.stderr and "did you mean body" in run.stderr

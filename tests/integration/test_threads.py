@@ -8,8 +8,11 @@ from __future__ import annotations
 import threading
 
 import numpy as np
+import pytest
 
 from r2m2_pin.run import prepare
+
+pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
 
 CASES = {
     "flex": ("benchmark-ascent-flex", {"end.time": 3.0}, False),

@@ -85,6 +85,7 @@ def test_cli_build_writes_urdf_and_table(tmp_path):
         capture_output=True,
         text=True,
         cwd=ROOT,
+        timeout=600,
     )
     assert run.returncode == 0, run.stderr
     assert out.read_text() == (URDF_DIR / "benchmark.urdf").read_text()
@@ -107,6 +108,7 @@ def test_build_with_tanks_that_empty_completely(tmp_path):
         [sys.executable, "-m", "r2m2_pin.cli", "build", str(spec), "--out", str(out)],
         capture_output=True,
         text=True,
+        timeout=600,
     )
     assert run.returncode == 0, run.stderr
     rows = [line.split() for line in run.stdout.splitlines()]

@@ -58,7 +58,7 @@ def _simulate(name, out):
     ]
     for s in sets:
         cmd += ["--set", s]
-    run = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    run = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
 
 
@@ -125,6 +125,7 @@ def benchmark_html(tmp_path_factory):
         cwd=ROOT,
         capture_output=True,
         text=True,
+        timeout=600,
     )
     assert run.returncode == 0, run.stderr[-2000:]
     return html
@@ -169,7 +170,7 @@ def test_live_server_on_loopback(tmp_path):
         assert _vehicle_pixels(shot) > 50
     finally:
         vis.window.server_proc.kill()
-        vis.window.server_proc.wait()
+        vis.window.server_proc.wait(timeout=30)
 
 
 def test_the_plume_starts_at_the_nozzle_exit_with_its_radius():

@@ -153,7 +153,10 @@ def test_cli_reports_one_line_without_traceback(tmp_path):
         "dry_mass = -3.0\ncom = [0.5, 0, 0]\ninertia = [1.0, 1.0, 1.0]\n"
     )
     run = subprocess.run(
-        [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)], capture_output=True, text=True
+        [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert run.returncode == 2
     assert "Traceback" not in run.stderr
@@ -166,6 +169,7 @@ def test_cli_unknown_name_lists_shipped():
         [sys.executable, "-m", "r2m2_pin.cli", "build", "no_such_vehicle"],
         capture_output=True,
         text=True,
+        timeout=600,
     )
     assert run.returncode == 2 and "benchmark" in run.stderr and "Traceback" not in run.stderr
 
@@ -174,7 +178,10 @@ def test_cli_invalid_toml(tmp_path):
     bad = tmp_path / "broken.toml"
     bad.write_text("name = \n")
     run = subprocess.run(
-        [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)], capture_output=True, text=True
+        [sys.executable, "-m", "r2m2_pin.cli", "build", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert run.returncode == 2 and "not valid TOML" in run.stderr
 
@@ -182,7 +189,10 @@ def test_cli_invalid_toml(tmp_path):
 def test_cli_folder_commands_refuse_wrong_folders(tmp_path):
     for command in (["animate", str(tmp_path)], ["montecarlo-report", str(tmp_path)]):
         run = subprocess.run(
-            [sys.executable, "-m", "r2m2_pin.cli", *command], capture_output=True, text=True
+            [sys.executable, "-m", "r2m2_pin.cli", *command],
+            capture_output=True,
+            text=True,
+            timeout=600,
         )
         assert run.returncode == 2 and "Traceback" not in run.stderr
         assert str(tmp_path) in run.stderr and "folder" in run.stderr
@@ -208,6 +218,7 @@ def test_cli_campaign_unknown_dispersion_path(tmp_path):
         ],
         capture_output=True,
         text=True,
+        timeout=600,
     )
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert "dispersions[0].path" in run.stderr and "dry_mas" in run.stderr
