@@ -160,9 +160,12 @@ def feet_contact(table, q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, inf
     ``v_idx`` each deploy joint's indices; ``o_I``/``n_I`` the ground point and upward normal
     (PCI); ``rate`` the planet's rotation (rad/s, about PCI z); ``anchors`` (n, 4): a flag and
     the friction anchor relative to the ground point (PCI). Out: ``wrench`` (n, 6) force and
-    moment on each leg joint in its local frame (Pinocchio's order), ``info`` (n, 10): normal
-    force, friction magnitude, stroke, sliding (0/1), contact point relative to the ground
-    point (3, PCI), friction force (3, PCI)."""
+    moment on each leg joint in its local frame (Pinocchio's order), ``info`` (n, 12): normal
+    force, friction magnitude, stroke (0 off the ground), sliding (0/1), contact point
+    relative to the ground point (3, PCI), friction force (3, PCI), then for every foot the
+    signed stroke (m, minus its height above the plane) and its rate (m/s, > 0 closing)."""
+    if info.shape[0] < table.shape[0] or info.shape[1] < 12 or wrench.shape[0] < table.shape[0]:
+        raise ValueError("feet_contact: info needs a row of 12 columns per foot")
     qx, qy, qz, qw = q[3], q[4], q[5], q[6]
     R = np.empty((3, 3))  # R_IB from the unit quaternion
     R[0, 0] = 1.0 - 2.0 * (qy * qy + qz * qz)
@@ -204,6 +207,8 @@ def feet_contact(table, q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, inf
             wrench[k, i] = 0.0
         for i in range(10):
             info[k, i] = 0.0
+        info[k, 10] = -(r[0] * nx + r[1] * ny + r[2] * nz)  # stroke, < 0: the foot's height
+        info[k, 11] = -(u[0] * nx + u[1] * ny + u[2] * nz)  # its rate (> 0 closing)
         s, normal, f, sliding, point, fr = contact_law(
             r, u, n_I, anchors[k, 0] != 0.0, anchors[k, 1:], kk, cc, stroke, mu, LATERAL
         )

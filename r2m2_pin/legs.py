@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from .contact import (
+    BOTTOMING,
     LATERAL,
     NO_CONTACT,
     FootForce,
@@ -33,6 +34,8 @@ from .environment.frames import R_IE
 SERVO_WN = 20.0  # rad/s, deployment servo (critically damped)
 STEP_RATE = 2.5  # |lambda| h of the stiffest contact mode per RK4 substep: RK4 is stable to
 # 2.785 on the real axis (|R(-2.5)| = 0.65), where the fast, overdamped contact modes lie
+BOTTOMED_STEP_RATE = 0.25  # |lambda| h while a strut may bottom: the short, hard pulse of a
+# bottomed strut (BOTTOMING times stiffer) resolved, its peak force sampled within 1 %
 CONTACT_RANGE = 200.0  # m: feet further than this above the ground are not checked
 
 
@@ -61,9 +64,10 @@ class LegSystem:
         self.table = leg_table(self.legs)
         self._anchors = np.zeros((n, 4))
         self._wrench = np.zeros((n, 6))
-        self._info = np.zeros((n, 10))
+        self._info = np.zeros((n, 12))
         self._last: list | None = [NO_CONTACT] * n
         self.ground_normal = np.zeros(3)
+        self.contact_on = True  # off while the first contact is located (contact-free state)
 
     # ------------------------------------------------------------------ deployment
     def reference(self, k: int, t: float) -> tuple[float, float, float]:
@@ -128,7 +132,8 @@ class LegSystem:
         """Set each leg joint's ``fext`` from its foot's contact at (q, v) (compiled:
         :func:`~r2m2_pin.contact.feet_contact`); ``altitude`` (m) the CoM's geodetic altitude
         (nothing is computed higher than the legs' reach plus CONTACT_RANGE above the ground)."""
-        if self.ground is None or altitude - self.ground.altitude > self.reach + CONTACT_RANGE:
+        far = self.ground is None or altitude - self.ground.altitude > self.reach + CONTACT_RANGE
+        if far or not self.contact_on:
             if self._loaded:
                 for j in self.joints:
                     fext[j] = self._zero
@@ -179,6 +184,20 @@ class LegSystem:
             new = slide_anchor(c, LATERAL * self.legs[k].stiffness, anchor)
             self.anchors_E[k] = None if new is None else R.T @ new
 
+    def peak_normal(self, peak: np.ndarray) -> None:
+        """``peak`` (n,) raised to each foot's normal force (N) of the latest evaluation."""
+        np.maximum(peak, self._info[:, 0], out=peak)
+
+    def may_bottom(self, h: float) -> bool:
+        """Whether a strut may pass its stroke within ``h`` seconds of the latest evaluation:
+        some foot's signed stroke plus its closing rate times 2 h (a margin for the rate's
+        growth over the step) reaches its stroke."""
+        info = self._info
+        for k, g in enumerate(self.legs):
+            if info[k, 10] + 2.0 * h * max(info[k, 11], 0.0) >= g.stroke:
+                return True
+        return False
+
     def in_contact(self) -> bool:
         return any(c.stroke > 0.0 for c in self.last)
 
@@ -212,26 +231,32 @@ def stability_angle(plant) -> float:
     return math.atan2(d, float(com[0] - feet[:, 0].min()))
 
 
-def contact_substeps(plant, dt: float) -> int:
-    """RK4 substeps per step of ``dt`` (s) for the vehicle standing on its feet: the stiffest
-    mode of the rigid vehicle on its struts (vertical n k / M, lateral n k_t / M, roll about
-    its axis n k_t r^2 / I_xx on the feet's tangential springs, rocking
+def contact_substeps(plant, dt: float) -> tuple[int, int]:
+    """RK4 substeps per step of ``dt`` (s) for the vehicle standing on its feet, with the
+    struts within their stroke and with every strut bottomed (its stiffness BOTTOMING k): the
+    stiffest mode of the rigid vehicle on its struts (vertical n k / M, lateral n k_t / M, roll
+    about its axis n k_t r^2 / I_xx on the feet's tangential springs, rocking
     (n k r^2 / 2 + n k_t h^2) / I_yy; r the feet's distance from the axis, h their depth below
     the CoM, k_t = LATERAL k), and the dampers' rates likewise (c_t = sqrt(LATERAL) c), held
-    to |lambda| h <= STEP_RATE."""
+    to |lambda| h <= STEP_RATE within the stroke (stability: the contact modes are fast and
+    overdamped) and to BOTTOMED_STEP_RATE bottomed (accuracy: a lightly damped, hard pulse).
+    Returns (substeps within the stroke, substeps while a strut may bottom)."""
     lay = plant.layout
     c = plant.vm.centroidal(plant.q_local)
     m = c.mass
     inertia = np.diag(c.inertia_G_A)
     n = len(lay.legs)
-    k = sum(g.stiffness for g in lay.legs) / n
+    k0 = sum(g.stiffness for g in lay.legs) / n
     d = sum(g.damping for g in lay.legs) / n
     feet = deployed_feet_A(lay) - c.com_A
     r2 = float(np.mean(feet[:, 1] ** 2 + feet[:, 2] ** 2))
     h2 = float(np.mean(feet[:, 0] ** 2))
-    kt, ct = LATERAL * k, math.sqrt(LATERAL) * d
+    kt, ct = LATERAL * k0, math.sqrt(LATERAL) * d
     rock = min(inertia[1], inertia[2])
-    stiff = (n * k / m, n * kt * r2 / inertia[0], (n * k * r2 / 2 + n * kt * h2) / rock)
-    damp = (n * d / m, n * ct * r2 / inertia[0], (n * d * r2 / 2 + n * ct * h2) / rock)
-    rate = max(max(math.sqrt(s) for s in stiff), max(damp))
-    return max(1, math.ceil(rate * dt / STEP_RATE))
+    counts = []
+    for k, limit in ((k0, STEP_RATE), (BOTTOMING * k0, BOTTOMED_STEP_RATE)):  # k_t stays
+        stiff = (n * k / m, n * kt * r2 / inertia[0], (n * k * r2 / 2 + n * kt * h2) / rock)
+        damp = (n * d / m, n * ct * r2 / inertia[0], (n * d * r2 / 2 + n * ct * h2) / rock)
+        rate = max(max(math.sqrt(s) for s in stiff), max(damp))
+        counts.append(max(1, math.ceil(rate * dt / limit)))
+    return counts[0], counts[1]

@@ -260,21 +260,8 @@ def simulate(
                 _phase_on_event(run, config, "liftoff", t, events_log, controller, plant_factory)
                 before = None
             if h > 1e-12:
-                native = None
-                if run.contact is None and config.substeps == 1:  # one native call, if it can
-                    native = run.plant.native_step(t, run.q, run.v, run.x, h, held_in, run.held)
                 run.steps += 1
-                if native is not None:
-                    (q1, v1, x1), run.rhs_calls = native, run.rhs_calls + 4
-                    run.one_call_steps += 1
-                elif run.contact is None and config.substeps == 1:
-                    q1, v1, x1 = rkmk4_step(
-                        run.plant.model, f, t, run.q, run.v, run.x, h, run.plant.rk_scratch
-                    )
-                elif run.contact is None:
-                    q1, v1, x1 = _substeps(run, f, t, h, config.substeps)
-                else:  # on the legs: substeps for the stiff contact, anchors moved after each
-                    q1, v1, x1 = _contact_step(run, f, t, h)
+                q1, v1, x1 = _advance(run, f, t, h, held_in)
                 # ------------------------------------------------------ state events
                 if before is None or inputs_changed:
                     before = _event_values(
@@ -550,7 +537,22 @@ def radial_speed(q, v) -> float:
 
 
 def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
-    """Illinois root finding of event ``key`` on the step fraction, to 1e-9 s."""
+    """Illinois root finding of event ``key`` on the step fraction, to 1e-9 s, each trial
+    integrated by the flight's own step (:func:`_advance`). The first foot contact is located
+    with the feet's contact forces off: its state is the contact-free one at that instant (a
+    trial past it would otherwise carry a stage of the dampers' impulse into the record)."""
+    legs = run.plant.legs
+    free = key[0] == "touchdown" and legs is not None
+    if free:
+        legs.contact_on = False
+    try:
+        return _illinois(run, config, t, h, key, f, held_in, up, g0, g1, end_state)
+    finally:
+        if free:
+            legs.contact_on = True
+
+
+def _illinois(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
     lo, hi, glo, ghi = 0.0, h, g0, g1
     state = end_state
     side = 0
@@ -560,7 +562,7 @@ def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
         else:  # bisection (e.g. the ground value was skipped while climbing)
             trial = 0.5 * (lo + hi)
         trial = min(max(trial, lo + 1e-12), hi)
-        s = rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, trial, run.plant.rk_scratch)
+        s = _advance(run, f, t, trial, held_in, locating=True)
         g = _event_values(run, config, t + trial, *s, held_in, up).get(key, 0.0)
         if g > 0.0:
             lo, glo = trial, g
@@ -678,10 +680,35 @@ def _first_contact(run: _Run, t: float) -> dict:
         "status": status,
         "message": message,
         "calm_since": None,
-        "max_force": [0.0] * len(legs.legs),
+        "max_force": np.zeros(len(legs.legs)),  # N: each foot's peak normal force (substeps)
         "stability_angle": stability_angle(run.plant),
-        "substeps": max(contact_substeps(run.plant, run.dt), run.substeps),
+        "substeps": tuple(max(n, run.substeps) for n in contact_substeps(run.plant, run.dt)),
     }
+
+
+def _advance(run: _Run, f, t: float, h: float, held_in, locating: bool = False):
+    """(q, v, x) one step of h from the run's state, by the plant's step for its configuration:
+    one native call where it applies, else RKMK4 in the run's substeps, or on the legs in the
+    contact's substeps. ``locating``: a trial step of an event's root finder (counted apart,
+    and the friction anchors left as they were)."""
+    if run.contact is None and run.substeps == 1:
+        native = run.plant.native_step(t, run.q, run.v, run.x, h, held_in, run.held)
+        if native is not None:
+            run.rhs_calls += 4
+            run.one_call_steps += 0 if locating else 1
+            return native
+        return rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h, run.plant.rk_scratch)
+    if run.contact is None:
+        return _substeps(run, f, t, h, run.substeps)
+    if not locating:  # on the legs: substeps for the stiff contact, anchors moved after each
+        return _contact_step(run, f, t, h)
+    legs, peaks = run.plant.legs, run.contact["max_force"]
+    anchors, before = list(legs.anchors_E), peaks.copy()
+    try:
+        return _contact_step(run, f, t, h)
+    finally:
+        legs.anchors_E[:] = anchors
+        peaks[:] = before
 
 
 def _substeps(run: _Run, f, t: float, h: float, n: int):
@@ -693,10 +720,12 @@ def _substeps(run: _Run, f, t: float, h: float, n: int):
 
 
 def _contact_step(run: _Run, f, t: float, h: float):
-    """One step on the legs in ``run.contact["substeps"]`` RK4 substeps, the friction anchors
-    moved after each from its end state's contacts."""
+    """One step on the legs in RK4 substeps, the friction anchors moved after each from its
+    end state's contacts: ``run.contact["substeps"]`` gives the counts for struts within their
+    stroke and bottomed; the second serves a step in which a strut may bottom."""
     plant = run.plant
-    n = run.contact["substeps"]
+    within, bottomed = run.contact["substeps"]
+    n = bottomed if plant.legs.may_bottom(h) else within
     q, v, x = run.q, run.v, run.x
     hs = h / n
     for k in range(n):
@@ -704,6 +733,7 @@ def _contact_step(run: _Run, f, t: float, h: float):
         q, v, x = rkmk4_step(plant.model, f, tk, q, v, x, hs, plant.rk_scratch)
         plant.legs.apply(tk + hs, q, v, plant.fext, -math.inf)
         plant.legs.commit(tk + hs)
+        plant.legs.peak_normal(run.contact["max_force"])
     return q, v, x
 
 
@@ -711,22 +741,19 @@ def _on_the_ground(run: _Run, t: float):
     """After an accepted step on the legs: leg loads kept; (status, message) once the vehicle
     has settled or tipped over, else None."""
     plant, c = run.plant, run.contact
-    legs = plant.legs
-    for k, f in enumerate(legs.last):
-        c["max_force"][k] = max(c["max_force"][k], f.normal)
     nav = navigation(plant, t, run.q, run.v, run.x, run)
     tilt = math.pi / 2 - nav.euler_NB[1]
     rec = run.touchdown
     if run.touchdown_site.points_A.size:  # the engine exits (or declared points) on the ground
         low = touchdown_height(plant.options.planet, run.touchdown_site, t, run.q)
         if low < 0.0:
-            rec.update(max_leg_force=list(c["max_force"]), settled_time=None)
+            rec.update(max_leg_force=c["max_force"].tolist(), settled_time=None)
             return "crashed", (
                 f"the touchdown points reached the ground at t = {t:.6g} s on the legs "
                 f"({-low:.2f} m below it): the struts bottomed out"
             )
     if tilt > c["stability_angle"]:
-        rec.update(max_leg_force=list(c["max_force"]), settled_time=None)
+        rec.update(max_leg_force=c["max_force"].tolist(), settled_time=None)
         return "tipped_over", (
             f"tipped over at t = {t:.6g} s: tilt {math.degrees(tilt):.1f} deg beyond the legs' "
             f"static stability angle {math.degrees(c['stability_angle']):.1f} deg"
@@ -741,7 +768,7 @@ def _on_the_ground(run: _Run, t: float):
         c["calm_since"] = t
     if t - c["calm_since"] < SETTLE_TIME - 1e-9:
         return None
-    rec.update(max_leg_force=list(c["max_force"]), settled_time=c["calm_since"])
+    rec.update(max_leg_force=c["max_force"].tolist(), settled_time=c["calm_since"])
     return c["status"], c["message"] + f"; settled on its legs at t = {c['calm_since']:.6g} s"
 
 

@@ -23,7 +23,7 @@ PHASES = [
 
 @pytest.fixture(scope="module")
 def mission():
-    p = prepare("booster-return")
+    p = prepare("booster-return", {"integrator.output_dt": 0.04})  # a sample every step
     return p, p.run()
 
 
@@ -57,6 +57,36 @@ def test_the_stage_settles_on_its_legs(mission):
     g_eff = 9.78  # normal gravity at 5.2 deg latitude (the centrifugal term included), m/s^2
     assert normal.sum() == pytest.approx(r["mass"][-1] * g_eff, rel=5e-3)
     assert np.nanmax(r["thrust"][-1]) < 1.0  # the engine is off
+
+
+def test_the_touchdown_record_is_the_contact_free_state(mission):
+    """The record at the first foot contact is the state just before it: its vertical speed,
+    horizontal speed and angular rate equal the channels of the last three samples before the
+    contact (every 40 ms step), extrapolated to the contact instant by a parabola, within 1e-3
+    (relative; the rate's components absolutely to 1e-3 of its size). A record taken from a
+    trial step past the contact carries a stage of the dampers' impulse: 0.6 % in speed, 5 %
+    in rate."""
+    p, r = mission
+    td, t = r.summary["touchdown"], r["t"]
+    before = np.flatnonzero(t < td["time"])[-3:]
+    assert td["time"] - t[before[-1]] <= 0.04 + 1e-9
+
+    def at_contact(values):
+        fits = [np.polyfit(t[before] - td["time"], values[before, i], 2) for i in range(3)]
+        return np.array([fit[-1] for fit in fits])
+
+    v_N = at_contact(r["v_rel_N"])
+    assert td["vertical_speed"] == pytest.approx(v_N[2], rel=1e-3)
+    assert td["horizontal_speed"] == pytest.approx(math.hypot(v_N[0], v_N[1]), rel=1e-2)
+    x, y, z, w0 = r["quat_IB"][before[-1]]  # (x, y, z, w); the attitude moves by 1e-4 rad
+    R_IB = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w0), 2 * (x * z + y * w0)],
+        [2 * (x * y + z * w0), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w0)],
+        [2 * (x * z - y * w0), 2 * (y * z + x * w0), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+    omega_planet_B = R_IB.T @ np.array([0.0, 0.0, p.plant.options.planet.rate])
+    w = at_contact(r["omega_B"]) - omega_planet_B  # relative to the ground
+    assert td["angular_rate"] == pytest.approx(float(np.linalg.norm(w)), rel=1e-3)
 
 
 def test_mass_bookkeeping_closes_over_the_mission(mission):

@@ -12,6 +12,7 @@ import pytest
 
 import r2m2_pin.simulation as simulation
 from r2m2_pin.environment.planet import EARTH
+from r2m2_pin.legs import contact_substeps
 from r2m2_pin.run import prepare
 
 K, C, MU = 2.0e5, 2.0e4, 0.6
@@ -231,3 +232,53 @@ def test_tip_over_above_the_energy_threshold(tmp_path, fraction, tips):
     path.write_text(SCENARIO.format(alt=0.02 - foot_x, vz=vz, vh=v_ne, ve=v_ne, slope=0.0, end=8.0))
     r = prepare(path).run()
     assert (r.status == "tipped_over") == tips, r.message
+
+
+def _drop_at_step(tmp_path, dt: float, vz: float):
+    """The lander dropped at ``vz`` from 5 cm, flown at step ``dt`` (outputs every step)."""
+    (tmp_path / "lander.toml").write_text(VEHICLE.format(k=K, c=C, mu=MU, angle=120.0))
+    text = SCENARIO.format(alt=0.05 - FOOT_X, vz=vz, vh=0.0, ve=0.0, slope=0.0, end=8.0)
+    text = text.replace("dt = 0.002\ncontroller_dt = 0.002\noutput_dt = 0.002",
+                        f"dt = {dt}\ncontroller_dt = {dt}\noutput_dt = {dt}")  # fmt: skip
+    path = tmp_path / f"drop_{dt}.toml"
+    path.write_text(text)
+    p = prepare(path)
+    return p, p.run()
+
+
+def _strut_energy(s):
+    """Spring energy (J) of struts at strokes ``s`` (m): k s^2 / 2 up to the stroke, then the
+    bottomed spring BOTTOMING k beyond it (stroke 0.5 m)."""
+    from r2m2_pin.contact import BOTTOMING
+
+    stroke = 0.5
+    s = np.maximum(s, 0.0)
+    over = np.maximum(s - stroke, 0.0)
+    inside = np.minimum(s, stroke)
+    return 0.5 * K * inside**2 + K * stroke * over + 0.5 * BOTTOMING * K * over**2
+
+
+def test_a_hard_drop_bottoms_the_struts_stably(tmp_path):
+    """A 5 m/s vertical drop (255 kJ against the struts' 100 kJ over their stroke) bottoms the
+    struts. At the flight's 40 ms step the substeps follow the bottomed strut (100 times
+    stiffer): the mechanical energy (translation, gravity, the struts' springs) never grows
+    from one step to the next, and the peak leg force equals a run at a quarter of the step
+    within 2 % (measured: 1e-5)."""
+    p, r = _drop_at_step(tmp_path, 0.04, 5.0)
+    _, fine = _drop_at_step(tmp_path, 0.01, 5.0)
+    on = r["t"] >= r.summary["touchdown"]["time"]
+    s = r["leg_stroke"][on]
+    assert s.max() > 0.5  # bottomed
+    M = r["mass"][0]
+    v, radius = r["v_I"][on], np.linalg.norm(r["r_I"][on], axis=1)
+    energy = (0.5 * M * np.sum(v * v, axis=1) - EARTH.gm * M / radius
+              + _strut_energy(s).sum(axis=1))  # fmt: skip
+    rises = np.diff(energy)
+    assert rises.max() <= 1e-6 * (energy.max() - energy.min()), rises.max()
+    peak, peak_fine = (
+        r.summary["touchdown"]["max_leg_force"],
+        fine.summary["touchdown"]["max_leg_force"],
+    )
+    np.testing.assert_allclose(peak, peak_fine, rtol=0.02)
+    within, bottomed = contact_substeps(p.plant, 0.04)
+    assert bottomed > within  # the rule counts the bottomed strut

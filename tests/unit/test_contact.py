@@ -87,8 +87,11 @@ def test_the_compiled_feet_contact_is_the_reference_law():
     o_I = q[:3] + pos[0] + 0.2 * n_I  # the first foot 0.2 m below the plane, others wherever
     anchors = np.zeros((len(joints), 4))
     anchors[0] = [1.0, 0.01, 0.02, 0.0]
-    wrench, info = np.zeros((len(joints), 6)), np.zeros((len(joints), 10))
+    wrench, info = np.zeros((len(joints), 6)), np.zeros((len(joints), 12))
     feet_contact(leg_table(lay.legs), q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench, info)
+    with pytest.raises(ValueError, match="12 columns"):  # never a write past the buffer
+        feet_contact(leg_table(lay.legs), q, v, q_idx, v_idx, o_I, n_I, rate, anchors, wrench,
+                     np.zeros((len(joints), 10)))  # fmt: skip
     hit = 0
     for k, j in enumerate(joints):
         M, nu = data.oMi[j], data.v[j]
@@ -101,6 +104,9 @@ def test_the_compiled_feet_contact_is_the_reference_law():
                          g.friction)  # fmt: skip
         # positions are PCI (6.4e6 m): a height differs by round-off of eps |r| ~ 1.4e-9 m
         assert info[k, 2] == pytest.approx(ref.stroke, rel=1e-9, abs=1e-8)
+        # every foot, in contact or not: its signed stroke (minus its height) and its rate
+        assert info[k, 10] == pytest.approx(-float(n_I @ (r_I - o_I)), rel=1e-9, abs=1e-8)
+        assert info[k, 11] == pytest.approx(-float(n_I @ v_rel), rel=1e-9, abs=1e-9)
         if ref.stroke <= 0.0:
             assert np.all(wrench[k] == 0.0)
             continue
