@@ -837,12 +837,15 @@ def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
         _transfer(run, new_plant)
         if run.touchdown_site is not None:
             run.touchdown_site = run.touchdown_site.with_layout(new_plant.layout)
+        new_plant.vm.set_tank_masses(run.x[new_plant.state_layout.tanks])  # the loads now
         return {"remaining_mass": float(new_plant.vm.centroidal(new_plant.q_local).mass)}
     return {}
 
 
 def _transfer(run: _Run, new: Plant) -> None:
-    """Carry the base motion, the remaining joints, tanks and engine states to a new plant."""
+    """Carry the base motion, the remaining joints, tank loads, engine response states and RCS
+    valve states (by name) to a new plant: the engines that stay burn on without a new
+    transient."""
     old = run.plant
     q = pin.neutral(new.model)
     v = np.zeros(new.nv)
@@ -858,6 +861,19 @@ def _transfer(run: _Run, new: Plant) -> None:
         x[new.state_layout.tanks][k] = run.x[old.state_layout.tanks][old_tanks.index(tank.name)]
     old_eng = [e.name for e in old.layout.engines]
     keep = [old_eng.index(e.name) for e in new.layout.engines]
+    per_engine = old.prop.n_states // max(old.ne, 1)  # each engine's response states, in order
+    if per_engine and new.prop.n_states == per_engine * new.ne:
+        x_old, x_new = run.x[old.state_layout.engine], x[new.state_layout.engine]
+        for k, j in enumerate(keep):
+            x_new[k * per_engine : (k + 1) * per_engine] = (
+                x_old[j * per_engine : (j + 1) * per_engine]
+            )
+    if old.state_layout.n_valves and new.state_layout.n_valves:  # RCS valves, by thruster
+        old_rcs = [r.name for r in old.layout.thrusters]
+        v_old, v_new = run.x[old.state_layout.valves], x[new.state_layout.valves]
+        for k, r in enumerate(new.layout.thrusters):
+            if r.name in old_rcs:
+                v_new[k] = v_old[old_rcs.index(r.name)]
     run.failures = Failures(
         run.failures.derating[keep].copy(),
         run.failures.engine_on[keep].copy(),
