@@ -409,12 +409,11 @@ def check_step(dt: float, modes: list[tuple[str, complex]], source: str) -> None
         )
 
 
-def check_passive_step(dt: float, substeps: int, plant: Plant, source: str) -> None:
-    """Refuse a dynamics step dt / substeps beyond the passive joints' rule (r2m2_pin.flex):
-    h omega_max <= MAX_H_OMEGA for the fastest coupled mode of slosh and bending, over the
-    flight's range of propellant loads (full, and down to the residuals) and of axial specific
-    force (up to full thrust on the residual mass)."""
-    from .flex import MAX_H_OMEGA, max_step, modal_frequencies
+def fastest_passive_mode(plant: Plant) -> float:
+    """The step rule's fastest coupled mode of slosh and bending (rad/s): the highest natural
+    frequency over the flight's range of propellant loads (full, and down to the residuals)
+    and of axial specific force (up to full thrust on the residual mass)."""
+    from .flex import modal_frequencies
 
     vm, pj = plant.vm, plant.passive
     loads = [[t.initial_mass for t in plant.layout.tanks], list(plant.residual)]
@@ -425,6 +424,17 @@ def check_passive_step(dt: float, substeps: int, plant: Plant, source: str) -> N
         w = modal_frequencies(vm, pj, np.arange(len(pj.names)), accel)
         omega = max(omega, float(w[-1]) if w.size else 0.0)
     vm.set_tank_masses(loads[0])
+    return omega
+
+
+def check_passive_step(dt: float, substeps: int, plant: Plant, source: str) -> None:
+    """Refuse a dynamics step dt / substeps beyond the passive joints' rule (r2m2_pin.flex):
+    h omega_max <= MAX_H_OMEGA for the fastest coupled mode of slosh and bending, over the
+    flight's range of propellant loads (full, and down to the residuals) and of axial specific
+    force (up to full thrust on the residual mass)."""
+    from .flex import MAX_H_OMEGA, max_step
+
+    omega = fastest_passive_mode(plant)
     h, h_max = dt / substeps, max_step(omega) if omega > 0.0 else np.inf
     if h > h_max * (1.0 + 1e-9):
         need = int(np.ceil(dt / h_max))

@@ -597,7 +597,10 @@ def _enter_phase(run: _Run, config, k: int, t: float, reason: str, log: list, co
     while True:
         phase = config.phases[k]
         run.phase, run.phase_start = k, t
-        run.phases.append({"name": phase.name, "start": t, "reason": reason})
+        run.phases.append({
+            "name": phase.name, "start": t, "reason": reason,
+            "propellant": float(np.sum(run.x[run.plant.state_layout.tanks])),  # kg at its start
+        })  # fmt: skip
         log.append(dict(time=t, event="phase", name=phase.name, reason=reason))
         if phase.separate:
             ev = TimeEvent(t, "separate", phase.separate, 0.0, True)
@@ -865,9 +868,9 @@ def _transfer(run: _Run, new: Plant) -> None:
     if per_engine and new.prop.n_states == per_engine * new.ne:
         x_old, x_new = run.x[old.state_layout.engine], x[new.state_layout.engine]
         for k, j in enumerate(keep):
-            x_new[k * per_engine : (k + 1) * per_engine] = (
-                x_old[j * per_engine : (j + 1) * per_engine]
-            )
+            x_new[k * per_engine : (k + 1) * per_engine] = x_old[
+                j * per_engine : (j + 1) * per_engine
+            ]
     if old.state_layout.n_valves and new.state_layout.n_valves:  # RCS valves, by thruster
         old_rcs = [r.name for r in old.layout.thrusters]
         v_old, v_new = run.x[old.state_layout.valves], x[new.state_layout.valves]

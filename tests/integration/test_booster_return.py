@@ -4,6 +4,7 @@ with its fins, lands on the centre engine at the pad within the touchdown limits
 
 import copy
 import math
+import re
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 from r2m2_pin.campaign import campaign_report, draw_case, load_campaign
 from r2m2_pin.campaign.runner import prepare_case, run_campaign
 from r2m2_pin.campaign.spec import validate_cases
+from r2m2_pin.paths import resolve_spec
 from r2m2_pin.run import prepare
 
 pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
@@ -60,24 +62,24 @@ def test_the_stage_settles_on_its_legs(mission):
 
 
 def test_the_touchdown_record_is_the_contact_free_state(mission):
-    """The record at the first foot contact is the state just before it: its vertical speed,
-    horizontal speed and angular rate equal the channels of the last three samples before the
-    contact (every 40 ms step), extrapolated to the contact instant by a parabola, within 1e-3
-    (relative; the rate's components absolutely to 1e-3 of its size). A record taken from a
-    trial step past the contact carries a stage of the dampers' impulse: 0.6 % in speed, 5 %
-    in rate."""
+    """The record at the first foot contact is the state just before it, against the channels
+    of the last four samples before the contact (every 40 ms step) extrapolated to the contact
+    instant by a cubic: vertical and horizontal speed within 1e-3 (measured 1e-6), the angular
+    rate within 1 % (its extrapolation crosses the controller's held-command kinks: 0.5 %). A
+    record taken from a trial step past the contact carries a stage of the dampers' impulse:
+    0.6 % in speed, 5 % in rate."""
     p, r = mission
     td, t = r.summary["touchdown"], r["t"]
-    before = np.flatnonzero(t < td["time"])[-3:]
+    before = np.flatnonzero(t < td["time"])[-4:]
     assert td["time"] - t[before[-1]] <= 0.04 + 1e-9
 
     def at_contact(values):
-        fits = [np.polyfit(t[before] - td["time"], values[before, i], 2) for i in range(3)]
+        fits = [np.polyfit(t[before] - td["time"], values[before, i], 3) for i in range(3)]
         return np.array([fit[-1] for fit in fits])
 
     v_N = at_contact(r["v_rel_N"])
     assert td["vertical_speed"] == pytest.approx(v_N[2], rel=1e-3)
-    assert td["horizontal_speed"] == pytest.approx(math.hypot(v_N[0], v_N[1]), rel=1e-2)
+    assert td["horizontal_speed"] == pytest.approx(math.hypot(v_N[0], v_N[1]), rel=1e-3)
     x, y, z, w0 = r["quat_IB"][before[-1]]  # (x, y, z, w); the attitude moves by 1e-4 rad
     R_IB = np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w0), 2 * (x * z + y * w0)],
@@ -86,7 +88,7 @@ def test_the_touchdown_record_is_the_contact_free_state(mission):
     ])  # fmt: skip
     omega_planet_B = R_IB.T @ np.array([0.0, 0.0, p.plant.options.planet.rate])
     w = at_contact(r["omega_B"]) - omega_planet_B  # relative to the ground
-    assert td["angular_rate"] == pytest.approx(float(np.linalg.norm(w)), rel=1e-3)
+    assert td["angular_rate"] == pytest.approx(float(np.linalg.norm(w)), rel=1e-2)
 
 
 def test_mass_bookkeeping_closes_over_the_mission(mission):
@@ -189,3 +191,44 @@ def test_the_terminal_descent_begins_with_the_feet_at_the_gate(mission):
     assert x_feet < exits - 2.0
     height = -r["r_site_T"][:, 2] - (r["com_B"][:, 0] - x_feet)
     assert np.interp(start, r["t"], height) == pytest.approx(15.0, abs=0.05)
+
+
+def _stated(text: str, pattern: str) -> tuple[float, float]:
+    """The figure a comment states (first group of ``pattern``) and half its last digit."""
+    match = re.search(pattern, text)
+    assert match, f"no {pattern!r} in the spec's comments"
+    figure = match.group(1)
+    decimals = len(figure.split(".")[1]) if "." in figure else 0
+    return float(figure), 0.5 * 10.0**-decimals
+
+
+def test_the_spec_comments_state_the_mission_as_it_flies(mission):
+    """The figures booster-return.toml and ring9_booster.toml state of the flown mission (the
+    propellant budget, the landed mass, the struts' static compression and damping ratio) are
+    those of the run, to the digits they are written with."""
+    p, r = mission
+    budget = resolve_spec("booster-return", "scenario").read_text()
+    phases = {ph["name"]: ph["propellant"] for ph in r.summary["phases"]}
+    burns = {
+        r"boostback \(3 engines\): ([\d.]+) t": phases["boostback"] - phases["coast"],
+        r"entry burn \(3 engines\): ([\d.]+) t": phases["entry_burn"] - phases["aero_descent"],
+        r"landing burn \(centre\n#\s+engine\): ([\d.]+) t": (
+            phases["landing_burn"] - phases["terminal"]
+        ),
+        r"terminal descent: ([\d.]+) t": phases["terminal"] - phases["on_the_legs"],
+        r"left at touchdown ([\d.]+) t": r.summary["touchdown"]["propellant"],
+        r"of which ([\d.]+) t usable": r.summary["touchdown"]["propellant_margin"],
+    }
+    for pattern, kg in burns.items():
+        figure, half = _stated(budget, pattern)
+        assert abs(kg / 1000.0 - figure) <= half + 1e-9, (pattern, kg)
+    vehicle = resolve_spec("ring9_booster", "vehicle").read_text()
+    leg = p.layout.legs[0]
+    landed = float(r["mass"][-1])
+    figure, half = _stated(vehicle, r"the landed stage \(([\d.]+) t\)")
+    assert abs(landed / 1000.0 - figure) <= half
+    figure, half = _stated(vehicle, r"compresses each strut ([\d.]+) m")
+    assert abs(float(np.mean(r["leg_stroke"][-1])) - figure) <= half + 2e-3  # it still rocks
+    zeta = leg.damping / (2.0 * math.sqrt(leg.stiffness * landed / len(p.layout.legs)))
+    figure, half = _stated(vehicle, r"damping ratio ([\d.]+) of one leg's share")
+    assert abs(zeta - figure) <= half

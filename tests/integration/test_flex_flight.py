@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -117,3 +118,41 @@ def test_figures_and_animation_pose_the_passive_joints(flights, tmp_path):
         assert q7[model.idx_qs[model.getJointId(name)] - 7] == pytest.approx(value)
     for name, value in zip(flex.summary["parts"]["slosh"], rows["slosh"]):
         assert q7[model.idx_qs[model.getJointId(name)] - 7] == pytest.approx(value)
+
+
+def test_the_documented_mode_frequencies_are_the_models(flights):
+    """The figures benchmark-ascent-flex.toml and the README state: the step rule's fastest
+    mode (Hz and rad/s), and the bending modes at lift-off and at the cut-off loads (110 s of
+    the flight), to the digits they are written with."""
+    import re
+
+    from r2m2_pin.flex import modal_frequencies
+    from r2m2_pin.paths import resolve_spec
+    from r2m2_pin.run import fastest_passive_mode
+
+    flex, _ = flights
+    p = prepare("benchmark-ascent-flex")
+    plant = p.plant
+    vm, pj = plant.vm, plant.passive
+    omega = fastest_passive_mode(plant)
+    comment = resolve_spec("benchmark-ascent-flex", "scenario").read_text()
+    hz, rad = re.search(
+        r"full thrust \(([\d.]+) Hz, ([\d.]+) rad/s; ([\d.]+) Hz at the cut", comment
+    ).groups()[:2]
+    assert omega / (2 * math.pi) == pytest.approx(float(hz), abs=0.05)
+    assert omega == pytest.approx(float(rad), abs=0.05)
+    cut = re.search(r"rad/s; ([\d.]+) Hz at the cut-off loads", comment).group(1)
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    lift = re.search(
+        r"EI = 2e9 N m\^2: ([\d.]+) and ([\d.]+) Hz at lift-off, "
+        r"([\d.]+) and ([\d.]+) Hz at cut-off",
+        readme,
+    )
+    assert lift, "the README's bending frequencies"
+    f_lift = modal_frequencies(vm, pj, pj.bending)[::2] / (2 * math.pi)  # y and z planes equal
+    i = int(np.searchsorted(flex["t"], 110.0 - 1e-9))
+    vm.set_tank_masses(flex["propellant"][i])
+    f_cut = modal_frequencies(vm, pj, pj.bending)[::2] / (2 * math.pi)
+    np.testing.assert_allclose(f_lift, [float(lift.group(1)), float(lift.group(2))], atol=0.005)
+    np.testing.assert_allclose(f_cut, [float(lift.group(3)), float(lift.group(4))], atol=0.005)
+    assert f_cut[1] == pytest.approx(float(cut), abs=0.05)
