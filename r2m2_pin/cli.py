@@ -9,6 +9,7 @@ traceback), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
@@ -228,10 +229,16 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
         times = [float(t) for t in args.times.split(",") if t.strip()]
     except ValueError:
         raise SpecError("--times", "times", args.times, "expected seconds, e.g. 10,30,60") from None
-    if not times or any(not (t >= 0.0) for t in times):
+    if not times or any(not (0.0 <= t < math.inf) for t in times):
         raise SpecError("--times", "times", args.times, "expected times >= 0 s, e.g. 10,30,60")
     _native_extension()
     prepared = prepare(args.scenario, _overrides(args.set))
+    late = [t for t in times if t > prepared.config.t_end]
+    if late:
+        raise SpecError(
+            "--times", "times", args.times,
+            f"{late[0]:g} s is after the run's end ({prepared.config.t_end:g} s, end.time)",
+        )  # fmt: skip
     if args.analysis and prepared.scenario.controller.type != "pd":
         raise SpecError(
             str(prepared.source),
@@ -239,7 +246,8 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
             prepared.scenario.controller.type,
             "--analysis closes the attitude loops: it needs the pd controller",
         )
-    out = ensure_folder(Path(args.out) if args.out else Path("results") / prepared.scenario.name)
+    out = Path(args.out) if args.out else Path("results") / prepared.scenario.name
+    ensure_folder(out, create=False)  # checked now, created once there is something to write
     _compile_kernels(prepared)
     try:
         if args.analysis:
@@ -251,6 +259,7 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
             models = linearize(prepared, times)
     except ValueError as exc:
         raise SpecError("--times", "times", args.times, str(exc)) from None
+    ensure_folder(out)
     files = save_models(models, out)
     if args.analysis:
         from .linear.analysis import loop_response
@@ -570,8 +579,8 @@ def _positive(kind):
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
+        if not value > 0 or not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number > 0 (got {text})")
         return value
 
     parse.__name__ = f"positive {kind.__name__}"

@@ -133,6 +133,8 @@ def read_toml(path: str | Path, what: str = "file") -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         _fail(path, f"not valid TOML: {exc}")
+    except RecursionError:  # arrays or tables nested thousands deep
+        _fail(path, "not a usable TOML file: values nested too deeply")
 
 
 def read_json(path: str | Path, what: str = "file") -> object:
@@ -140,6 +142,8 @@ def read_json(path: str | Path, what: str = "file") -> object:
     text = read_text(path, what)
     try:
         return json.loads(text)
+    except RecursionError:
+        _fail(path, f"damaged {what}: values nested too deeply")
     except json.JSONDecodeError as exc:
         _fail(path, f"damaged {what}: not valid JSON ({exc.msg} at line {exc.lineno})")
 

@@ -184,6 +184,22 @@ class LegSystem:
             new = slide_anchor(c, LATERAL * self.legs[k].stiffness, anchor)
             self.anchors_E[k] = None if new is None else R.T @ new
 
+    def absorbable_energy(self, speed: float) -> float:
+        """Energy (J) the struts take up within 1.5 times their stroke s at a closing ``speed``
+        (m/s): per strut the spring k s^2 / 2 over its stroke, then bottomed (BOTTOMING k)
+        over half a stroke more, 13.5 k s^2 in all, and the damper c speed 1.5 s (its force
+        at the first contact, an upper bound). A first contact beyond it is a crash, not a
+        landing (the ground is the pad's plane everywhere, so a fall far from it meets it too)."""
+        extra = 0.5
+        total = 0.0
+        for g in self.legs:
+            s = g.stroke
+            spring = 0.5 * g.stiffness * s * s * (1.0 + 2.0 * extra) + (
+                0.5 * BOTTOMING * g.stiffness * (extra * s) ** 2
+            )
+            total += spring + g.damping * speed * (1.0 + extra) * s
+        return total
+
     def peak_normal(self, peak: np.ndarray) -> None:
         """``peak`` (n,) raised to each foot's normal force (N) of the latest evaluation."""
         np.maximum(peak, self._info[:, 0], out=peak)

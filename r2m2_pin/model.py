@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .errors import SpecError
 from .jit import kernel
 from .vehicle.beam import propellant_column, slab_piece, split_part
 from .vehicle.layout import VehicleLayout
@@ -272,6 +273,15 @@ class FlexBodies:
                 k = beam.segment_of(eng.pivot_A[0]) if beam is not None else 0
                 com = eng.pivot_A + R @ np.array([eng.com_offset, 0.0, 0.0])
                 add(k, eng.mass, com, R @ eng.inertia_C_E @ R.T)
+        empty = [k for k, d in enumerate(dry) if not d.mass > 0.0]
+        if beam is not None and empty:
+            lo = beam.x_bottom + empty[0] * beam.length
+            hi = beam.x_bottom + (empty[-1] + 1) * beam.length
+            raise SpecError(
+                layout.source, "structure.segments", n_seg,
+                f"{len(empty)} of the beam's segments (x = {lo:.3g} to {hi:.3g} m) hold no dry "
+                "structure and would be massless: use fewer segments",
+            )  # fmt: skip
         self.dry = np.array([d.toDynamicParameters() for d in dry], float).reshape(n_seg, 10)
         rows, self.hinges, self.hinge_joints, self.bob_joints = [], [], [], []
         for i, tank in enumerate(layout.tanks):

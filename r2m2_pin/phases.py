@@ -74,6 +74,7 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
     structures = {s.name for s in layout.structures}
     engines = {e.name: e.stage for e in layout.engines}
     names = set()
+    last_time: tuple[str, float] | None = None  # (name, s) of the latest time = ... so far
     for k, p in enumerate(scenario.phases):
         where = f"phases[{k}]"
         if p.name in names:
@@ -96,6 +97,14 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
                 raise SpecError(
                     source, f"{where}.when", p.when.model_dump(exclude_none=True), str(exc)
                 ) from None
+            if condition[0] == "time":
+                if last_time is not None and condition[1] <= last_time[1]:
+                    raise SpecError(
+                        source, f"{where}.when.time", condition[1],
+                        f"phases begin in order: not after phase {last_time[0]!r} "
+                        f"(time = {last_time[1]:g} s)",
+                    )  # fmt: skip
+                last_time = (p.name, condition[1])
         if p.separate is not None:
             dropped = {s.strip() for s in p.separate.split(",")}
             unknown = sorted(dropped - structures)

@@ -3,6 +3,7 @@ integration settings, fly, and write results."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,14 @@ from .phases import build_phases
 from .propulsion import EngineDynamics
 from .results import Result
 from .scenario import MissionSpec, ScenarioSpec, load_scenario
-from .simulation import AbortLimits, OpenLoop, RunConfig, TimeEvent, simulate
+from .simulation import (
+    AbortLimits,
+    OpenLoop,
+    RunConfig,
+    TimeEvent,
+    initial_feet_height,
+    simulate,
+)
 from .touchdown import Touchdown
 from .vehicle.layout import VehicleLayout, with_mounting_errors
 
@@ -341,6 +349,13 @@ def prepare(
     except ValueError as exc:
         raise SpecError(str(path), "integrator", s.integrator.model_dump(), str(exc)) from None
     _check_event_targets(s, layout, str(path))
+    low = initial_feet_height(plant, initial, touchdown, config.ground_slope)
+    if low < 0.0:
+        raise SpecError(
+            str(path), "initial.altitude", i.altitude,
+            f"the lowest foot starts {-low:.3g} m below the ground plane (the landing site's, "
+            f"sloped {math.degrees(config.ground_slope[0]):g} deg): start higher or level it",
+        )  # fmt: skip
     if config.method == "rk4":
         h = config.dt / config.substeps
         check_step(h, fastest_modes(s, layout, options), str(path))

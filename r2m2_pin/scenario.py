@@ -18,7 +18,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field
 
-from .errors import MISSING, SpecError
+from .errors import MISSING, SpecError, closest
 from .vehicle.spec import (
     UNIT_SUFFIXES,
     NonNeg,
@@ -459,7 +459,9 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set") -> dict:
-    """Set dotted paths (with [k] list indices) in a raw mapping; returns the same mapping."""
+    """Set dotted paths in a raw mapping: [k] indexes a list, a bare word after a list of
+    named tables picks the element with that name (``phases.landing_burn.kp[1]``); returns
+    the same mapping."""
     for path, value in overrides.items():
         parts = [p for p in re.split(r"\.|\[(\d+)\]", path) if p]
         node: Any = raw
@@ -467,8 +469,18 @@ def apply_overrides(raw: dict, overrides: dict[str, Any], source: str = "--set")
             last = i == len(parts) - 1
             key: Any = int(part) if part.isdigit() else part
             if isinstance(node, list):
-                if not isinstance(key, int) or key >= len(node):
-                    raise SpecError(source, path, value, f"no list element {part}")
+                if isinstance(key, str):  # a list of named tables: the element of that name
+                    names = [e.get("name") for e in node if isinstance(e, dict)]
+                    if key not in names:
+                        raise SpecError(
+                            source, path, value,
+                            f"no element named {key!r} (have {closest(key, names)})",
+                        )  # fmt: skip
+                    key = names.index(key)
+                elif key >= len(node):
+                    raise SpecError(
+                        source, path, value, f"no element [{key}] ({len(node)} in the list)"
+                    )
                 if last:
                     node[key] = copy.deepcopy(value)
                 else:

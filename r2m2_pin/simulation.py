@@ -309,6 +309,9 @@ def simulate(
                         finished = True
                     elif kind == "touchdown" and run.plant.legs is not None:
                         run.contact = _first_contact(run, t)  # the run goes on, on the legs
+                        beyond = _beyond_the_legs(run)
+                        if beyond is not None:
+                            status, message, finished = "crashed", beyond, True
                     elif kind == "touchdown":
                         status, message = _touchdown(run, t)
                         finished = True
@@ -649,17 +652,39 @@ SETTLE_RATE = 0.01  # rad/s: angular rate relative to the ground, the same
 SETTLE_TIME = 1.0  # s: both held this long: settled
 
 
-def _set_ground(run: _Run) -> None:
-    """The legs' ground: the landing site's tangent plane (a plant without legs has none)."""
-    plant, td = run.plant, run.touchdown_site
-    if plant.legs is None or td is None:
-        return
-    alt = pcpf_to_geodetic(plant.options.planet, td.r_E)[2]
-    slope, azimuth = run.ground_slope
+def ground_plane(plant: Plant, touchdown, slope: tuple) -> GroundPlane | None:
+    """The legs' ground: the landing site's tangent plane, tilted by ``slope`` (rad, and the
+    azimuth it falls towards, rad from north); None for a plant without legs or a run without
+    a landing site. It extends everywhere: a contact far from the pad meets the same plane."""
+    if plant.legs is None or touchdown is None:
+        return None
+    alt = pcpf_to_geodetic(plant.options.planet, touchdown.r_E)[2]
+    tilt, azimuth = slope
     n_T = np.array((  # the up normal tilted by the slope towards the downhill azimuth
-        math.sin(slope) * math.cos(azimuth), math.sin(slope) * math.sin(azimuth), -math.cos(slope)
+        math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth), -math.cos(tilt)
     ))  # fmt: skip
-    plant.legs.ground = GroundPlane(td.r_E, td.R_ET @ n_T, alt)
+    return GroundPlane(touchdown.r_E, touchdown.R_ET @ n_T, alt)
+
+
+def initial_feet_height(plant: Plant, initial: InertialState, touchdown, slope: tuple) -> float:
+    """Height (m) of the lowest foot above the ground plane at the start (inf without legs or
+    ground): negative when the feet start inside the ground."""
+    ground = ground_plane(plant, touchdown, slope)
+    if ground is None:
+        return math.inf
+    q, _, _ = initial_configuration(plant, initial)
+    saved, plant.legs.ground = plant.legs.ground, ground
+    try:
+        return _feet_height(plant, touchdown, 0.0, q)
+    finally:
+        plant.legs.ground = saved
+
+
+def _set_ground(run: _Run) -> None:
+    """The legs' ground for the run (a plant without legs has none)."""
+    ground = ground_plane(run.plant, run.touchdown_site, run.ground_slope)
+    if ground is not None:
+        run.plant.legs.ground = ground
 
 
 def _feet_height(plant: Plant, td, t: float, q) -> float:
@@ -712,6 +737,27 @@ def _advance(run: _Run, f, t: float, h: float, held_in, locating: bool = False):
     finally:
         legs.anchors_E[:] = anchors
         peaks[:] = before
+
+
+def _beyond_the_legs(run: _Run) -> str | None:
+    """Why the first contact is a crash and not a landing on the legs (None if the struts can
+    take it): the vehicle's kinetic energy relative to the ground and its weight's work over
+    1.5 strokes exceed what the struts absorb within that travel (LegSystem.absorbable_energy)."""
+    rec, plant = run.touchdown, run.plant
+    mass = plant.vm.centroidal(plant.q_local).mass
+    v_down, v_across = rec["vertical_speed"], rec["horizontal_speed"]
+    travel = 1.5 * max(g.stroke for g in plant.legs.legs)
+    g0 = plant.options.planet.gm / plant.options.planet.radius_equatorial**2
+    energy = 0.5 * mass * (v_down * v_down + v_across * v_across) + mass * g0 * travel
+    capacity = plant.legs.absorbable_energy(max(v_down, 0.0))
+    if energy <= capacity:
+        return None
+    rec.update(max_leg_force=[0.0] * len(plant.legs.legs), settled_time=None)
+    return (
+        f"crashed at t = {rec['time']:.6g} s: {v_down:.3g} m/s down and {v_across:.3g} m/s "
+        f"across at the first foot contact ({energy / 1e6:.3g} MJ), beyond what the struts "
+        f"absorb within 1.5 strokes ({capacity / 1e6:.3g} MJ)"
+    )
 
 
 def _substeps(run: _Run, f, t: float, h: float, n: int):

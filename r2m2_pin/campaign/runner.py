@@ -22,6 +22,7 @@ import logging
 import math
 import os
 import shutil
+import threading
 import time
 import traceback
 import uuid
@@ -109,6 +110,17 @@ def case_files(case: Case) -> dict[str, bytes]:
     with recording() as files:
         prepare_case(case)
     return files
+
+
+def case_files_of_run(campaign: Campaign, case: Case) -> dict[str, bytes]:
+    """:func:`case_files`, a bad input found while preparing named with its run and draws."""
+    try:
+        return case_files(case)
+    except SpecError as exc:
+        raise SpecError(
+            f"{campaign.source} (run {case.index})", exc.field, exc.value,
+            f"{exc.message} (in {exc.source}; drawn: {case.draws})",
+        ) from None  # fmt: skip
 
 
 def execute_case(
@@ -284,7 +296,9 @@ def check_resume(campaign: Campaign, out: str | Path, files: dict | None = None)
     (``files``: what its runs read, :func:`case_files`), naming what differs; only the number of
     runs may grow. Creates and changes nothing."""
     if files is None:
-        files = case_files(draw_case(campaign, 0))
+        first = draw_case(campaign, 0)
+        validate_cases(campaign, [first])  # a bad draw names its run, before anything else
+        files = case_files_of_run(campaign, first)
     root = Path(out)
     meta = root / "campaign.json"
     if not meta.exists():
@@ -359,7 +373,7 @@ def run_campaign(
     root = Path(out)
     cases = [draw_case(campaign, k) for k in range(campaign.spec.runs)]
     validate_cases(campaign, cases)
-    files = case_files(cases[0])
+    files = case_files_of_run(campaign, cases[0])
     _compile_here(cases[0])
     check_resume(campaign, root, files)
     damaged: list[tuple[str, str]] = []
@@ -475,17 +489,34 @@ def _client(workers: int, scheduler: str | None, timeout: float):
             silence_logs=logging.CRITICAL,
         )
         return Client(cluster), cluster
-    try:
-        return Client(scheduler, timeout=f"{timeout}s"), None
-    except (OSError, TimeoutError) as exc:
+    # Dask's own timeout covers the connection, not the handshake: a service that is not a
+    # Dask scheduler (an HTTP server, say) accepts and never answers. The client is made in a
+    # daemon thread and given up on after the same timeout (plus a margin for the handshake).
+    made: dict = {}
+
+    def connect() -> None:
+        try:
+            made["client"] = Client(scheduler, timeout=f"{timeout}s")
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller below
+            made["error"] = exc
+
+    thread = threading.Thread(target=connect, name="r2m2-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + 5.0)
+    exc = made.get("error")
+    if thread.is_alive() or isinstance(exc, (OSError, TimeoutError)):
+        reason = type(exc).__name__ if exc is not None else "no Dask handshake"
         raise ClusterError(
             f"--scheduler {scheduler}: cannot reach the Dask scheduler within {timeout:g} s "
-            f"({type(exc).__name__}); start one with 'dask scheduler' or check the address"
+            f"({reason}); start one with 'dask scheduler' or check the address"
         ) from None
-    except (ValueError, TypeError) as exc:
+    if isinstance(exc, (ValueError, TypeError)):
         raise SpecError(
             "--scheduler", "address", scheduler, f"not a scheduler address ({exc})"
         ) from None
+    if exc is not None:
+        raise exc
+    return made["client"], None
 
 
 @contextlib.contextmanager

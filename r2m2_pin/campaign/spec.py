@@ -74,11 +74,14 @@ class CriterionSpec(_Spec):
     after_time: NonNeg = 25.0
 
 
+MAX_RUNS = 100_000  # runs in one campaign: each is drawn and validated before any flies
+
+
 class CampaignSpec(_Spec):
     name: str
     description: str = ""
     scenario: str
-    runs: Annotated[int, Field(ge=1)]
+    runs: Annotated[int, Field(ge=1, le=MAX_RUNS)]
     seed: int
     overrides: dict[str, Any] = {}
     dispersions: list[DispersionSpec] = []

@@ -293,7 +293,9 @@ def flight_points(prepared, times, extra=None) -> list[tuple]:
     def observer(t, plant, q, v, x, held_in, held):
         if len(captured) < len(wanted) and t >= wanted[len(captured)] - 1e-9 and not held:
             point = (t, plant, q.copy(), v.copy(), x.copy(), held_in)
-            captured.append(point + ((extra(*point),) if extra is not None else ()))
+            point += (extra(*point),) if extra is not None else ()
+            while len(captured) < len(wanted) and t >= wanted[len(captured)] - 1e-9:
+                captured.append(point)  # every requested time this sample serves (repeats too)
 
     result = prepared.run(observer=observer)
     if len(captured) < len(wanted):

@@ -470,12 +470,17 @@ def parse_spec(raw: dict, source: str, model: type[BaseModel]) -> BaseModel:
         raise validation_error(source, exc, provenance, model) from None
 
 
+MAX_EXTENDS = 32  # files in one extends chain
+
+
 def load_spec_raw(path: str | Path, what: str = "spec file", _seen: tuple = ()) -> dict:
     """The mapping of a spec file (vehicle or scenario) with ``extends = "<file>"`` resolved:
     the named spec
     (relative to this one) is read first and this file's keys replace its keys, tables merged
     key by key and lists of named parts (tanks, engines, ...) entry by entry on ``name`` (a new
-    name is appended). A file may extend one that extends another; a cycle is an error."""
+    name is appended; an explicitly empty list replaces the parent's, so ``phases = []``
+    removes them). A file may extend one that extends another, up to MAX_EXTENDS files; a
+    cycle is an error."""
     path = Path(path)
     raw = load_toml(path, what)
     parent = raw.pop("extends", None)
@@ -488,6 +493,10 @@ def load_spec_raw(path: str | Path, what: str = "spec file", _seen: tuple = ()) 
         raise SpecError(str(path), "extends", parent, f"no such file next to {path.name}")
     if base_path.resolve() in _seen + (path.resolve(),):
         raise SpecError(str(path), "extends", parent, "the specs extend each other in a cycle")
+    if len(_seen) + 1 >= MAX_EXTENDS:
+        raise SpecError(
+            str(path), "extends", parent, f"the extends chain is deeper than {MAX_EXTENDS} files"
+        )
     return _merged(load_spec_raw(base_path, what, _seen + (path.resolve(),)), raw)
 
 
@@ -503,6 +512,8 @@ def _merged(base: Any, top: Any) -> Any:
             isinstance(i, dict) and isinstance(i.get("name"), str) for i in items
         )
 
+    if isinstance(top, list) and not top:  # an explicit empty list: none of the parent's
+        return top
     if named(base) and named(top):
         out = list(base)
         names = [i["name"] for i in base]
@@ -727,6 +738,10 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
             fail(f"{field}.max_deflection", fin.max_deflection, "must be below 90 deg")
         _check_within(fail, (f"{field}.x", f"{field}.radius"), fin.x, fin.radius, host, "fin hinge")
         fins += fin.count
+    feet = 0
+    nose = max(
+        p.x_bottom + p.length for p in [*spec.stages, *([spec.payload] if spec.payload else [])]
+    )
     for i, leg in enumerate(spec.legs):
         field = f"legs[{i}]"
         claim(leg.name, f"{field}.name")
@@ -736,6 +751,15 @@ def check_vehicle(spec: VehicleSpec, source: str, base_dir: Path) -> None:
             angle = getattr(leg, key)
             if not 0.0 <= angle <= math.pi:
                 fail(f"{field}.{key}", angle, "must be within [0, 180] deg (0: stowed up)")
+        tip = leg.x + leg.length * math.cos(leg.stowed_angle)  # the stowed foot's station
+        if tip > nose + 1e-9:
+            fail(f"{field}.length", leg.length,
+                 f"stowed, the leg reaches x = {tip:.3g} m, past the vehicle's nose at "
+                 f"x = {nose:.3g} m")  # fmt: skip
+        feet += leg.count
+    if spec.legs and feet < 3:
+        fail("legs", f"{feet} feet", "a vehicle stands on at least three feet (no support "
+             "polygon with fewer)")  # fmt: skip
     for name, count, limit, where in (
         ("engines", _engine_count(spec), MAX_ENGINES, "engines"),
         ("RCS thrusters", thrusters, MAX_THRUSTERS, "rcs"),

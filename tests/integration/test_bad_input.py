@@ -417,6 +417,401 @@ CASES = {
 }
 
 
+# ------------------------------------------------------------------------------ new features
+# Phases, legs, slosh, the beam, linearize's arguments, the new dispersions and the native
+# build's environment get the same treatment: one line naming the file and field, exit 2 (3
+# for an I/O or system fault), nothing written.
+def ring9_text(*replacements: tuple[str, str]) -> str:
+    """The shipped ring9_booster spec with its aero tables by absolute path, each (old, new)
+    fragment replaced (each must occur)."""
+    text = (VEHICLES / "ring9_booster.toml").read_text()
+    text = text.replace('"aero/ring9_', f'"{VEHICLES}/aero/ring9_')
+    for old, new in replacements:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+def flex_text(*extra: str) -> str:
+    """benchmark_flex by absolute extends (its aero tables too), with ``extra`` TOML lines."""
+    tables = ", ".join(f'{k} = "{VEHICLES}/aero/benchmark_{k}.toml"' for k in ("ascent", "descent"))
+    head = (
+        f'extends = "{VEHICLES}/benchmark_flex.toml"\nname = "f"\n[aero]\ntables = {{ {tables} }}\n'
+    )
+    return head + "\n".join(extra) + "\n"
+
+
+def _return_set(*sets, words=(), code=2):
+    return _simulate(*sets, scenario="booster-return", words=words, code=code)
+
+
+def _scenario_extending(parent: str, body: str, words, code=2, command="simulate"):
+    """A scenario file extending a shipped one by absolute path, with ``body`` appended."""
+
+    def make(tmp):
+        path = write(tmp, "s.toml", f'extends = "{VEHICLES}/{parent}.toml"\n{body}\n')
+        argv = [command, path, "--out", str(tmp / "out")]
+        return argv + (["--no-plots", "--quiet"] if command == "simulate" else []), code, words
+
+    return make
+
+
+LANDER = """name = "lander"
+[[stages]]
+name = "hull"
+x_bottom = 0.0
+length = 4.0
+radius = 1.0
+dry_mass = 20000.0
+com = [2.0, 0.0, 0.0]
+inertia = [1.0e4, 3.0e4, 3.0e4]
+[[legs]]
+name = "leg"
+count = {count}
+x = 0.5
+radius = 1.0
+length = {length}
+mass = 100.0
+stowed_angle_deg = {stowed}
+deployed_angle_deg = 120.0
+deploy_time = 1.0
+stiffness = 2.0e5
+damping = 2.0e4
+stroke = 0.5
+"""
+DROP = """name = "drop"
+vehicle = "lander.toml"
+[planet]
+shape = "sphere"
+rotating = false
+gravity = "point"
+[atmosphere]
+model = "vacuum"
+[aero]
+table = "none"
+[initial]
+latitude_deg = 0.0
+longitude_deg = 0.0
+altitude = {alt}
+velocity_N = [0.0, 0.0, 1.0]
+euler_deg = [0.0, 90.0, 0.0]
+[mission]
+target_altitude = 0.0
+ground_slope_deg = {slope}
+[integrator]
+dt = 0.01
+controller_dt = 0.01
+output_dt = 0.01
+[end]
+time = 2.0
+ground_detection = false
+"""
+
+
+def _drop(alt=1.5, slope=0.0, count=4, length=3.0, stowed=120.0, words=(), code=2):
+    def make(tmp):
+        write(tmp, "lander.toml", LANDER.format(count=count, length=length, stowed=stowed))
+        path = write(tmp, "drop.toml", DROP.format(alt=alt, slope=slope))
+        return ["simulate", path, "--out", str(tmp / "out"), "--no-plots", "--quiet"], code, words
+
+    return make
+
+
+FEATURE_CASES = {
+    # phases
+    "phase-unknown-guidance": _return_set(
+        'phases[1].guidance="bogus"', words=("phases[1].guidance",)
+    ),
+    "phase-unknown-engine": _return_set(
+        'phases[10].engines=["e_99"]', words=("phases[10].engines", "e_99")
+    ),
+    "phase-throttle-above-one": _return_set(
+        "phases[4].throttle=1.5", words=("phases[4].throttle",)
+    ),
+    "phase-kp-two-values": _return_set("phases[9].kp=[1,2]", words=("phases[9].kp",)),
+    "phase-kp-by-name-two-values": _return_set(
+        "phases.landing_burn.kp=[1,2]", words=("phases", "kp")
+    ),
+    "phase-by-unknown-name": _return_set(
+        "phases.landing_brun.kp=[1,2,3]", words=("landing_brun", "landing_burn")
+    ),
+    "phase-unknown-condition": _return_set(
+        "phases[2].when={ altitude_belo = 5.0 }", words=("phases[2].when", "altitude_belo")
+    ),
+    "phase-two-conditions": _return_set(
+        "phases[2].when={ altitude_below = 5.0, elapsed = 3.0 }", words=("phases[2].when",)
+    ),
+    "phase-negative-elapsed": _return_set(
+        "phases[2].when.elapsed=-3.0", words=("phases[2].when.elapsed",)
+    ),
+    "phase-unknown-event": _return_set(
+        'phases[2].when={ event = "landing" }', words=("phases[2].when.event", "landing")
+    ),
+    "phase-unknown-aero-table": _return_set(
+        'phases[7].aero_table="cruise"', words=("phases[7].aero_table", "cruise")
+    ),
+    "phase-separate-unknown": _return_set(
+        'phases[2].separate="payload"', words=("phases[2].separate", "payload")
+    ),
+    "phase-legs-retract": _return_set('phases[10].legs="retract"', words=("phases[10].legs",)),
+    "phase-times-out-of-order": _scenario_extending(
+        "benchmark-ascent",
+        '[[phases]]\nname = "a"\nguidance = "profile"\n'
+        '[[phases]]\nname = "b"\nguidance = "hold"\nwhen = { time = 50.0 }\n'
+        '[[phases]]\nname = "c"\nguidance = "vertical"\nwhen = { time = 20.0 }',
+        ("phases[2].when.time", "20", "after"),
+    ),
+    "phase-slew-zero": _return_set(
+        "phases[3].slew_acceleration_deg_s2=0", words=("phases[3].slew_acceleration",)
+    ),
+    "mission-slope-too-steep": _return_set(
+        "mission.ground_slope_deg=75", words=("ground_slope", "60")
+    ),
+    "mission-gate-speed-zero": _return_set("mission.gate_speed=0", words=("mission.gate_speed",)),
+    # legs
+    "legs-negative-stiffness": _spec_case(
+        ring9_text(("stiffness = 420000.0", "stiffness = -1.0")), ("legs[0].stiffness",)
+    ),
+    "legs-zero-stroke": _spec_case(
+        ring9_text(("stroke = 0.6", "stroke = 0.0")), ("legs[0].stroke",)
+    ),
+    "legs-negative-friction": _spec_case(
+        ring9_text(("friction = 0.6", "friction = -0.1")), ("legs[0].friction",)
+    ),
+    "legs-zero-deploy-time": _spec_case(
+        ring9_text(("deploy_time = 4.0", "deploy_time = 0.0")), ("legs[0].deploy_time",)
+    ),
+    "legs-count-zero": _spec_case(
+        ring9_text(
+            (
+                "count = 4\nazimuth_deg = 0.0                # between",
+                "count = 0\nazimuth_deg = 0.0                # between",
+            )
+        ),
+        ("legs[0].count",),
+    ),
+    "legs-longer-than-stage": _spec_case(
+        ring9_text(("length = 7.0", "length = 60.0")), ("legs[0].length", "nose")
+    ),
+    "legs-unknown-stage": _spec_case(
+        ring9_text(
+            (
+                'name = "leg"                     # swung down and out to 135 deg for landing\n'
+                'stage = "core"',
+                'name = "leg"\nstage = "cor"',
+            )
+        ),
+        ("legs[0].stage", "cor"),
+    ),
+    "legs-deployed-angle-beyond": _spec_case(
+        ring9_text(("deployed_angle_deg = 135.0", "deployed_angle_deg = 400.0")),
+        ("legs[0].deployed_angle",),
+    ),
+    "legs-two-feet": _drop(count=2, words=("legs", "three")),
+    "feet-start-inside-ground": _drop(alt=0.5, words=("initial", "feet", "below the ground")),
+    "feet-inside-sloped-ground": _drop(alt=1.5, slope=45.0, words=("feet", "below the ground")),
+    # slosh
+    "slosh-damping-above-one": lambda tmp: (
+        [
+            "build",
+            write(
+                tmp,
+                "f.toml",
+                flex_text(
+                    '[[tanks]]\nname = "fuel"\n'
+                    'slosh = { model = "pendulum", modes = 1, damping_ratio = 1.5 }'
+                ),
+            ),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("tanks[0].slosh.damping_ratio",),
+    ),
+    "slosh-three-modes": lambda tmp: (
+        [
+            "build",
+            write(
+                tmp,
+                "f.toml",
+                flex_text('[[tanks]]\nname = "fuel"\nslosh = { model = "pendulum", modes = 3 }'),
+            ),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("tanks[0].slosh.modes",),
+    ),
+    "slosh-unknown-model": lambda tmp: (
+        [
+            "build",
+            write(
+                tmp, "f.toml", flex_text('[[tanks]]\nname = "fuel"\nslosh = { model = "spring" }')
+            ),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("tanks[0].slosh.model",),
+    ),
+    # beam
+    "beam-one-segment": lambda tmp: (
+        [
+            "build",
+            write(tmp, "f.toml", flex_text("[structure]\nsegments = 1")),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("structure.segments",),
+    ),
+    "beam-negative-ei": lambda tmp: (
+        [
+            "build",
+            write(tmp, "f.toml", flex_text("[structure]\nei = -2e9")),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("structure.ei",),
+    ),
+    "beam-ei-table-unsorted": lambda tmp: (
+        [
+            "build",
+            write(
+                tmp, "f.toml", flex_text("[structure]\nei = { x = [5.0, 1.0], value = [2e9, 2e9] }")
+            ),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("structure.ei",),
+    ),
+    "beam-ei-table-ragged": lambda tmp: (
+        [
+            "build",
+            write(tmp, "f.toml", flex_text("[structure]\nei = { x = [1.0, 5.0], value = [2e9] }")),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("structure.ei",),
+    ),
+    "beam-gyro-outside": lambda tmp: (
+        [
+            "build",
+            write(tmp, "f.toml", flex_text("[structure]\ngyro_x = 300.0")),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("structure.gyro_x",),
+    ),
+    "beam-32-segments-massless": lambda tmp: (
+        [
+            "build",
+            write(tmp, "f.toml", flex_text("[structure]\nsegments = 32")),
+            "--out",
+            str(tmp / "x.urdf"),
+        ],
+        2,
+        ("structure.segments", "massless"),
+    ),  # fmt: skip
+    "flex-substeps-zero": _simulate(
+        "integrator.substeps=0", scenario="benchmark-ascent-flex", words=("integrator.substeps",)
+    ),
+    # linearize
+    "linearize-times-empty": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", ",", "--out", str(tmp / "o")],
+        2,
+        ("--times",),
+    ),
+    "linearize-times-negative": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", "-5", "--out", str(tmp / "o")],
+        2,
+        ("--times",),
+    ),
+    "linearize-times-beyond-end": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", "500", "--out", str(tmp / "o")],
+        2,
+        ("--times", "500"),
+    ),
+    "linearize-times-inf": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", "inf", "--out", str(tmp / "o")],
+        2,
+        ("--times",),
+    ),
+    "linearize-delay-fraction": lambda tmp: (
+        ["linearize", "benchmark-ascent", "--times", "5", "--analysis", "--delay", "0.5"],
+        2,
+        ("--delay",),
+    ),
+    # dispersions and campaigns
+    "dispersion-phase-by-name-unknown": _montecarlo(
+        CAMPAIGN.format(runs=2, path="phases.landing_brun.kp[1]").replace(
+            "dropped-sphere", "booster-return"
+        ),
+        words=("dispersions[0].path", "landing_brun"),
+    ),
+    "dispersion-sigma-negative": _montecarlo(
+        TINY_CAMPAIGN.replace("sigma_rel = 0.05", "sigma_rel = -0.05"),
+        words=("dispersions[0].sigma_rel",),
+    ),
+    "dispersion-unknown-distribution": _montecarlo(
+        TINY_CAMPAIGN.replace('"normal"', '"cauchy"'), words=("dispersions[0].distribution",)
+    ),
+    "campaign-runs-billion": _montecarlo(
+        CAMPAIGN.format(runs=10**9, path="vehicle.stages.shell.dry_mass"), words=("runs",)
+    ),
+    "drawn-slope-beyond-limit": _montecarlo(
+        'name = "tiny"\nscenario = "booster-return"\nruns = 2\nseed = 1\n[[dispersions]]\n'
+        'path = "mission.ground_slope"\ndistribution = "uniform"\nlow = 1.2\nhigh = 1.4\n',
+        words=("run 0", "ground_slope"),
+    ),
+    "connect-timeout-inf": _montecarlo(
+        TINY_CAMPAIGN,
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+        "--connect-timeout",
+        "inf",
+        words=("--connect-timeout",),
+    ),
+    "connect-timeout-negative": _montecarlo(
+        TINY_CAMPAIGN,
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+        "--connect-timeout",
+        "-1",
+        words=("--connect-timeout",),
+    ),
+    # nesting
+    "extends-chain-deep": lambda tmp: _deep_extends(tmp),
+    "array-nested-deep": _spec_case(
+        "x = " + "[" * 100_000 + "]" * 100_000 + "\n", ("spec.toml", "nested")
+    ),
+    "extends-cycle": lambda tmp: (
+        ["simulate", _cycle(tmp), "--out", str(tmp / "o")],
+        2,
+        ("extends", "cycle"),
+    ),
+}
+
+
+def _deep_extends(tmp):
+    write(tmp, "s0.toml", f'extends = "{VEHICLES}/dropped-sphere.toml"\n')
+    for k in range(1, 1500):
+        write(tmp, f"s{k}.toml", f'extends = "s{k - 1}.toml"\n')
+    return ["simulate", str(tmp / "s1499.toml"), "--out", str(tmp / "o")], 2, ("extends", "deep")
+
+
+def _cycle(tmp):
+    write(tmp, "a.toml", 'extends = "b.toml"\n')
+    return write(tmp, "b.toml", 'extends = "a.toml"\n')
+
+
+CASES.update(FEATURE_CASES)
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_bad_input_is_one_line_and_changes_nothing(name, tmp_path, flown, request):
     make = CASES[name]
@@ -442,6 +837,7 @@ def test_bad_input_is_one_line_and_changes_nothing(name, tmp_path, flown, reques
 
 def test_there_are_enough_cases():
     assert len(CASES) >= 40
+    assert len(FEATURE_CASES) >= 40  # phases, legs, slosh, beam, linearize, dispersions
 
 
 @pytest.mark.parametrize(

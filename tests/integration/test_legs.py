@@ -282,3 +282,16 @@ def test_a_hard_drop_bottoms_the_struts_stably(tmp_path):
     np.testing.assert_allclose(peak, peak_fine, rtol=0.02)
     within, bottomed = contact_substeps(p.plant, 0.04)
     assert bottomed > within  # the rule counts the bottomed strut
+
+
+def test_a_fall_the_legs_cannot_take_ends_crashed_at_the_first_contact(tmp_path):
+    """At 80 m/s (65 MJ against the struts' 3 MJ within 1.5 strokes) the first foot contact
+    ends the run "crashed" there, with the touchdown record, instead of integrating the
+    contact of a vehicle the struts cannot stop."""
+    p, r = _fly(tmp_path, vz=80.0, end=2.0)
+    assert r.status == "crashed", r.message
+    assert "beyond what the struts absorb" in r.message
+    td = r.summary["touchdown"]
+    assert r.summary["t_final"] == pytest.approx(td["time"])
+    assert td["vertical_speed"] == pytest.approx(80.0, rel=0.01)
+    assert np.all(np.isfinite(r["v_I"])) and np.abs(r["v_I"]).max() < 100.0

@@ -106,6 +106,11 @@ def test_linearize_flies_the_nominal_and_returns_models_in_order():
     assert models[0].condition["q_dyn"] > models[1].condition["q_dyn"] > 0.0
     with pytest.raises(ValueError, match="no state at t = 30"):
         linearize(prepare("benchmark-ascent", {"end.time": 21.0}), [30.0])
+    # a time asked twice is the same sample twice, not the next one
+    (once,) = linearize(prepare("benchmark-ascent", {"end.time": 11.0}), [10.0])
+    twice = linearize(prepare("benchmark-ascent", {"end.time": 11.0}), [10.0, 10.0])
+    assert [m.time for m in twice] == [once.time, once.time]
+    np.testing.assert_array_equal(twice[1].A, once.A)
 
 
 def test_cli_writes_models_that_load_back(tmp_path):
