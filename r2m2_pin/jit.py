@@ -20,14 +20,41 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 import numba
 
+NO_CACHE_NOTE = (
+    "r2m2: no writable folder for the compiled kernels' cache (NUMBA_CACHE_DIR, the package's "
+    "__pycache__, the user's ~/.cache/numba): they are compiled again in every process; set "
+    "NUMBA_CACHE_DIR to a writable folder to keep them"
+)
+
+
+def cache_available(py_file: str | None = None) -> bool:
+    """Whether numba can keep kernels of ``py_file`` (default: this module) on disk: one of its
+    cache locators (NUMBA_CACHE_DIR, the source's __pycache__, the user-wide cache) finds a
+    writable folder. Without one, ``cache=True`` would fail at import ("no locator")."""
+    from numba.core import caching
+
+    py_file = py_file or __file__
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", None)
+    classes = getattr(impl, "_locator_classes", None)
+    if not classes:  # another numba: let it decide
+        return True
+    return any(cls.from_function(cache_available, py_file) is not None for cls in classes)
+
+
+#: kernels are kept on disk where a cache folder can be written; else compiled in memory
+CACHE = bool(numba.config.DISABLE_JIT) or cache_available()
+if not CACHE:
+    print(NO_CACHE_NOTE, file=sys.stderr, flush=True)
+
 # error_model="numpy": a division by zero gives inf/NaN as in NumPy instead of raising, so a
 # state that blows up propagates to the simulation's divergence check (which names it) rather
 # than stopping the run inside a kernel.
-kernel = numba.njit(cache=True, nogil=True, error_model="numpy")
+kernel = numba.njit(cache=CACHE, nogil=True, error_model="numpy")
 
 
 def _purge_stale_cache(root: Path | None = None) -> None:

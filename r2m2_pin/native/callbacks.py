@@ -15,6 +15,7 @@ from numba import carray, cfunc, types
 
 from ..forces import N_SCALARS, applied_forces_packed
 from ..integrator import _finish, _next_stage, _stage
+from ..jit import CACHE
 from ..model import base_parameters
 
 #: the entries of ``dims``
@@ -25,7 +26,7 @@ N_DIMS = len(DIMS)
 (D_FLOATS, D_INTS, D_LAYOUT, D_NQ, D_NV, D_NX, D_NE, D_NF, D_NT, D_HELD, D_TANK_COLS) = range(11)
 
 _f8p, _i8p = types.CPointer(types.float64), types.CPointer(types.int64)
-OPTIONS = dict(nopython=True, cache=True, error_model="numpy")
+OPTIONS = dict(nopython=True, cache=CACHE, error_model="numpy")
 
 
 @cfunc(types.void(_f8p, _f8p, _f8p, _f8p, _f8p, _f8p, _i8p), **OPTIONS)

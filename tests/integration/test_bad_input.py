@@ -919,11 +919,13 @@ def test_build_into_a_folder_writes_name_urdf(tmp_path):
 
 
 @contextlib.contextmanager
-def read_only_folder(base: Path):
+def read_only_folder(base: Path, fill=None):
     """A folder nobody may write into: permission bits for a normal user; for root (who
-    ignores them) a read-only bind mount."""
+    ignores them) a read-only bind mount. ``fill(folder)`` puts files in it first."""
     ro = base / "ro"
     ro.mkdir()
+    if fill is not None:
+        fill(ro)
     os.chmod(ro, 0o555)
     if os.geteuid() != 0:
         yield ro
@@ -957,6 +959,33 @@ def test_read_only_output_folder_is_refused(tmp_path):
             assert len(lines) == 1 and str(ro) in lines[0], lines
             assert "not writable" in lines[0] or "cannot be created" in lines[0], lines
             assert list(ro.iterdir()) == []
+
+
+def test_a_read_only_installation_without_any_cache_folder_says_what_to_set(tmp_path):
+    """The package installed read-only with HOME and the XDG cache read-only too: no folder
+    for numba's cache. Importing and running a kernel works (compiled in memory), with one
+    line on stderr naming NUMBA_CACHE_DIR (it was a traceback at import, "no locator")."""
+    import r2m2_pin
+
+    package = Path(r2m2_pin.__file__).resolve().parent
+
+    def fill(folder: Path) -> None:
+        shutil.copytree(package, folder / "r2m2_pin", ignore=shutil.ignore_patterns("__pycache__"))
+
+    with read_only_folder(tmp_path, fill) as ro:
+        env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
+        env.update(PYTHONPATH=str(ro), HOME=str(ro), XDG_CACHE_HOME=str(ro / "cache"),
+                   R2M2_NATIVE="0")  # fmt: skip
+        code = (
+            "import r2m2_pin.jit as j, r2m2_pin.environment.atmosphere as a; "
+            f"assert j.__file__.startswith({str(ro)!r}); print(j.CACHE, a.coesa1976(1000.0)[0])"
+        )
+        run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                             capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.split()[0] == "False", run.stdout
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "NUMBA_CACHE_DIR" in lines[0], run.stderr
 
 
 # ------------------------------------------------------------------------------ runs
