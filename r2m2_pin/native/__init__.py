@@ -276,9 +276,26 @@ def _load(name: str):
     return _import(_compile(name))
 
 
+def check_environment() -> None:
+    """The native build's environment variables, checked: R2M2_NATIVE and R2M2_NATIVE_RETRY
+    are 0 or 1, R2M2_NATIVE_CACHE and CXX are not empty when set."""
+    from ..errors import SpecError
+
+    for name in ("R2M2_NATIVE", "R2M2_NATIVE_RETRY"):
+        value = os.environ.get(name)
+        if value is not None and value not in ("0", "1"):
+            raise SpecError("environment", name, value, "expected 0 or 1")
+    for name in ("R2M2_NATIVE_CACHE", "CXX"):
+        value = os.environ.get(name)
+        if value is not None and not value.strip():
+            raise SpecError("environment", name, value, "is set but empty: unset it or name one")
+
+
 def load():
     """The compiled module (built on first use), or None if it cannot be had (the reason in
-    :func:`why_not`). Thread-safe: one load per process."""
+    :func:`why_not`). Thread-safe: one load per process. A malformed environment variable
+    (:func:`check_environment`) is a SpecError."""
+    check_environment()
     with _LOCK:
         if "module" in _LOADED:
             return _LOADED["module"]

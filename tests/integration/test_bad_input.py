@@ -784,6 +784,22 @@ FEATURE_CASES = {
         "-1",
         words=("--connect-timeout",),
     ),
+    # the native build's environment
+    "native-env-not-boolean": lambda tmp: _with_env(
+        {"R2M2_NATIVE": "yes"},
+        ["simulate", "dropped-sphere", "--out", str(tmp / "o")],
+        ("R2M2_NATIVE", "0 or 1"),
+    ),
+    "native-retry-not-boolean": lambda tmp: _with_env(
+        {"R2M2_NATIVE_RETRY": "always"},
+        ["bench", "dropped-sphere", "--flights", "1"],
+        ("R2M2_NATIVE_RETRY", "0 or 1"),
+    ),
+    "native-cache-empty": lambda tmp: _with_env(
+        {"R2M2_NATIVE_CACHE": " "},
+        ["linearize", "benchmark-ascent", "--times", "5", "--out", str(tmp / "o")],
+        ("R2M2_NATIVE_CACHE", "empty"),
+    ),
     # nesting
     "extends-chain-deep": lambda tmp: _deep_extends(tmp),
     "array-nested-deep": _spec_case(
@@ -795,6 +811,11 @@ FEATURE_CASES = {
         ("extends", "cycle"),
     ),
 }
+
+
+def _with_env(env: dict, argv: list, words):
+    """A case run with ``env`` set in the environment (restored after it)."""
+    return argv, 2, words, env
 
 
 def _deep_extends(tmp):
@@ -820,11 +841,16 @@ def test_bad_input_is_one_line_and_changes_nothing(name, tmp_path, flown, reques
         fixtures = {"flown": flown}
         if needs == "campaign":
             fixtures["campaign"] = request.getfixturevalue("campaign_dir")
-        argv, code, words = make(tmp_path, fixtures)
+        made = make(tmp_path, fixtures)
     else:
-        argv, code, words = make(tmp_path)
+        made = make(tmp_path)
+    argv, code, words = made[:3]
+    env = made[3] if len(made) > 3 else {}  # environment variables of the case
     before = snapshot(tmp_path)
-    status, _, err = run_cli(argv, tmp_path)
+    with pytest.MonkeyPatch.context() as patch:
+        for key, value in env.items():
+            patch.setenv(key, value)
+        status, _, err = run_cli(argv, tmp_path)
     lines = err.strip().splitlines()
     assert status == code, f"{name}: exit {status}, stderr {err!r}"
     assert len(lines) == 1, f"{name}: stderr is not one line: {err!r}"
@@ -1057,3 +1083,43 @@ def test_campaign_with_io_faults_is_completed_on_resume(campaign_dir, tmp_path):
         assert a.files == b.files
         for name in a.files:
             np.testing.assert_array_equal(a[name], b[name])
+
+
+def test_a_scheduler_address_that_is_not_dask_is_refused_in_time(tmp_path):
+    """--scheduler pointed at an HTTP server (it accepts and never speaks Dask) used to hang;
+    the connection and the handshake are now bounded by --connect-timeout: exit 3, one line."""
+    import http.server
+    import threading
+    import time
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        spec = write(tmp_path, "c.toml", TINY_CAMPAIGN)
+        address = f"tcp://127.0.0.1:{server.server_address[1]}"
+        argv = ["montecarlo", spec, "--out", str(tmp_path / "mc"), "--quiet", "--no-plots",
+                "--scheduler", address, "--connect-timeout", "2"]  # fmt: skip
+        t0 = time.perf_counter()
+        code, _, err = run_cli(argv, tmp_path)
+        took = time.perf_counter() - t0
+    finally:
+        server.shutdown()
+        server.server_close()
+    lines = err.strip().splitlines()
+    assert code == 3, err
+    assert len(lines) == 1 and address in lines[0] and "cannot reach" in lines[0], lines
+    assert took < 120.0  # the timeout and the handshake margin (and a first compile), not forever
+    assert not (tmp_path / "mc").exists()
+
+
+def test_an_empty_list_in_a_spec_that_extends_removes_the_parents(tmp_path):
+    """phases = [] in a scenario extending booster-return flies without phases (it used to
+    keep the parent's silently); a list of named parts still merges by name."""
+    from r2m2_pin.scenario import load_scenario
+
+    path = write(tmp_path, "s.toml", f'extends = "{VEHICLES}/booster-return.toml"\nphases = []\n')
+    assert load_scenario(path).phases == []
+    kept = write(tmp_path, "k.toml", f'extends = "{VEHICLES}/booster-return.toml"\n'
+                 '[[phases]]\nname = "terminal"\nthrottle = 0.5\n')  # fmt: skip
+    phases = load_scenario(kept).phases
+    assert len(phases) == 12 and phases[10].name == "terminal" and phases[10].throttle == 0.5
