@@ -30,7 +30,9 @@ def build_urdf(
     layout = load_vehicle(name_or_path)
     default = URDF_DIR / f"{layout.name}.urdf" if shipped else Path(f"{layout.name}.urdf")
     path = output_file(None if shipped else out, f"{layout.name}.urdf", default)
-    write_text_atomic(path, layout_to_urdf(layout))
+    text = layout_to_urdf(layout)
+    VehicleModel(layout, text)  # the model must build (e.g. no massless beam segment) first
+    write_text_atomic(path, text)
     return path, layout
 
 

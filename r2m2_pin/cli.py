@@ -143,6 +143,7 @@ def _native_extension() -> float:
     from . import native
 
     t0 = time.perf_counter()
+    native.check_environment()
     if not native.cached():
         print(NATIVE_BUILD_NOTE, file=sys.stderr, flush=True)
     if native.load() is None and os.environ.get("R2M2_NATIVE", "1") != "0":
