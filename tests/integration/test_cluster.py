@@ -1,8 +1,9 @@
 """Campaigns on a real Dask cluster: a scheduler and two workers started as separate processes,
 as a user would (``dask scheduler``, ``dask worker`` from another directory), on 127.0.0.1.
 
-The same campaign flown through ``--scheduler``, on a LocalCluster and serially gives
-bit-identical time series; workers read no project file (everything a run reads is sent by the
+The same campaign (the flexible vehicle, whose substeps take the Python RK4 step) flown through
+``--scheduler`` on a worker with two threads, on a LocalCluster and serially gives bit-identical
+time series; workers read no project file (everything a run reads is sent by the
 client) and write nothing (results come back to the client, which writes the folder).
 """
 
@@ -29,10 +30,10 @@ pytestmark = pytest.mark.slow  # end-to-end: pytest -m "not slow" skips it
 
 CAMPAIGN = """
 name = "cluster"
-scenario = "benchmark-ascent"
-runs = 3
+scenario = "benchmark-ascent-flex"
+runs = 4
 seed = 11
-overrides = { "end.time" = 3.0, "events" = [], "integrator.output_dt" = 0.2 }
+overrides = { "end.time" = 2.0, "events" = [], "integrator.output_dt" = 0.2 }
 
 [[dispersions]]
 path = "vehicle.engines[*].thrust_max"
@@ -76,14 +77,16 @@ def scheduler(tmp_path_factory):
 
     try:
         start(["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"])
-        start(["worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard"])
+        # one worker process with two threads: two runs fly at once in one process, as on a
+        # bare `dask worker` (one thread per core); they must not share any scratch
+        start(["worker", address, "--nworkers", "1", "--nthreads", "2", "--no-dashboard"])
         from distributed import Client
 
         deadline = time.time() + 120
         while True:
             try:
                 with Client(address, timeout="5s") as client:
-                    client.wait_for_workers(2, timeout=120)
+                    client.wait_for_workers(1, timeout=120)
                 break
             except OSError:
                 if time.time() > deadline:
@@ -116,7 +119,7 @@ def _campaign(tmp_path, out: Path, *extra) -> subprocess.CompletedProcess:
     )
 
 
-def _same_runs(a: Path, b: Path, runs: int = 3) -> None:
+def _same_runs(a: Path, b: Path, runs: int = 4) -> None:
     for k in range(runs):
         x = np.load(a / "runs" / f"run_{k:05d}" / "timeseries.npz")
         y = np.load(b / "runs" / f"run_{k:05d}" / "timeseries.npz")
@@ -137,7 +140,7 @@ def test_external_cluster_local_cluster_and_serial_agree_bit_for_bit(scheduler, 
     _same_runs(tmp_path / "external", tmp_path / "serial")
     for folder in ("external", "local", "serial"):
         assert (
-            "3 finished normally"
+            "4 finished normally"
             in {"external": external, "local": local, "serial": serial}[folder].stdout
         )
 
@@ -151,7 +154,7 @@ def test_a_worker_reads_no_project_file(tmp_path):
         shutil.copy(VEHICLES / name, project / name)
     shutil.copytree(VEHICLES / "aero", project / "aero")
     spec = project / "cluster.toml"
-    spec.write_text(CAMPAIGN.replace('"benchmark-ascent"', '"benchmark-ascent.toml"'))
+    spec.write_text(CAMPAIGN.replace('"benchmark-ascent-flex"', '"benchmark-ascent.toml"'))
     campaign = load_campaign(spec)
     case = draw_case(campaign, 1)
     files = case_files(case)
