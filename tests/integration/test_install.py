@@ -9,6 +9,9 @@ this environment's dependencies through a ``.pth`` line (no download).
 from __future__ import annotations
 
 import hashlib
+import json
+import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -97,6 +100,10 @@ def test_shipped_scenario_and_build_work_from_an_empty_folder(installed, tmp_pat
     before = _tree_digest(data)
     run = _r2m2(installed, tmp_path, "simulate", "dropped-sphere", "--out", "out", "--no-plots")
     assert "impact" in run.stdout and (tmp_path / "out" / "summary.json").is_file()
+    # the wheel carries the extension's source: its first run builds it and flies on it
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    if shutil.which(os.environ.get("CXX", "g++")) or os.environ.get("CI") == "true":
+        assert summary["native"]["path"] == "one-call", summary["native"]
     # the return mission: its phases, guidance package and the descent table (to separation)
     run = _r2m2(installed, tmp_path, "simulate", "booster-return", "--set", "end.time=75",
                 "--out", "ret", "--no-plots")  # fmt: skip
