@@ -608,8 +608,12 @@ FEATURE_CASES = {
         ("legs[0].deployed_angle",),
     ),
     "legs-two-feet": _drop(count=2, words=("legs", "three")),
-    "feet-start-inside-ground": _drop(alt=0.5, words=("initial.altitude", "foot", "below the ground")),
-    "feet-inside-sloped-ground": _drop(alt=1.5, slope=45.0, words=("initial.altitude", "foot", "below the ground", "45 deg")),
+    "feet-start-inside-ground": _drop(
+        alt=0.5, words=("initial.altitude", "foot", "below the ground")
+    ),
+    "feet-inside-sloped-ground": _drop(
+        alt=1.5, slope=45.0, words=("initial.altitude", "foot", "below the ground", "45 deg")
+    ),
     # slosh
     "slosh-damping-above-one": lambda tmp: (
         [
