@@ -149,7 +149,7 @@ def rhs_breakdown(prepared: Prepared, t: float = 30.0) -> dict[str, float]:
     tanks = plant.state_layout.tanks
     x[tanks] = [0.5 * (tk.initial_mass + tk.residual_mass) for tk in plant.layout.tanks]
     nav = navigation(plant, 0.0, q, v, x)
-    cmd = prepared.controller(0.0, nav, plant)
+    cmd = (prepared.gnc or (lambda t, n, v: _open_loop(prepared)))(0.0, nav, prepared.vehicle)
     failures = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))
     held = plant.hold(cmd, failures)
     # Engines burning at their commanded thrust (engine dynamics at steady state).
@@ -349,12 +349,19 @@ STEP_PARTS = {
 }
 
 
+def _open_loop(prepared: Prepared):
+    """The commands of an open-loop flight software at t = 0."""
+    task = prepared.fsw.tasks[0]
+    return task.step(0.0, {type(prepared.vehicle): prepared.vehicle})
+
+
 def step_breakdown(prepared: Prepared) -> dict[str, float]:
     """Microseconds per step (dt) of one flight, by part: ``rhs`` (every right-hand side,
-    outputs' included), ``integrator`` (RKMK4's own work), ``controller`` (guidance, control,
-    allocation), ``rhs_integrator_native`` (a whole RKMK4 step, its four RHS included, in one
-    native call where the vehicle allows), ``navigation``, ``events`` (state events, their
-    location and the state checks),
+    outputs' included), ``integrator`` (RKMK4's own work), ``task <name>`` each flight
+    software task's own work (navigation's truth sensor apart), ``scheduler`` the flight
+    software's scheduling and messages, ``rhs_integrator_native`` (a whole RKMK4 step, its
+    four RHS included, in one native call where the vehicle allows), ``navigation``,
+    ``events`` (state events, their location and the state checks),
     ``outputs`` (recording, besides its RHS and navigation), ``hold`` (preparing the held
     inputs) and ``loop`` (the step loop itself). Timing wrappers add about 0.3 us per call."""
     from . import simulation
@@ -372,9 +379,12 @@ def step_breakdown(prepared: Prepared) -> dict[str, float]:
     plant.rhs = timers.wrap("rhs", plant.rhs)
     plant.native_step = timers.wrap("rhs_integrator_native", plant.native_step)
     plant.hold = timers.wrap("hold", plant.hold)
-    controller = prepared.controller
-    timed = timers.wrap("controller", controller.__call__)
-    prepared.controller = lambda t, nav, p, _c=timed: _c(t, nav, p)
+    fsw = prepared.fsw
+    steps = {task.name: task.step for task in fsw.tasks}
+    for task in fsw.tasks:  # each task apart; "scheduler" is the flight software's own work
+        task.step = timers.wrap(f"task {task.name}", task.step)
+    fsw_run = fsw.run
+    fsw.run = timers.wrap("scheduler", fsw_run)
     try:
         t0 = time.perf_counter()
         result = prepared.run()
@@ -383,7 +393,9 @@ def step_breakdown(prepared: Prepared) -> dict[str, float]:
         for name, fn in saved.items():
             setattr(simulation, name, fn)
         simulation.Recorder.record = record
-        prepared.controller = controller
+        for task in fsw.tasks:
+            task.step = steps[task.name]
+        fsw.run = fsw_run
     steps = result.summary["t_final"] / prepared.config.dt
     out = {k: v / steps * 1e6 for k, v in sorted(timers.total.items())}
     out["loop"] = wall / steps * 1e6 - sum(out.values())

@@ -140,13 +140,12 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
     return tuple(phases)
 
 
-def condition_value(phase: Phase, nav, x_tanks, controller, plant, t: float) -> float:
+def condition_value(phase: Phase, nav, x_tanks, fsw, t: float) -> float:
     """Event function of a state condition: > 0 before it is met, <= 0 once it is (nav the
-    navigation state at the trial state, x_tanks the tank masses)."""
+    truth sensor's state at the trial state, judged as the flight software ``fsw`` navigates
+    it; x_tanks the tank masses)."""
     kind, value = phase.condition
-    sensed = getattr(controller, "sensed", None)
-    if sensed is not None:  # conditions are judged on the navigated state
-        nav = sensed(nav)
+    nav = fsw.sensed(nav)  # conditions are judged on the navigated state
     v_rel = nav.v_rel_N
     if kind == "altitude_below":
         return nav.alt - value
@@ -168,9 +167,10 @@ def condition_value(phase: Phase, nav, x_tanks, controller, plant, t: float) -> 
     if kind == "propellant_below":
         return float(np.sum(x_tanks)) - value
     if kind == "usable_propellant_below":
-        return usable_propellant(x_tanks, plant.residual, plant.prop.feed) - value
+        vehicle = fsw.vehicle
+        return usable_propellant(x_tanks, vehicle.residual, vehicle.feed) - value
     if kind in GUIDANCE_CONDITIONS:
-        return controller.condition(kind, t, nav, plant, phase) - value
+        return fsw.condition(kind, t, nav, phase) - value
     raise ValueError(f"unknown phase condition {kind!r}")
 
 

@@ -233,7 +233,7 @@ class Recorder:
             plant._recording = memo
         return memo
 
-    def _extras(self, run, controller) -> list:
+    def _extras(self, run, telemetry: dict) -> list:
         """(name, values) of the channels only some runs have, for this sample."""
         plant, out = run.plant, []
         if run.phase >= 0:
@@ -246,7 +246,7 @@ class Recorder:
             out.append(("leg_stroke", np.array([f.stroke for f in feet])))
             out.append(("leg_sliding", np.array([float(f.sliding) for f in feet])))
             out.append(("leg_angle", run.q[plant.legs.q_idx]))
-        for key, value in getattr(controller, "telemetry", {}).items():
+        for key, value in telemetry.items():
             out.append((key, value))
         return out
 
@@ -267,8 +267,9 @@ class Recorder:
         self.tables.append(table)
         return table
 
-    def record(self, run, t: float, cmd, held_in, controller) -> Sample:
-        """Record one output sample at the run's state; returns it."""
+    def record(self, run, t: float, cmd, held_in, telemetry: dict) -> Sample:
+        """Record one output sample at the run's state, with the flight software's
+        ``telemetry`` channels; returns it."""
         plant = run.plant
         memo = self._static(plant)
         q, v, x = run.q, run.v, run.x
@@ -289,7 +290,7 @@ class Recorder:
             rcs[: plant.nr] = x[plant.state_layout.valves] * held_in.rcs_ok
         else:
             rcs[: plant.nr] = held_in.rcs_open
-        extras = self._extras(run, controller)
+        extras = self._extras(run, telemetry)
         table = self._table(plant, memo, extras)
         if table.n == table.rows.shape[0]:  # full: twice the room
             table.rows = np.concatenate([table.rows, np.full_like(table.rows, np.nan)])

@@ -20,6 +20,8 @@ from .environment.planet import PLANETS
 from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
 from .errors import MISSING, SpecError, closest
 from .fileio import is_file
+from .fsw import FlightSoftware, VehicleData
+from .fsw.shipped import OpenLoopTask, gnc_tasks
 from .paths import resolve_spec
 from .phases import build_phases
 from .propulsion import EngineDynamics
@@ -27,7 +29,6 @@ from .results import Result
 from .scenario import MissionSpec, ScenarioSpec, load_scenario
 from .simulation import (
     AbortLimits,
-    OpenLoop,
     RunConfig,
     TimeEvent,
     initial_feet_height,
@@ -46,15 +47,25 @@ class Prepared:
     layout: VehicleLayout
     plant: Plant
     initial: InertialState
-    controller: Any
+    fsw: FlightSoftware
     config: RunConfig
     site: tuple | None = None  # landing site (lat rad, lon rad, alt m) of a mission
+
+    @property
+    def gnc(self):
+        """The shipped flight software's parts (r2m2_pin.gnc.Gnc; None for open loop)."""
+        return self.fsw.gnc
+
+    @property
+    def vehicle(self) -> VehicleData:
+        """What the flight software knows of the vehicle (nominal, never the dispersed truth)."""
+        return self.fsw.vehicle
 
     def run(
         self, progress: Callable[[float], None] | None = None, observer: Callable | None = None
     ) -> Result:
         result = simulate(
-            self.plant, self.initial, self.controller, self.config, progress, observer=observer
+            self.plant, self.initial, self.fsw, self.config, progress, observer=observer
         )
         result.summary["scenario"] = self.scenario.name
         result.summary["vehicle"] = self.layout.name
@@ -84,7 +95,7 @@ class Prepared:
             result.summary["parts"]["slosh"] = [pj.names[s] for s in pj.slosh]
             result.summary["parts"]["bending"] = [pj.names[s] for s in pj.bending]
         result.vehicle_urdf = self.plant.vm.urdf
-        guidance = getattr(self.controller, "guidance", None)
+        guidance = getattr(self.gnc, "guidance", None)
         if hasattr(guidance, "ignitions"):
             result.summary["relights"] = dict(guidance.ignitions)
             if guidance.refused:
@@ -237,12 +248,27 @@ def plant_options(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: st
     )
 
 
-def build_controller(s: ScenarioSpec, plant: Plant, source: str):
+def build_flight_software(
+    s: ScenarioSpec, vehicle: VehicleData, source: str, base: Path | None = None
+) -> FlightSoftware:
+    """The scenario's flight software: the shipped chain (or open-loop commands) at
+    integrator.controller_dt, with its ``[[flight_software]]`` entries applied."""
+    period = s.integrator.controller_dt
+    gnc = None
     if s.controller.type == "open_loop":
-        return OpenLoop(s.controller.throttle)
-    from .gnc import build_gnc
+        tasks = [OpenLoopTask(s.controller.throttle, period=period)]
+    else:
+        from .gnc import build_gnc
 
-    return build_gnc(s, plant, source)
+        gnc = build_gnc(s, vehicle, source)
+        tasks = gnc_tasks(gnc, period)
+    from .fsw.user import apply_entries
+
+    tasks = apply_entries(tasks, s.flight_software, period, source, base)
+    try:
+        return FlightSoftware(tasks, vehicle, gnc)
+    except ValueError as exc:
+        raise SpecError(source, "flight_software", [t.name for t in tasks], str(exc)) from None
 
 
 def prepare(
@@ -369,12 +395,16 @@ def prepare(
             "the adaptive integrator is for runs without a discrete controller "
             "(controller.type = open_loop) that start in flight",
         )
-    controller = build_controller(s, plant, str(path))
     if phases and s.controller.type != "pd":
         raise SpecError(
             str(path), "controller.type", s.controller.type, "mission phases need the pd controller"
         )
-    return Prepared(s, path, layout, plant, initial, controller, config, site)
+    # the flight software's vehicle: the spec's nominal values (no draws, no mounting errors)
+    same = vehicle_raw is None and not s.mounting
+    nominal = layout if same else load_vehicle(vehicle_path)
+    vehicle = VehicleData.build(nominal, options, plant.tables.env, plant.vm if same else None)
+    fsw = build_flight_software(s, vehicle, str(path), base)
+    return Prepared(s, path, layout, plant, initial, fsw, config, site)
 
 
 def fastest_modes(

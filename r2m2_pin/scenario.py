@@ -408,6 +408,21 @@ class OutputSpec(_Spec):
     plots: bool = True
 
 
+class TaskSpec(_Spec):
+    """One ``[[flight_software]]`` entry: the task ``name``; a shipped one (navigation,
+    guidance, control, allocation) is re-rated, or replaced by ``class`` ("module:Class", built
+    with ``parameters``); another name adds the user's task, after the task ``after`` (default:
+    at the end). ``period`` (default integrator.controller_dt), ``offset`` and ``latency`` (s)."""
+
+    name: Annotated[str, Field(min_length=1, max_length=100)]
+    class_: str | None = Field(None, alias="class")
+    parameters: dict[str, Any] = {}
+    period: Pos | None = None
+    offset: NonNeg = 0.0
+    latency: NonNeg = 0.0
+    after: str | None = None
+
+
 class ScenarioSpec(_Spec):
     name: str
     description: str = ""
@@ -432,6 +447,7 @@ class ScenarioSpec(_Spec):
     navigation: NavigationSpec = NavigationSpec()
     mission: MissionSpec | None = None
     phases: Annotated[list[PhaseSpec], Field(max_length=MAX_ITEMS)] = []
+    flight_software: Annotated[list[TaskSpec], Field(max_length=100)] = []
     output: OutputSpec = OutputSpec()
 
 

@@ -1,8 +1,17 @@
-"""Running a flight: fixed-step RKMK4 with a zero-order-hold controller, state events located to
-the state's accuracy, time events (failures, cut-off, separation), outputs and status.
+"""Running a flight as a hybrid system: the plant's continuous state advanced by its own step
+function, the flight software's discrete tasks on absolute time grids (r2m2_pin.fsw), witness
+functions located to the state's accuracy with their handlers, time events (failures,
+cut-off, separation), outputs and status.
 
-Events. After every step the event functions are checked for a sign change; a root is located
-by the Illinois method, each trial re-integrating one RKMK4 step from the step start, to 1e-9 s.
+Time grid. The plant steps on k dt and every task samples at its offset + k period: an event
+located between two grid points cuts the step there, and the next step ends on the grid again.
+The held commands change only when the flight software publishes new ones (or the failures
+change what they do).
+
+Events. After every step the witness functions are checked for a sign change; a root is located
+by the Illinois method (r2m2_pin.roots), each trial integrated from the step start by the
+plant's own step function (substeps and contact included), to 1e-9 s. One table of handlers
+(HANDLERS) then runs.
 Lift-off: the vehicle is held on the pad, turning with the planet, until the vertical thrust
 exceeds the weight (effective gravity, centrifugal term included). Tank depletion: a tank reaching
 its residual stops every engine it feeds. Ground: the assembly-frame origin reaching
@@ -19,7 +28,6 @@ import math
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -29,47 +37,26 @@ from .contact import GroundPlane
 from .dynamics import Commands, Detail, Failures, Plant
 from .environment.frames import R_EN, InertialState, pci_to_geodetic, pcpf_to_geodetic
 from .errors import closest
+from .fsw import FlightSoftware, TaskError, TruthView, VehicleData
+from .fsw.shipped import OpenLoop  # noqa: F401 - the open-loop task, for simulate()
 from .integrator import rkmk4_step
 from .jit import kernel
 from .legs import contact_substeps, stability_angle
 from .limits import AbortLimits, check_state, likely_cause
-from .navigation import NavState, navigation
+from .navigation import navigation
 from .phases import EVENT_NAMES, condition_time, condition_value, is_state_condition
 from .propulsion import usable_propellant
 from .recording import Recorder
 from .results import Result
+from .roots import illinois_trial, illinois_update
 from .touchdown import height as touchdown_height
 from .touchdown import record as touchdown_record
+from .touchdown import site_state as touchdown_site_state
 from .variable_mass import nozzle_axis
 from .vehicle.layout import without
 
 
-# ---------------------------------------------------------------------------- interfaces
-class Controller(Protocol):
-    """``controller(t, nav, plant) -> Commands``; may expose ``telemetry`` (dict of arrays)."""
-
-    def __call__(self, t: float, nav: NavState, plant: Plant) -> Commands: ...
-
-
-@dataclass
-class OpenLoop:
-    """Constant commands (throttle per engine, zero deflections unless given)."""
-
-    throttle: float | list = 1.0
-    gimbal: list | None = None
-    fins: list | None = None
-    telemetry: dict = field(default_factory=dict)
-
-    def __call__(self, t: float, nav: NavState, plant: Plant) -> Commands:
-        ng = len(plant.gimbal_q)
-        return Commands(
-            np.broadcast_to(np.asarray(self.throttle, float), (plant.ne,)).copy(),
-            np.zeros(ng) if self.gimbal is None else np.asarray(self.gimbal, float),
-            np.zeros(plant.nf) if self.fins is None else np.asarray(self.fins, float),
-            np.zeros(plant.nr, bool),
-        )
-
-
+# ---------------------------------------------------------------------------- settings
 @dataclass(frozen=True)
 class TimeEvent:
     """At ``time`` s: ``action`` one of "engine_failure" (``target`` engine, ``value`` = derating
@@ -91,7 +78,8 @@ class TimeEvent:
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Integration and termination settings (s)."""
+    """Integration and termination settings (s). ``controller_dt`` is the period of the
+    shipped flight software's tasks; ``dt`` the plant's step grid, k dt."""
 
     t_end: float
     dt: float = 0.02
@@ -133,6 +121,24 @@ class _Run:
     x: np.ndarray
     failures: Failures
     held: bool
+    config: RunConfig | None = None
+    fsw: FlightSoftware | None = None
+    recorder: Recorder | None = None
+    plant_factory: Callable | None = None
+    observer: Callable | None = None
+    t: float = 0.0
+    status: str | None = None  # set when the run ends
+    message: str = ""
+    log: list = field(default_factory=list)  # the events flown
+    pending: list = field(default_factory=list)  # time events to come, in order
+    cmd: Commands | None = None  # the commands the plant holds
+    held_in: object = None  # and their held form (Plant.hold)
+    commands_seen: int = 0  # FlightSoftware.commands_published when cmd was taken
+    k_out: int = 0  # index of the next output sample on its grid
+    before: dict | None = None  # the event functions' values at the step's start
+    inputs_changed: bool = False
+    prev: tuple = ()  # (v, x) one step back, to name what grew on divergence
+    site_up: Callable | None = None
     t_liftoff: float | None = None
     rhs_calls: int = 0
     steps: int = 0  # integration steps taken (each event location's trials not counted)
@@ -142,22 +148,35 @@ class _Run:
     phases: list = field(default_factory=list)  # summary records of the phases flown
     touchdown: dict | None = None
     touchdown_site: object | None = None
-    controller: object | None = None
     nav_memo: tuple | None = None  # (t, q, v, x, nav) of the last event evaluation, used once
     contact: dict | None = None  # legs on the ground: first contact, its status, settling
     dt: float = 0.0  # s, the integration step
     substeps: int = 1  # RK4 steps of the dynamics per step
     ground_slope: tuple = (0.0, 0.0)  # rad: the pad's slope and the azimuth it falls towards
 
+    def navigate_now(self):
+        """Perfect navigation at the run's current instant and state."""
+        return _navigation(self, self.t)
+
+    def f(self, t, q, v, x):
+        """The plant's right-hand side under the held commands."""
+        self.rhs_calls += 1
+        return self.plant.rhs(t, q, v, x, self.held_in, self.held)
+
 
 def _navigation(run: _Run, t: float):
-    """Navigation at the run's current state for the controller: the one the events computed
-    at this very state (same time, same arrays) if there is one, else a fresh one."""
+    """Perfect navigation at the run's current state: the one the events computed at this
+    very state (same time, same arrays) if there is one, else a fresh one."""
     memo, run.nav_memo = run.nav_memo, None
     if memo is not None and memo[0] == t and memo[1] is run.q and memo[2] is run.v:
         if memo[3] is run.x:
             return memo[4]
     return navigation(run.plant, t, run.q, run.v, run.x, run)
+
+
+def _truth(run: _Run) -> TruthView:
+    """The truth sensor's view of the run at its current instant."""
+    return TruthView(run.t, run.navigate_now)
 
 
 def warm_up(plant: Plant, initial: InertialState) -> float:
@@ -171,6 +190,8 @@ def warm_up(plant: Plant, initial: InertialState) -> float:
     rkmk4_step(plant.model, lambda *_: still, 0.0, q, v, x, 0.0)  # the integrator's kernels
     check_state(plant, q, v, x)  # and the events' and checks'
     radial_speed(q, v)
+    illinois_trial(0.0, 1.0, 1.0, -1.0)
+    illinois_update(0.5, 1.0, 0.0, 1.0, 1.0, -1.0, 0)
     return _time.perf_counter() - t0
 
 
@@ -190,202 +211,277 @@ def initial_configuration(plant: Plant, state: InertialState):
 def simulate(
     plant: Plant,
     initial: InertialState,
-    controller: Controller,
+    fsw: FlightSoftware | object,
     config: RunConfig,
     progress: Callable[[float], None] | None = None,
     plant_factory: Callable | None = None,
     observer: Callable | None = None,
 ) -> Result:
-    """Fly ``plant`` from ``initial`` under ``controller`` until ``config.t_end`` or an end event.
+    """Fly ``plant`` from ``initial`` under the flight software ``fsw`` (a FlightSoftware, or
+    a task or list of tasks: :func:`flight_software_for`) until ``config.t_end`` or an end
+    event.
 
-    Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "diverged", "aborted"
-    past an abort limit, "error" if anything inside the run raised); a normal termination is
-    not an exception, and neither is a failed one. ``plant_factory(layout)`` rebuilds a plant
-    after a separation that continues the run (default: same options). ``observer(t, plant, q,
-    v, x, held_in, held)`` is called at every controller sample with the state the plant then
-    integrates from (to linearize about the flight, for one).
+    A hybrid system: the plant advances by its own step function to the next instant on any
+    grid (its steps k dt, each task's samples, delayed messages, outputs, time events, t_end);
+    a step in which a witness function changes sign is cut at its root, located to 1e-9 s,
+    and its handler runs; then the tasks due run and the outputs due are recorded.
+
+    Returns a :class:`~r2m2_pin.results.Result` (status "ok", "impact", "landed", "crashed",
+    "tipped_over", "diverged", "aborted" past an abort limit, "error" if anything inside the
+    run raised, a task included); neither a normal nor a failed termination is an exception.
+    ``plant_factory(layout)`` rebuilds a plant after a separation that continues the run.
+    ``observer(t, plant, q, v, x, held_in, held)`` is called whenever new commands are taken,
+    with the state the plant then integrates from (to linearize about the flight, for one).
     """
+    fsw = flight_software_for(plant, fsw, config)
     if config.method == "adaptive":
-        return simulate_adaptive(plant, initial, controller, config)
+        return simulate_adaptive(plant, initial, fsw, config)
     startup = warm_up(plant, initial)
     wall0 = _time.perf_counter()
+    run = _start(plant, initial, fsw, config, plant_factory, observer)
+    try:
+        while run.status is None and run.t < config.t_end - 1e-12:
+            if run.held and _liftoff_margin(run, run.t, run.q, run.v, run.x) > 0.0:
+                _handle(run, "liftoff", {})  # the thrust already exceeds the weight
+            hit = _step(run, _next_time(run))
+            if run.status is not None:  # diverged: the state stays the last good one
+                break
+            if hit is not None:
+                _handle(run, *hit)
+            elif run.contact is not None:
+                _settle(run)
+            _time_events(run)
+            _flight_software(run)
+            _outputs(run)
+            if progress is not None:
+                progress(run.t)
+    except Exception as exc:  # noqa: BLE001 - a run that fails still ends as a result
+        where = "" if isinstance(exc, TaskError) else f"{type(exc).__name__}: "
+        at = "" if isinstance(exc, TaskError) else f" at t = {run.t:.6g} s"
+        run.status = "error"
+        run.message = f"{where}{exc}{at}; the run stopped after the last good step"
+    return _result(run, wall0, startup)
+
+
+def flight_software_for(plant: Plant, tasks, config: RunConfig) -> FlightSoftware:
+    """``tasks`` as the flight software of a run: a FlightSoftware as it is, or one task or a
+    list of them (periods left None at ``config.controller_dt``) on the plant's own layout as
+    the nominal vehicle (a flight without dispersions)."""
+    if isinstance(tasks, FlightSoftware):
+        return tasks
+    tasks = list(tasks) if isinstance(tasks, (list, tuple)) else [tasks]
+    for task in tasks:
+        if getattr(task, "period", None) is None:
+            task.period = config.controller_dt
+    return FlightSoftware(tasks, VehicleData.of(plant))
+
+
+def _start(plant, initial, fsw, config, plant_factory, observer) -> _Run:
+    """The run at t = 0: its first phase entered and the flight software's first samples."""
     q, v, x = initial_configuration(plant, initial)
-    ne, nr = plant.ne, plant.nr
     run = _Run(
-        plant,
-        q,
-        v,
-        x,
-        Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
-        held=config.on_pad,
-    )
-    recorder = Recorder(config.t_end / config.output_dt + 4)
-    pending = sorted(config.events, key=lambda e: e.time)
-    events_log: list[dict] = []
-    status, message = "ok", f"reached t_end = {config.t_end:g} s"
-    t = 0.0
-    dt = config.dt
-    n_ctrl = int(round(config.controller_dt / dt))
-    n_out = int(round(config.output_dt / dt))
-    step = 0
-    run.touchdown_site, run.controller = config.touchdown, controller
-    run.ground_slope, run.dt, run.substeps = config.ground_slope, config.dt, config.substeps
+        plant, q, v, x,
+        Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool)),
+        held=config.on_pad, config=config, fsw=fsw,
+        recorder=Recorder(config.t_end / config.output_dt + 4),
+        plant_factory=plant_factory, observer=observer,
+        pending=sorted(config.events, key=lambda e: e.time),
+        message=f"reached t_end = {config.t_end:g} s",
+        touchdown_site=config.touchdown, dt=config.dt, substeps=config.substeps,
+        ground_slope=config.ground_slope,
+    )  # fmt: skip
+    run.site_up = _site_up(plant, q, 0.0) if config.on_pad else None
     _set_ground(run)
     if config.phases:
-        _enter_phase(run, config, 0, t, "start", events_log, controller, plant_factory)
-    cmd = controller(t, navigation(plant, t, q, v, x, run), plant)
-    held_in = plant.hold(cmd, run.failures)
-    site_up = _site_up(plant, run.q, t) if config.on_pad else None
+        _enter_phase(run, 0, "start")
+    _flight_software(run)
+    if run.cmd is None:
+        raise ValueError("the flight software published no Commands at t = 0")
+    _outputs(run)
+    return run
 
-    def f(tt, qq, vv, xx):
-        run.rhs_calls += 1
-        return run.plant.rhs(tt, qq, vv, xx, held_in, run.held)
 
-    recorder.record(run, t, cmd, held_in, controller)
-    finished = False
-    before, inputs_changed = None, False
-    prev_v, prev_x = run.v, run.x
-    try:
-        while not finished:
-            if t >= config.t_end - 1e-12:
-                break
-            h = min(dt, config.t_end - t)
-            next_event = pending[0].time if pending else math.inf
-            next_event = min(next_event, _next_phase_time(run, config))
-            if next_event - t < h - 1e-12:
-                h = next_event - t
-            if run.held and _liftoff_margin(run, t, run.q, run.v, run.x, held_in, site_up) > 0.0:
-                run.held, run.t_liftoff = False, t  # thrust already exceeds weight
-                events_log.append(dict(time=t, event="liftoff"))
-                _phase_on_event(run, config, "liftoff", t, events_log, controller, plant_factory)
-                before = None
-            if h > 1e-12:
-                run.steps += 1
-                q1, v1, x1 = _advance(run, f, t, h, held_in)
-                # ------------------------------------------------------ state events
-                if before is None or inputs_changed:
-                    before = _event_values(
-                        run, config, t, run.q, run.v, run.x, held_in, site_up,
-                        before if inputs_changed else None,
-                    )  # fmt: skip
-                    inputs_changed = False
-                after = _event_values(run, config, t + h, q1, v1, x1, held_in, site_up)
-                hit = _state_events(
-                    run, config, t, h, q1, v1, x1, f, held_in, site_up, before, after
-                )
-                before = after
-                if hit is not None:
-                    h, (q1, v1, x1), kind, info = hit
-                    before, run.nav_memo = None, None
-                bad = check_state(run.plant, q1, v1, x1)
-                if bad:
-                    cause = likely_cause(run.plant, prev_v, prev_x, run.v, run.x) or (
-                        likely_cause(run.plant, run.v, run.x, v1, x1)
-                    )
-                    status = "diverged"
-                    message = (
-                        f"{bad} at t = {t + h:.6g} s{cause}; the run stopped after the last "
-                        "good step"
-                    )
-                    break
-                prev_v, prev_x = run.v, run.x  # for naming the state that grew, on divergence
-                run.q, run.v, run.x = q1, v1, x1
-                t += h
-                if run.contact is not None and hit is None:
-                    outcome = _on_the_ground(run, t)
-                    if outcome is not None:
-                        status, message = outcome
-                        finished = True
-                if hit is not None:
-                    if kind != "phase":
-                        events_log.append(dict(time=t, event=kind, **info))
-                    if kind == "liftoff":
-                        run.held, run.t_liftoff = False, t
-                    elif kind == "depletion":
-                        for e in info["engines"]:
-                            run.failures.engine_on[e] = False
-                    elif kind == "ground":
-                        status, message = "impact", f"ground reached at t = {t:.6g} s"
-                        finished = True
-                    elif kind == "touchdown" and run.plant.legs is not None:
-                        run.contact = _first_contact(run, t)  # the run goes on, on the legs
-                        beyond = _beyond_the_legs(run)
-                        if beyond is not None:
-                            status, message, finished = "crashed", beyond, True
-                    elif kind == "touchdown":
-                        status, message = _touchdown(run, t)
-                        finished = True
-                    if kind == "phase":
-                        _enter_phase(
-                            run, config, run.phase + 1, t, _phase_reason(run, config),
-                            events_log, controller, plant_factory,
-                        )  # fmt: skip
-                    elif not finished:
-                        _phase_on_event(run, config, kind, t, events_log, controller, plant_factory)
-                    if kind in ("phase", "liftoff", "depletion") and not finished:
-                        cmd = controller(
-                            t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant
-                        )
-                    held_in = run.plant.hold(cmd, run.failures)
-            # ---------------------------------------------------------- time events
-            while pending and pending[0].time <= t + 1e-12:
-                event = pending.pop(0)
-                if _time_event(run, event, t, events_log, plant_factory):
-                    status, message, finished = (
-                        "ok",
-                        f"{events_log[-1]['event']} at t = {t:.6g} s",
-                        True,
-                    )
-                elif config.phases:
-                    _phase_on_event(
-                        run, config, event.action, t, events_log, controller, plant_factory
-                    )
-                cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
-                held_in = run.plant.hold(cmd, run.failures)
-                before = None
-            if config.phases and not finished and _next_phase_time(run, config) <= t + 1e-12:
-                _enter_phase(
-                    run, config, run.phase + 1, t, _phase_reason(run, config), events_log,
-                    controller, plant_factory,
-                )  # fmt: skip
-                cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
-                held_in = run.plant.hold(cmd, run.failures)
-                before = None
-            step_count = int(round(t / dt))
-            if step_count != step:
-                step = step_count
-                if step % n_ctrl == 0 and not finished:
-                    cmd = controller(t, _navigation(run, t), run.plant)
-                    held_in = run.plant.hold(cmd, run.failures)
-                    inputs_changed = True  # the state is the same: its own events stand
-                    if observer is not None:
-                        observer(t, run.plant, run.q, run.v, run.x, held_in, run.held)
-                if step % n_out == 0 or finished:
-                    sample = recorder.record(run, t, cmd, held_in, controller)
-                    reason = config.abort and config.abort.violated(sample)
-                    if reason and not finished:
-                        status, message = "aborted", reason
-                        break
-                if progress is not None:
-                    progress(t)
-            elif finished:
-                recorder.record(run, t, cmd, held_in, controller)
-    except Exception as exc:  # noqa: BLE001 - a run that fails still ends as a result
-        status = "error"
-        message = (
-            f"{type(exc).__name__}: {exc} at t = {t:.6g} s; the run stopped after the last "
-            "good step"
+def _next_time(run: _Run) -> float:
+    """The next instant on any grid: the plant's step, the tasks, delayed messages, the
+    outputs, the time events, a timed phase, t_end."""
+    t, c = run.t, run.config
+    t1 = min(c.t_end, (math.floor(t / c.dt + 1e-9) + 1) * c.dt, run.fsw.next_time(),
+             run.k_out * c.output_dt)  # fmt: skip
+    if c.phases:
+        t1 = min(t1, _next_phase_time(run))
+    return min(t1, run.pending[0].time) if run.pending else t1
+
+
+def _step(run: _Run, t1: float):
+    """Advance the plant to t1, or to the first witness root before it: (kind, info) of the
+    event there, else None. A state that fails the checks ends the run "diverged"."""
+    t = run.t
+    h = t1 - t
+    if h <= 1e-12:
+        return None
+    run.steps += 1
+    q1, v1, x1 = _advance(run, run.f, t, h)
+    if run.before is None or run.inputs_changed:
+        run.before = _event_values(run, t, run.q, run.v, run.x,
+                                   run.before if run.inputs_changed else None)  # fmt: skip
+        run.inputs_changed = False
+    after = _event_values(run, t1, q1, v1, x1)
+    hit = _state_events(run, t, h, q1, v1, x1, run.before, after)
+    run.before = after
+    if hit is not None:
+        h, (q1, v1, x1), kind, info = hit
+        run.before, run.nav_memo = None, None
+    bad = check_state(run.plant, q1, v1, x1)
+    if bad:
+        v0, x0 = run.prev or (run.v, run.x)
+        cause = likely_cause(run.plant, v0, x0, run.v, run.x) or (
+            likely_cause(run.plant, run.v, run.x, v1, x1)
         )
-    if recorder.times and recorder.times[-1] < t - 1e-12 and status != "diverged":
+        run.status = "diverged"
+        run.message = f"{bad} at t = {t + h:.6g} s{cause}; the run stopped after the last good step"
+        return None
+    run.prev = (run.v, run.x)
+    run.q, run.v, run.x = q1, v1, x1
+    run.t = t1 if hit is None else t + h
+    return None if hit is None else (kind, info)
+
+
+def _take_commands(run: _Run) -> None:
+    """Hold the flight software's latest commands (under the current failures) if new ones
+    were published; tell the observer."""
+    fsw = run.fsw
+    if fsw.commands_published == run.commands_seen:
+        return
+    run.commands_seen = fsw.commands_published
+    run.cmd = fsw.commands
+    _hold(run)
+    if run.observer is not None:
+        run.observer(run.t, run.plant, run.q, run.v, run.x, run.held_in, run.held)
+
+
+def _hold(run: _Run) -> None:
+    """The held form of the commands for the plant and its failures as they are now."""
+    run.held_in = run.plant.hold(run.cmd, run.failures)
+    run.inputs_changed = True  # the state is the same: its own events stand
+
+
+def _flight_software(run: _Run, activate: bool = False) -> None:
+    """Run the tasks due now (every task with ``activate``: the flight software changed
+    mode or the vehicle changed), and hold the commands they published."""
+    if run.status is not None:
+        return
+    fsw = run.fsw
+    if activate or fsw.next_time() <= run.t + 1e-9:
+        fsw.run(run.t, _truth(run), activate)
+        _take_commands(run)
+
+
+def _outputs(run: _Run) -> None:
+    """Record the sample due now (and the last one of a run that ended here); an abort limit
+    broken by a sample ends the run "aborted"."""
+    c = run.config
+    due = run.t >= run.k_out * c.output_dt - 1e-9
+    if not due and run.status is None:
+        return
+    if due:
+        run.k_out = max(run.k_out + 1, math.floor(run.t / c.output_dt + 1e-9) + 1)
+    sample = run.recorder.record(run, run.t, run.cmd, run.held_in, _telemetry(run))
+    if run.status is None and c.abort is not None:
+        reason = c.abort.violated(sample)
+        if reason:
+            run.status, run.message = "aborted", reason
+
+
+def _telemetry(run: _Run) -> dict:
+    """The flight software's channels, and where the vehicle truly is relative to the site."""
+    out = run.fsw.telemetry()
+    if run.touchdown_site is not None and run.config.phases:
+        nav = _navigation(run, run.t)
+        r_T, v_T, _ = touchdown_site_state(run.plant.options.planet, run.touchdown_site, run.t,
+                                           nav.r_I, nav.v_I)  # fmt: skip
+        out["r_site_T"], out["v_site_T"] = r_T, v_T
+    return out
+
+
+def _result(run: _Run, wall0: float, startup: float) -> Result:
+    if run.status is None:
+        run.status = "ok"
+    rec = run.recorder
+    if rec.times and rec.times[-1] < run.t - 1e-12 and run.status != "diverged":
         try:  # the last good state; after an error it may itself fail, then the data ends before
-            recorder.record(run, t, cmd, held_in, controller)
+            rec.record(run, run.t, run.cmd, run.held_in, _telemetry(run))
         except Exception:  # noqa: BLE001
-            if status != "error":
+            if run.status != "error":
                 raise
     wall = _time.perf_counter() - wall0
-    channels = recorder.channels()
-    summary = _summary(channels, t, wall, run.rhs_calls, run, startup)
-    return Result(status, message, channels, summary, events_log)
+    channels = rec.channels()
+    summary = _summary(channels, run.t, wall, run.rhs_calls, run, startup)
+    return Result(run.status, run.message, channels, summary, run.log)
+
+
+# ---------------------------------------------------------------------------- event handlers
+def _on_liftoff(run: _Run, info: dict) -> None:
+    run.held, run.t_liftoff = False, run.t
+    run.before = None
+
+
+def _on_depletion(run: _Run, info: dict) -> None:
+    for e in info["engines"]:
+        run.failures.engine_on[e] = False
+
+
+def _on_ground(run: _Run, info: dict) -> None:
+    run.status, run.message = "impact", f"ground reached at t = {run.t:.6g} s"
+
+
+def _on_touchdown(run: _Run, info: dict) -> None:
+    if run.plant.legs is None:
+        run.status, run.message = _touchdown(run, run.t)
+        return
+    run.contact = _first_contact(run, run.t)  # the run goes on, on the legs
+    beyond = _beyond_the_legs(run)
+    if beyond is not None:
+        run.status, run.message = "crashed", beyond
+
+
+def _on_phase(run: _Run, info: dict) -> None:
+    _enter_phase(run, run.phase + 1, _phase_reason(run))
+
+
+#: what each witness function's root does (time events: _time_events)
+HANDLERS = {
+    "liftoff": _on_liftoff,
+    "depletion": _on_depletion,
+    "ground": _on_ground,
+    "touchdown": _on_touchdown,
+    "phase": _on_phase,
+}
+
+
+def _handle(run: _Run, kind: str, info: dict) -> None:
+    """Log the event at the run's instant, run its handler, enter a phase that waits for it,
+    and hold the commands under what changed."""
+    if kind != "phase":
+        run.log.append(dict(time=run.t, event=kind, **info))
+    HANDLERS[kind](run, info)
+    if kind != "phase" and run.status is None:
+        _phase_on_event(run, kind)
+    _hold(run)
+
+
+def _time_events(run: _Run) -> None:
+    """The time events and timed phases due now."""
+    while run.status is None and run.pending and run.pending[0].time <= run.t + 1e-12:
+        event = run.pending.pop(0)
+        if _time_event(run, event, run.t):
+            run.status, run.message = "ok", f"{run.log[-1]['event']} at t = {run.t:.6g} s"
+        elif run.config.phases:
+            _phase_on_event(run, event.action)
+        _hold(run)
+        run.before = None
+    if run.status is None and run.config.phases and _next_phase_time(run) <= run.t + 1e-12:
+        _enter_phase(run, run.phase + 1, _phase_reason(run))
+        run.before = None
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -406,11 +502,12 @@ def _site_up(plant: Plant, q, t) -> Callable[[float], np.ndarray]:
     return up
 
 
-def _liftoff_margin(run: _Run, t, q, v, x, held_in, up) -> float:
-    """Vertical thrust minus weight (N): > 0 means the vehicle would rise off the pad."""
+def _liftoff_margin(run: _Run, t, q, v, x) -> float:
+    """Vertical thrust minus weight (N) under the held commands: > 0 means the vehicle would
+    rise off the pad."""
     plant = run.plant
     detail = Detail()
-    plant.rhs(t, q, v, x, held_in, True, detail)
+    plant.rhs(t, q, v, x, run.held_in, True, detail)
     d = detail.values
     R = d["R_IB"]
     thrust_I = R @ _thrust_vector_B(plant, q, d["thrust"])
@@ -418,7 +515,7 @@ def _liftoff_margin(run: _Run, t, q, v, x, held_in, up) -> float:
     r = d["com_I"]
     w = np.array([0.0, 0.0, planet.rate])
     g_eff = d["gravity_I"] - np.cross(w, np.cross(w, r))
-    u = up(t)
+    u = run.site_up(t)
     return float(thrust_I @ u + d["mass"] * (g_eff @ u))
 
 
@@ -442,10 +539,11 @@ def _base_altitude(plant: Plant, t, q) -> float:
 STATE_ONLY = ("phase", "touchdown", "ground")
 
 
-def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up, known=None) -> dict:
-    """Event function values at (t, q, v, x) under the held inputs, keyed (kind, index);
-    the STATE_ONLY ones found in ``known`` (values at this same state) are reused."""
-    plant = run.plant
+def _event_values(run: _Run, t, q, v, x, known=None) -> dict:
+    """The witness functions' values at (t, q, v, x) under the held inputs, keyed (kind,
+    index): > 0 before the event, <= 0 from it on. The STATE_ONLY ones found in ``known``
+    (values at this same state) are reused."""
+    plant, config, held_in = run.plant, run.config, run.held_in
     values = {}
     masses = x[plant.state_layout.tanks]
     feeding = set()
@@ -462,7 +560,7 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up, known=N
             values[key] = known[key]
         elif is_state_condition(nxt):
             nav = navigation(plant, t, q, v, x, run)
-            values[key] = condition_value(nxt, nav, masses, run.controller, plant, t)
+            values[key] = condition_value(nxt, nav, masses, run.fsw, t)
             run.nav_memo = (t, q, v, x, nav)
     if run.touchdown_site is not None and not run.held and run.contact is None:
         key = ("touchdown", 0)
@@ -472,8 +570,8 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up, known=N
             values[key] = _feet_height(plant, run.touchdown_site, t, q)
         else:
             values[key] = touchdown_height(plant.options.planet, run.touchdown_site, t, q)
-    if run.held and up is not None:
-        values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x, held_in, up)
+    if run.held and run.site_up is not None:
+        values[("liftoff", 0)] = -_liftoff_margin(run, t, q, v, x)
     elif config.ground_altitude is not None:
         key = ("ground", 0)
         if known is not None and key in known:
@@ -487,7 +585,7 @@ def _event_values(run: _Run, config: RunConfig, t, q, v, x, held_in, up, known=N
     return values
 
 
-def _state_events(run, config, t, h, q1, v1, x1, f, held_in, up, before, after):
+def _state_events(run, t, h, q1, v1, x1, before, after):
     """First state event inside (t, t + h]: (h_event, state, kind, info) or None, given the
     event function values ``before`` (at t) and ``after`` (at t + h)."""
     candidates = []
@@ -502,9 +600,7 @@ def _state_events(run, config, t, h, q1, v1, x1, f, held_in, up, before, after):
         return None
     best = None
     for key in candidates:
-        root, state = _locate(
-            run, config, t, h, key, f, held_in, up, before[key], after[key], (q1, v1, x1)
-        )
+        root, state = _locate(run, t, h, key, before[key], after[key], (q1, v1, x1))
         if best is None or root < best[0]:
             best = (root, state, key)
     root, state, key = best
@@ -539,7 +635,7 @@ def radial_speed(q, v) -> float:
     return ix * q[0] + iy * q[1] + iz * q[2]
 
 
-def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
+def _locate(run, t, h, key, g0, g1, end_state):
     """Illinois root finding of event ``key`` on the step fraction, to 1e-9 s, each trial
     integrated by the flight's own step (:func:`_advance`). The first foot contact is located
     with the feet's contact forces off: its state is the contact-free one at that instant (a
@@ -549,56 +645,47 @@ def _locate(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
     if free:
         legs.contact_on = False
     try:
-        return _illinois(run, config, t, h, key, f, held_in, up, g0, g1, end_state)
+        return _illinois(run, t, h, key, g0, g1, end_state)
     finally:
         if free:
             legs.contact_on = True
 
 
-def _illinois(run, config, t, h, key, f, held_in, up, g0, g1, end_state):
+def _illinois(run, t, h, key, g0, g1, end_state):
     lo, hi, glo, ghi = 0.0, h, g0, g1
     state = end_state
     side = 0
     for _ in range(60):
-        if ghi != glo and math.isfinite(glo) and math.isfinite(ghi):
-            trial = hi - ghi * (hi - lo) / (ghi - glo)
-        else:  # bisection (e.g. the ground value was skipped while climbing)
-            trial = 0.5 * (lo + hi)
-        trial = min(max(trial, lo + 1e-12), hi)
-        s = _advance(run, f, t, trial, held_in, locating=True)
-        g = _event_values(run, config, t + trial, *s, held_in, up).get(key, 0.0)
-        if g > 0.0:
-            lo, glo = trial, g
-            if side == -1:
-                ghi *= 0.5
-            side = -1
-        else:
-            hi, ghi, state = trial, g, s
-            if side == 1:
-                glo *= 0.5
-            side = 1
+        trial = illinois_trial(lo, hi, glo, ghi)
+        s = _advance(run, run.f, t, trial, locating=True)
+        g = _event_values(run, t + trial, *s).get(key, 0.0)
+        lo, hi, glo, ghi, side, moved = illinois_update(trial, g, lo, hi, glo, ghi, side)
+        if moved:
+            state = s
         if hi - lo < 1e-9:
             break
     return hi, state
 
 
-def _next_phase_time(run: _Run, config: RunConfig) -> float:
+def _next_phase_time(run: _Run) -> float:
     """Flight time at which the next phase's time condition is met (inf if none)."""
-    if not config.phases or run.phase + 1 >= len(config.phases):
+    phases = run.config.phases
+    if not phases or run.phase + 1 >= len(phases):
         return math.inf
-    return condition_time(config.phases[run.phase + 1], run.phase_start)
+    return condition_time(phases[run.phase + 1], run.phase_start)
 
 
-def _phase_reason(run: _Run, config: RunConfig) -> str:
-    return config.phases[run.phase + 1].describe()
+def _phase_reason(run: _Run) -> str:
+    return run.config.phases[run.phase + 1].describe()
 
 
-def _enter_phase(run: _Run, config, k: int, t: float, reason: str, log: list, controller,
-                 plant_factory) -> None:  # fmt: skip
-    """Begin phase k: separation, aerodynamic table, then the controller's settings; a phase
-    whose successor's condition already holds hands over at once."""
+def _enter_phase(run: _Run, k: int, reason: str) -> None:
+    """Begin phase k at the run's instant: separation, aerodynamic table, legs, the flight
+    software's hooks; a phase whose successor's condition already holds hands over at once.
+    Then every task of the flight software runs: it changed mode."""
+    phases, t, log = run.config.phases, run.t, run.log
     while True:
-        phase = config.phases[k]
+        phase = phases[k]
         run.phase, run.phase_start = k, t
         run.phases.append({
             "name": phase.name, "start": t, "reason": reason,
@@ -607,44 +694,44 @@ def _enter_phase(run: _Run, config, k: int, t: float, reason: str, log: list, co
         log.append(dict(time=t, event="phase", name=phase.name, reason=reason))
         if phase.separate:
             ev = TimeEvent(t, "separate", phase.separate, 0.0, True)
-            outcome = _apply_time_event(run, ev, plant_factory)
+            outcome = _apply_time_event(run, ev)
             log.append(dict(time=t, event="separate", target=phase.separate, value=0.0, **outcome))
         if phase.aero is not None:
             run.plant.set_aero(phase.aero)
+            run.fsw.reconfigure(run.fsw.vehicle.with_aero(phase.aero))
         if phase.legs == "deploy" and run.plant.legs is not None:
             if run.plant.legs.deploy_at is None:
                 run.plant.legs.deploy_at = t
                 log.append(dict(time=t, event="legs_deploy"))
-        if hasattr(controller, "enter_phase"):
-            nav = navigation(run.plant, t, run.q, run.v, run.x, run)
-            controller.enter_phase(phase, t, nav, run.plant)
-        if k + 1 >= len(config.phases):
-            return
-        nxt = config.phases[k + 1]
+        run.fsw.enter_phase(phase, t, _truth(run))
+        if k + 1 >= len(phases):
+            break
+        nxt = phases[k + 1]
         if is_state_condition(nxt):
             nav = navigation(run.plant, t, run.q, run.v, run.x, run)
-            g = condition_value(nxt, nav, run.x[run.plant.state_layout.tanks], controller,
-                                run.plant, t)  # fmt: skip
+            g = condition_value(nxt, nav, run.x[run.plant.state_layout.tanks], run.fsw, t)
             if g > 0.0:
-                return
+                break
             reason = f"{nxt.describe()} (already met)"
         elif condition_time(nxt, t) <= t + 1e-12:
             reason = nxt.describe()
         elif nxt.kind == "event" and phase.separate and nxt.condition[1] == "separation":
             reason = nxt.describe()
         else:
-            return
+            break
         k += 1
+    if run.cmd is not None:  # (at the start the first samples follow)
+        _flight_software(run, activate=True)
 
 
-def _phase_on_event(run: _Run, config, kind: str, t: float, log: list, controller,
-                    plant_factory) -> None:  # fmt: skip
+def _phase_on_event(run: _Run, kind: str) -> None:
     """Enter the next phase if it waits for the run event ``kind`` (logged name)."""
-    if not config.phases or run.phase + 1 >= len(config.phases):
+    phases = run.config.phases
+    if not phases or run.phase + 1 >= len(phases):
         return
-    nxt = config.phases[run.phase + 1]
+    nxt = phases[run.phase + 1]
     if nxt.kind == "event" and EVENT_NAMES[nxt.condition[1]] == kind:
-        _enter_phase(run, config, run.phase + 1, t, nxt.describe(), log, controller, plant_factory)
+        _enter_phase(run, run.phase + 1, nxt.describe())
 
 
 SETTLE_SPEED = 0.05  # m/s: CoM speed relative to the ground below which the vehicle is at rest
@@ -714,13 +801,13 @@ def _first_contact(run: _Run, t: float) -> dict:
     }
 
 
-def _advance(run: _Run, f, t: float, h: float, held_in, locating: bool = False):
+def _advance(run: _Run, f, t: float, h: float, locating: bool = False):
     """(q, v, x) one step of h from the run's state, by the plant's step for its configuration:
     one native call where it applies, else RKMK4 in the run's substeps, or on the legs in the
     contact's substeps. ``locating``: a trial step of an event's root finder (counted apart,
     and the friction anchors left as they were)."""
     if run.contact is None and run.substeps == 1:
-        native = run.plant.native_step(t, run.q, run.v, run.x, h, held_in, run.held)
+        native = run.plant.native_step(t, run.q, run.v, run.x, h, run.held_in, run.held)
         if native is not None:
             run.rhs_calls += 4
             run.one_call_steps += 0 if locating else 1
@@ -786,6 +873,14 @@ def _contact_step(run: _Run, f, t: float, h: float):
     return q, v, x
 
 
+def _settle(run: _Run) -> None:
+    """After an accepted step on the legs: the run ends once the vehicle has settled, tipped
+    over or bottomed out."""
+    outcome = _on_the_ground(run, run.t)
+    if outcome is not None:
+        run.status, run.message = outcome
+
+
 def _on_the_ground(run: _Run, t: float):
     """After an accepted step on the legs: leg loads kept; (status, message) once the vehicle
     has settled or tipped over, else None."""
@@ -834,14 +929,18 @@ def _touchdown(run: _Run, t: float) -> tuple[str, str]:
     return status, message
 
 
-def _time_event(run: _Run, event: TimeEvent, t: float, log: list, plant_factory) -> bool:
+def _time_event(run: _Run, event: TimeEvent, t: float) -> bool:
     """Apply a time event, log it; True if it ends the run."""
-    outcome = _apply_time_event(run, event, plant_factory)
-    log.append(dict(time=t, event=event.action, target=event.target, value=event.value, **outcome))
+    outcome = _apply_time_event(run, event)
+    run.log.append(
+        dict(time=t, event=event.action, target=event.target, value=event.value, **outcome)
+    )
+    if event.action == "separate" and event.continue_run:
+        _flight_software(run, activate=True)  # the flight software flies the vehicle left
     return event.action == "end" or (event.action == "separate" and not event.continue_run)
 
 
-def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
+def _apply_time_event(run: _Run, event: TimeEvent) -> dict:
     plant = run.plant
     lay = plant.layout
 
@@ -880,15 +979,37 @@ def _apply_time_event(run: _Run, event: TimeEvent, plant_factory) -> dict:
             run.failures.rcs_stuck[k] = True
     elif event.action == "separate" and event.continue_run:
         dropped = {s.strip() for s in event.target.split(",")}
-        new_plant = (plant_factory or (lambda layout: Plant(layout, plant.options)))(
+        new_plant = (run.plant_factory or (lambda layout: Plant(layout, plant.options)))(
             without(lay, dropped)
         )
         _transfer(run, new_plant)
+        fsw = run.fsw
+        fsw.reconfigure(fsw.vehicle.without(dropped, new_plant.options))
+        run.cmd = _commands_for(run.cmd, lay, new_plant.layout)
+        _hold(run)
         if run.touchdown_site is not None:
             run.touchdown_site = run.touchdown_site.with_layout(new_plant.layout)
         new_plant.vm.set_tank_masses(run.x[new_plant.state_layout.tanks])  # the loads now
         return {"remaining_mass": float(new_plant.vm.centroidal(new_plant.q_local).mass)}
     return {}
+
+
+def _commands_for(cmd: Commands, old, new) -> Commands:
+    """The actuators that stay keep their last commands over a separation (by name): engines,
+    gimbals (two per gimballed engine), fins and RCS thrusters of layout ``new``."""
+    engines = [e.name for e in old.engines]
+    keep = [engines.index(e.name) for e in new.engines]
+    slots = [e.name for e in old.engines if e.gimballed]
+    gimbal = [cmd.gimbal[2 * slots.index(e.name) + j] for e in new.engines if e.gimballed
+              for j in (0, 1)]  # fmt: skip
+    fins = [f.name for f in old.fins]
+    rcs = [r.name for r in old.thrusters]
+    return Commands(
+        np.asarray(cmd.throttle, float)[keep],
+        np.array(gimbal, float),
+        np.array([cmd.fins[fins.index(f.name)] for f in new.fins], float),
+        np.array([cmd.rcs[rcs.index(r.name)] for r in new.thrusters], bool),
+    )
 
 
 def _transfer(run: _Run, new: Plant) -> None:
@@ -966,12 +1087,13 @@ def _summary(ch: dict, t: float, wall: float, rhs_calls: int, run: _Run, startup
 
 # ---------------------------------------------------------------------------- adaptive
 def simulate_adaptive(
-    plant: Plant, initial: InertialState, controller: Controller, config: RunConfig
+    plant: Plant, initial: InertialState, fsw: FlightSoftware, config: RunConfig
 ) -> Result:
-    """Variable-step run with scipy's DOP853 for runs without a discrete controller: the
-    commands are evaluated once per segment between time events. The configuration is carried
-    as (base position, unit quaternion, joint angles) with q_dot = 1/2 q (x) (w, 0); depletion
-    and ground are terminal solver events located by scipy's root finder."""
+    """Variable-step run with scipy's DOP853 for runs without a discrete controller: the flight
+    software runs at the start and after each time event, and its commands are held over the
+    segment between them. The configuration is carried as (base position, unit quaternion,
+    joint angles) with q_dot = 1/2 q (x) (w, 0); depletion and ground are terminal solver
+    events located by scipy's root finder."""
     from scipy.integrate import solve_ivp
 
     startup = warm_up(plant, initial)
@@ -979,11 +1101,11 @@ def simulate_adaptive(
     q0, v0, x0 = initial_configuration(plant, initial)
     ne, nr = plant.ne, plant.nr
     run = _Run(
-        plant, q0, v0, x0, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)), held=False
-    )
+        plant, q0, v0, x0, Failures(np.ones(ne), np.ones(ne, bool), np.zeros(nr, bool)),
+        held=False, config=config, fsw=fsw, recorder=Recorder(),
+    )  # fmt: skip
     nq, nv = plant.nq, plant.nv
-    recorder = Recorder()
-    events_log: list[dict] = []
+    recorder, events_log = run.recorder, run.log
     status, message = "ok", f"reached t_end = {config.t_end:g} s"
     pending = sorted(config.events, key=lambda e: e.time)
     t = 0.0
@@ -994,7 +1116,9 @@ def simulate_adaptive(
         return q, y[nq : nq + nv], y[nq + nv :]
 
     while t < config.t_end - 1e-12:
-        cmd = controller(t, navigation(run.plant, t, run.q, run.v, run.x, run), run.plant)
+        run.t = t
+        fsw.run(t, _truth(run), activate=True)
+        cmd = fsw.commands
         held_in = run.plant.hold(cmd, run.failures)
         t_stop = min([e.time for e in pending if e.time > t] + [config.t_end])
 
@@ -1058,7 +1182,7 @@ def simulate_adaptive(
         t_end_seg = sol.t[-1]
         for tt in grid[grid <= t_end_seg]:
             run.q, run.v, run.x = split(sol.sol(tt))
-            recorder.record(run, float(tt), cmd, held_in, controller)
+            recorder.record(run, float(tt), cmd, held_in, fsw.telemetry())
         run.q, run.v, run.x = split(sol.y[:, -1])
         t = float(t_end_seg)
         bad = check_state(run.plant, run.q, run.v, run.x)
@@ -1082,10 +1206,10 @@ def simulate_adaptive(
             )
             continue
         while pending and pending[0].time <= t + 1e-12:
-            if _time_event(run, pending.pop(0), t, events_log, None):
+            if _time_event(run, pending.pop(0), t):
                 status, message = "ok", f"{events_log[-1]['event']} at t = {t:.6g} s"
                 t = config.t_end
-    recorder.record(run, min(t, config.t_end), cmd, held_in, controller)
+    recorder.record(run, min(t, config.t_end), cmd, held_in, fsw.telemetry())
     wall = _time.perf_counter() - wall0
     channels = recorder.channels()
     return Result(

@@ -66,6 +66,15 @@ def site_frame(planet, t: float, td: Touchdown):
     return R @ td.R_ET, R @ td.r_E
 
 
+def site_state(planet, td: Touchdown, t: float, r_I, v_I):
+    """(r_T m, v_T m/s, R_IT): a point at ``r_I`` moving at ``v_I`` (PCI) relative to the site,
+    its planet-relative velocity, in the site's NED axes T."""
+    R_IT, r_site = site_frame(planet, t, td)
+    w = planet.rate
+    v_rel_I = np.array((v_I[0] + w * r_I[1], v_I[1] - w * r_I[0], v_I[2]))
+    return R_IT.T @ (np.asarray(r_I) - r_site), R_IT.T @ v_rel_I, R_IT
+
+
 def height(planet, td: Touchdown, t: float, q) -> float:
     """Height (m) of the lowest touchdown point above the site plane at (t, q); far from the
     site (1 km above its radius) the radial gap instead, positive like the height."""
@@ -88,11 +97,7 @@ def record(
     """(touchdown record, status "landed"/"crashed", message) from the navigation state at
     touchdown (CoM velocities; planet-relative angular rate); ``propellant`` kg left in the
     tanks, ``usable`` kg of it the engines could still burn (the margin; default all)."""
-    R_IT, r_site = site_frame(planet, t, td)
-    w = planet.rate
-    r, v = nav.r_I, nav.v_I
-    v_T = R_IT.T @ np.array((v[0] + w * r[1], v[1] - w * r[0], v[2]))
-    r_T = R_IT.T @ (r - r_site)
+    r_T, v_T, R_IT = site_state(planet, td, t, nav.r_I, nav.v_I)
     x_up = float(-R_IT[:, 2] @ nav.R_IB[:, 0])
     omega_rel = nav.omega_B - nav.omega_planet_B
     rec = {

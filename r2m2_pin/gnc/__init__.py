@@ -34,9 +34,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import nnls
 
-from ..dynamics import Commands, Plant
+from ..dynamics import Commands
 from ..environment.frames import R_EN, R_IE, R_to_euler321, euler321_to_R
 from ..errors import SpecError, closest
+from ..fsw.messages import MomentCommand
 from .allocation import FINS as FIN_MODES
 from .allocation import TVC as TVC_MODES
 from .allocation import fins_and_tvc
@@ -102,7 +103,7 @@ class Reference:
 
 @dataclass
 class ProfileGuidance:
-    """Open-loop profiles (paper Fig. 20): ``guidance(t, nav, plant) -> Reference``."""
+    """Open-loop profiles (paper Fig. 20): ``guidance(t, nav, vehicle) -> Reference``."""
 
     throttle: Profile | None
     throttle_engines: dict[int, Profile]
@@ -132,9 +133,9 @@ class ProfileGuidance:
             self._memo = memo
         return memo
 
-    def __call__(self, t: float, nav, plant: Plant) -> Reference:
-        _, times, values, offsets, engine = self._packed(plant.ne)
-        throttle, out = np.empty(plant.ne), np.empty(6)
+    def __call__(self, t: float, nav, vehicle) -> Reference:
+        _, times, values, offsets, engine = self._packed(vehicle.ne)
+        throttle, out = np.empty(vehicle.ne), np.empty(6)
         # the rate feed-forward of the pitch programme, G axes: the tilt turns about +y_G, so
         # the rate is -d(pitch)/dt (central difference of the piecewise-linear table)
         reference_values(times, values, offsets, engine, float(t), 0.05, throttle, out)
@@ -299,7 +300,8 @@ class PdInversion:
 # ---------------------------------------------------------------------------- allocation
 @dataclass
 class Allocator:
-    """``allocator(t, nav, M_cmd_B, plant, throttle) -> (gimbal, fins, rcs)``."""
+    """``allocator(t, nav, M_cmd_B, vehicle, throttle) -> (gimbal, fins, rcs)``; ``vehicle``
+    the nominal :class:`~r2m2_pin.fsw.vehicle.VehicleData`."""
 
     tvc: str = "equal"
     fins: str = "null_alpha"
@@ -310,11 +312,12 @@ class Allocator:
     rcs_fit: str = "moment"
     _axis_active: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
 
-    def _tables(self, plant: Plant) -> dict:
-        """Geometry arrays of a plant, computed once per plant (a separation makes a new one)."""
-        if getattr(self, "_plant_id", None) != id(plant):
-            lay = plant.layout
-            g = plant.gimballed_index
+    def _tables(self, vehicle) -> dict:
+        """Geometry arrays of the nominal vehicle, computed once per vehicle data (a separation
+        publishes new data)."""
+        if getattr(self, "_vehicle_id", None) != id(vehicle):
+            lay = vehicle.layout
+            g = vehicle.gimballed_index
             self._geo = {
                 "pivot": np.array([lay.engines[k].pivot_A for k in g]).reshape(-1, 3),
                 "tmax": np.array([lay.engines[k].thrust_max for k in g]),
@@ -328,32 +331,32 @@ class Allocator:
                 ).reshape(-1, 3),
             }
             geo = self._geo
-            geo["rcs_moment0"] = np.cross(geo["rcs_pos"], geo["rcs_force"]) if plant.nr else None
+            geo["rcs_moment0"] = np.cross(geo["rcs_pos"], geo["rcs_force"]) if vehicle.nr else None
             geo["fin_z"] = np.ascontiguousarray(geo["R_AF"][:, :, 2])
             geo["fin_hz"] = np.cross(geo["hinge_cp"], geo["fin_z"]).T.reshape(3, -1)  # (3, nf)
             geo["fin_cn_area"] = np.array([f.cn_max * f.area for f in lay.fins], float)
-            ng = len(plant.gimbal_q)
-            geo["fin_limit"] = np.ascontiguousarray(plant.actuators.angle_max[ng:], float)
-            geo["gimbal_limit"] = np.ascontiguousarray(plant.actuators.angle_max[:ng], float)
+            ng = vehicle.ng
+            geo["fin_limit"] = np.ascontiguousarray(vehicle.angle_max[ng:], float)
+            geo["gimbal_limit"] = np.ascontiguousarray(vehicle.angle_max[:ng], float)
             geo["fin_hz"] = np.ascontiguousarray(geo["fin_hz"])
-            self._plant_id = id(plant)
+            self._vehicle_id = id(vehicle)
         return self._geo
 
-    def __call__(self, t, nav, M_cmd, plant: Plant, throttle: np.ndarray):
-        geo = self._tables(plant)
-        ng = len(plant.gimbal_q)
+    def __call__(self, t, nav, M_cmd, vehicle, throttle: np.ndarray):
+        geo = self._tables(vehicle)
+        ng = vehicle.ng
         com = nav.com_B
-        fins, gimbal, achieved = np.empty(plant.nf), np.empty(ng), np.empty(3)
+        fins, gimbal, achieved = np.empty(vehicle.nf), np.empty(ng), np.empty(3)
         fins_and_tvc(
             FIN_MODES.index(self.fins), TVC_MODES.index(self.tvc), float(nav.q_dyn), com,
             nav.omega_B - nav.omega_planet_B, nav.v_air_B, np.asarray(M_cmd, float),
             geo["hinge_cp"], geo["R_AF"], geo["fin_limit"], geo["fin_z"], geo["fin_hz"],
-            geo["fin_cn_area"], np.asarray(throttle, float), plant.prop.thrust_max,
-            np.asarray(nav.engine_on, float), plant.gimballed_index, geo["pivot"], geo["tmax"],
+            geo["fin_cn_area"], np.asarray(throttle, float), vehicle.thrust_max,
+            np.asarray(nav.engine_on, float), vehicle.gimballed_index, geo["pivot"], geo["tmax"],
             self.tvc_min_effectiveness, geo["gimbal_limit"], fins, gimbal, achieved,
         )  # fmt: skip
-        rcs = np.zeros(plant.nr, bool)
-        if plant.nr and self.rcs_enabled:  # per axis: on past the deadband, off below it
+        rcs = np.zeros(vehicle.nr, bool)
+        if vehicle.nr and self.rcs_enabled:  # per axis: on past the deadband, off below it
             residual = [m - a for m, a in zip(np.asarray(M_cmd, float).tolist(), achieved.tolist())]
             on, off = self.rcs_deadband, self.rcs_deadband - self.rcs_hysteresis
             was = self._axis_active.tolist()
@@ -386,17 +389,18 @@ class Allocator:
 # ---------------------------------------------------------------------------- assembly
 @dataclass
 class Gnc:
-    """The controller the simulation calls: guidance -> navigation -> control -> allocation.
+    """The shipped flight software's parts: navigation models, guidance, control, allocation.
 
-    ``telemetry`` holds the last commanded attitude and moment for the outputs."""
+    The flight loop runs them as tasks (:mod:`r2m2_pin.fsw.shipped`), each reading messages;
+    calling the object runs the whole chain at once on a navigation state (the linear
+    analysis does, about a frozen point). ``vehicle`` arguments are the nominal
+    :class:`~r2m2_pin.fsw.vehicle.VehicleData`, never the plant."""
 
-    plant: Plant
     guidance: object
     controller: object
     allocator: object
     R_EG: np.ndarray
     navigation: object | None = None
-    telemetry: dict = field(default_factory=dict)
     fins_default: str | None = None
     bias: NavigationBias | None = None
     rate_filter: RateFilter | None = None
@@ -405,46 +409,50 @@ class Gnc:
         """What guidance sees of ``nav``: with the navigation's constant errors, if any."""
         return self.bias(nav) if self.bias is not None else nav
 
-    def moment_command(self, t: float, nav, plant: Plant):
-        """(M_cmd_B N m, attitude error rad, reference, R_GB, throttle) from navigation."""
-        planet = plant.options.planet
-        theta = planet.rotation_angle0 + planet.rate * t
-        R_GB, self._euler_G = np.empty((3, 3)), np.empty(3)
-        guidance_attitude(self.R_EG, theta, nav.R_IB, R_GB, self._euler_G)
-        ref = self.guidance(t, nav, plant)
-        M_cmd, err = self.controller(t, nav, ref, R_GB)
-        throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
-        return M_cmd, err, ref, R_GB, throttle
-
-    def __call__(self, t: float, nav, plant: Plant) -> Commands:
-        truth = nav
+    def navigate(self, t: float, nav):
+        """The navigation solution from the truth sensor's ``nav``: the gyro model, the
+        constant errors, then the rate filter on the body rate."""
         if self.navigation is not None:
             nav = self.navigation(nav)
         nav = self.sensed(nav)
         if self.rate_filter is not None:
             nav = replace(nav, omega_B=self.rate_filter(t, nav.omega_B))
-        M_cmd, err, ref, R_GB, throttle = self.moment_command(t, nav, plant)
-        gimbal, fins, rcs = self.allocator(t, nav, M_cmd, plant, throttle)
-        self.telemetry = {
-            "euler_cmd": np.array(ref.attitude if ref.R_GB is None else attitude_G(ref.R_GB)),
-            "euler_G": self._euler_G,
-            "attitude_error": err,
-            "M_cmd_B": M_cmd,
-        }
-        if hasattr(self.guidance, "site_state"):  # a mission: where the vehicle is w.r.t. the pad
-            r_T, v_T, _ = self.guidance.site_state(t, truth, plant)
-            self.telemetry["r_site_T"] = r_T
-            self.telemetry["v_site_T"] = v_T
-        return Commands(throttle, gimbal, fins, rcs)
+        return nav
+
+    def control(self, t: float, nav, ref: Reference, vehicle) -> MomentCommand:
+        """The attitude law on a guidance reference: the moment command and its telemetry."""
+        planet = vehicle.planet
+        theta = planet.rotation_angle0 + planet.rate * t
+        R_GB, euler_G = np.empty((3, 3)), np.empty(3)
+        guidance_attitude(self.R_EG, theta, nav.R_IB, R_GB, euler_G)
+        M_cmd, err = self.controller(t, nav, ref, R_GB)
+        throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
+        euler_cmd = np.array(ref.attitude if ref.R_GB is None else attitude_G(ref.R_GB))
+        return MomentCommand(M_cmd, err, throttle, euler_G, euler_cmd)
+
+    def allocate(self, t: float, nav, moment: MomentCommand, vehicle) -> Commands:
+        gimbal, fins, rcs = self.allocator(t, nav, moment.M_cmd_B, vehicle, moment.throttle)
+        return Commands(moment.throttle, gimbal, fins, rcs)
+
+    def moment_command(self, t: float, nav, vehicle):
+        """(M_cmd_B N m, attitude error rad, reference, throttle) from navigation."""
+        ref = self.guidance(t, nav, vehicle)
+        m = self.control(t, nav, ref, vehicle)
+        return m.M_cmd_B, m.attitude_error, ref, m.throttle
+
+    def __call__(self, t: float, nav, vehicle) -> Commands:
+        nav = self.navigate(t, nav)
+        ref = self.guidance(t, nav, vehicle)
+        return self.allocate(t, nav, self.control(t, nav, ref, vehicle), vehicle)
 
     # ------------------------------------------------------------------ mission phases
-    def enter_phase(self, phase, t: float, nav, plant: Plant) -> None:
-        """Apply what a mission phase sets: its guidance law, gains, fin allocation, RCS."""
-        if self.navigation is not None:
-            nav = self.navigation(nav)
-        nav = self.sensed(nav)
+    def enter_guidance(self, phase, t: float, nav, vehicle) -> None:
+        """A mission phase's guidance law."""
         if hasattr(self.guidance, "enter"):
-            self.guidance.enter(phase, t, nav, plant)
+            self.guidance.enter(phase, t, nav, vehicle)
+
+    def enter_control(self, phase, t: float) -> None:
+        """A mission phase's gains and slew limit."""
         if phase.kp is not None or phase.kd is not None:
             kp, kd = self.controller.gains(t)
             self.controller.override = (
@@ -455,14 +463,17 @@ class Gnc:
             self.controller.override = None
         if hasattr(self.controller, "slew_acceleration"):
             self.controller.slew_acceleration = phase.slew_acceleration
+
+    def enter_allocation(self, phase) -> None:
+        """A mission phase's fin allocation and RCS."""
         if self.fins_default is None:  # the scenario's allocation, for phases that set none
             self.fins_default = self.allocator.fins
         self.allocator.fins = phase.fins or self.fins_default
         self.allocator.rcs_enabled = phase.rcs
 
-    def condition(self, kind: str, t: float, nav, plant: Plant, phase) -> float:
+    def condition(self, kind: str, t: float, nav, vehicle, phase) -> float:
         """A guidance-based phase condition (see :mod:`r2m2_pin.phases`)."""
-        return self.guidance.condition(kind, t, nav, plant, phase)
+        return self.guidance.condition(kind, t, nav, vehicle, phase)
 
 
 def _profile(spec, scale: float = 1.0) -> Profile | None:
@@ -500,8 +511,8 @@ def _default_mission():
     return MissionSpec()
 
 
-def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
-    """GNC of a scenario (controller type "pd")."""
+def build_gnc(scenario, vehicle, source: str) -> Gnc:
+    """GNC of a scenario (controller type "pd") on the nominal ``vehicle`` (VehicleData)."""
     g = scenario.guidance
     for name in ("throttle", "pitch", "yaw", "roll"):
         prof = getattr(g, name)
@@ -516,7 +527,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
             raise SpecError(
                 source, f"guidance.{name}.time", list(prof.time), "times must not decrease"
             )
-    names = [e.name for e in plant.layout.engines]
+    names = [e.name for e in vehicle.layout.engines]
     per_engine = {}
     for name, prof in g.throttle_engines.items():
         if name not in names:
@@ -536,20 +547,13 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
         _profile(g.roll) or zero,
     )
     c = scenario.controller
-    vm = plant.vm
-    full = vm.centroidal(vm.neutral())
-    inertia_full = np.diag(full.inertia_G_A)
-    vm.set_tank_masses([t.residual_mass for t in plant.layout.tanks])
-    empty = vm.centroidal(vm.neutral())
-    inertia_empty = np.diag(empty.inertia_G_A)
-    vm.set_tank_masses([t.initial_mass for t in plant.layout.tanks])
     controller = PdInversion(
         np.array(c.kp),
         np.array(c.kd),
-        np.array(c.inertia_full) if c.inertia_full else inertia_full,
-        np.array(c.inertia_empty) if c.inertia_empty else inertia_empty,
-        full.mass,
-        empty.mass,
+        np.array(c.inertia_full) if c.inertia_full else vehicle.inertia_full,
+        np.array(c.inertia_empty) if c.inertia_empty else vehicle.inertia_empty,
+        vehicle.mass_full,
+        vehicle.mass_empty,
         c.max_rate,
         _schedule(c.schedule, scenario, source),
     )
@@ -565,7 +569,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
 
         m = scenario.mission or _default_mission()
         site = Site.of(
-            plant.options.planet,
+            vehicle.planet,
             i.latitude if m.target_latitude is None else m.target_latitude,
             i.longitude if m.target_longitude is None else m.target_longitude,
             i.altitude if m.target_altitude is None else m.target_altitude,
@@ -582,7 +586,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
         bias = NavigationBias(
             np.array(n.position_error_N, float),
             np.array(n.velocity_error_N, float),
-            plant.options.planet,
+            vehicle.planet,
         )
     rate_filter = None
     if c.gyro_filters:
@@ -600,7 +604,7 @@ def build_gnc(scenario, plant: Plant, source: str) -> Gnc:
         rate_filter = RateFilter(tuple(sections), scenario.integrator.controller_dt)
     _load_kernels()
     return Gnc(
-        plant, guidance, controller, allocator, R_EG, navigation, bias=bias,
+        guidance, controller, allocator, R_EG, navigation, bias=bias,
         rate_filter=rate_filter,
     )  # fmt: skip
 

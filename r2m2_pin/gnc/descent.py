@@ -95,7 +95,7 @@ class Site:
 
 @dataclass
 class MissionGuidance:
-    """Guidance of a phased mission: ``guidance(t, nav, plant) -> Reference`` by the active
+    """Guidance of a phased mission: ``guidance(t, nav, vehicle) -> Reference`` by the active
     phase's law (set by :meth:`enter`); ``condition`` answers the guidance-based phase
     conditions. ``params`` the scenario's MissionSpec, ``profile`` the ascent tables."""
 
@@ -116,16 +116,16 @@ class MissionGuidance:
     _names: tuple | None = None  # (layout, engine names)
 
     # ------------------------------------------------------------------ frames
-    def R_GI(self, t: float, plant) -> np.ndarray:
+    def R_GI(self, t: float, vehicle) -> np.ndarray:
         """PCI -> guidance frame G at time t."""
-        return self.R_EG.T @ R_IE(plant.options.planet, t).T
+        return self.R_EG.T @ R_IE(vehicle.planet, t).T
 
-    def site_state(self, t: float, nav, plant):
+    def site_state(self, t: float, nav, vehicle):
         """(r_T m, v_T m/s, R_IT): CoM relative to the site and planet-relative velocity in T."""
         key = (t, *nav.r_I.tolist(), *nav.v_I.tolist())
         if self._site_memo is not None and self._site_memo[0] == key:
             return self._site_memo[1]  # the same state: the law, its telemetry, a condition
-        planet = plant.options.planet
+        planet = vehicle.planet
         R_IE_t = R_IE(planet, t)
         w = planet.rate
         r, v = nav.r_I, nav.v_I
@@ -135,10 +135,10 @@ class MissionGuidance:
         self._site_memo = (key, out)
         return out
 
-    def lowest_point_height(self, nav, r_T, plant) -> float:
+    def lowest_point_height(self, nav, r_T, vehicle) -> float:
         """Height (m) of the lowest point of an upright vehicle above the pad plane: its engine
         exits, or its feet with the legs deployed (they touch first)."""
-        lay = plant.layout
+        lay = vehicle.layout
         if self._x_low is None or self._x_low[0] is not lay:  # once per vehicle (separation)
             low = [e.pivot_A[0] + e.exit_offset for e in lay.engines]
             if lay.legs:
@@ -150,10 +150,10 @@ class MissionGuidance:
         return -float(r_T[2]) - (float(nav.com_B[0]) - x_low)
 
     # ------------------------------------------------------------------ drag model
-    def cda(self, plant) -> tuple[np.ndarray, np.ndarray]:
+    def cda(self, vehicle) -> tuple[np.ndarray, np.ndarray]:
         """C_D A (m^2) against Mach of the engine-first body: the active table's axial force at
         alpha_tot = 180 deg (its reference area), for the impact and braking predictions."""
-        db = plant.options.aero
+        db = vehicle.aero
         key = id(db)
         if self._cda is None or self._cda[0] != key:
             if db is None:
@@ -164,55 +164,55 @@ class MissionGuidance:
                 self._cda = (key, mach, cx * db.reference_area)
         return self._cda[1], self._cda[2]
 
-    def impact(self, t: float, nav, plant):
+    def impact(self, t: float, nav, vehicle):
         """Predicted ballistic impact on the site altitude: (t_impact, error_T (3,) m) or None.
         RK4 at 2 s steps (centimetres from the 0.5 s solution over a few minutes of fall)."""
         key = (t, nav.mass, *nav.r_I.tolist(), *nav.v_I.tolist())
         if self._impact_memo is not None and self._impact_memo[0] == key:
             return self._impact_memo[1]  # the same state: guidance and its phase condition
-        mach, cda = self.cda(plant)
+        mach, cda = self.cda(vehicle)
         hit = impact_point(
-            plant, t, nav.r_I, nav.v_I, nav.mass, mach, cda, self.site.altitude, step=2.0
+            vehicle.env, t, nav.r_I, nav.v_I, nav.mass, mach, cda, self.site.altitude, step=2.0
         )
         out = None
         if hit is not None:
             t_i, _, _, r_I, _ = hit
-            e_T = self.site.R_ET.T @ (R_IE(plant.options.planet, t_i).T @ r_I - self.site.r_E)
+            e_T = self.site.R_ET.T @ (R_IE(vehicle.planet, t_i).T @ r_I - self.site.r_E)
             out = (t_i, e_T)
         self._impact_memo = (key, out)
         return out
 
     # ------------------------------------------------------------------ phases
-    def enter(self, phase, t: float, nav, plant) -> None:
+    def enter(self, phase, t: float, nav, vehicle) -> None:
         self.phase, self._steer = phase, None
-        self._hold_R_GB = self.R_GI(t, plant) @ nav.R_IB
+        self._hold_R_GB = self.R_GI(t, vehicle) @ nav.R_IB
 
-    def _available_thrust(self, plant, nav, phase) -> float:
+    def _available_thrust(self, vehicle, nav, phase) -> float:
         """Full thrust (N) of the engines a phase runs."""
-        names = [e.name for e in plant.layout.engines]
+        names = [e.name for e in vehicle.layout.engines]
         use = phase.engines if phase is not None and phase.engines is not None else names
-        tmax = plant.prop.thrust_max
+        tmax = vehicle.thrust_max
         return float(sum(tmax[names.index(n)] for n in use if n in names))
 
     def _density(self, nav) -> float:
         v2 = float(nav.v_air_B @ nav.v_air_B)
         return 2.0 * nav.q_dyn / v2 if v2 > 1.0 else 0.0
 
-    def _braking(self, t, nav, plant, phase):
+    def _braking(self, t, nav, vehicle, phase):
         """(height to the gate m, speed down m/s, k 1/m, b_design m/s^2) for the landing law."""
-        r_T, v_T, _ = self.site_state(t, nav, plant)
+        r_T, v_T, _ = self.site_state(t, nav, vehicle)
         p = self.params
-        height = self.lowest_point_height(nav, r_T, plant) - p.gate_height
-        mach, cda = self.cda(plant)
+        height = self.lowest_point_height(nav, r_T, vehicle) - p.gate_height
+        mach, cda = self.cda(vehicle)
         k = self._density(nav) * float(np.interp(nav.mach, mach, cda)) / (2.0 * nav.mass)
-        thrust = self._available_thrust(plant, nav, phase) * p.landing_throttle
+        thrust = self._available_thrust(vehicle, nav, phase) * p.landing_throttle
         return height, float(v_T[2]), k, thrust / nav.mass - self.site.g, r_T, v_T
 
-    def condition(self, kind: str, t: float, nav, plant, phase) -> float:
+    def condition(self, kind: str, t: float, nav, vehicle, phase) -> float:
         """Value of a guidance-based phase condition (see :mod:`r2m2_pin.phases`) at this
         state; ``phase`` the phase about to begin."""
         if kind in ("ignition_margin_below", "time_to_ignition_below"):
-            height, speed, k, b, _, _ = self._braking(t, nav, plant, phase)
+            height, speed, k, b, _, _ = self._braking(t, nav, vehicle, phase)
             v_end = self.params.gate_speed
             h_stop = landing.stop_height(speed, v_end, b, k)
             margin = height - h_stop
@@ -220,15 +220,15 @@ class MissionGuidance:
                 return margin
             return margin / max(speed, 1.0)
         if kind == "height_below":
-            r_T, _, _ = self.site_state(t, nav, plant)
-            return self.lowest_point_height(nav, r_T, plant)
+            r_T, _, _ = self.site_state(t, nav, vehicle)
+            return self.lowest_point_height(nav, r_T, vehicle)
         if kind == "impact_error_below":
-            hit = self.impact(t, nav, plant)
+            hit = self.impact(t, nav, vehicle)
             if hit is None:
                 return math.inf
             return float(hit[1] @ self.site.downrange_T)
         if kind == "attitude_error_below":
-            u_I = self._direction(t, nav, plant)
+            u_I = self._direction(t, nav, vehicle)
             if u_I is None:
                 return 0.0
             x_B = nav.R_IB[:, 0]
@@ -236,20 +236,20 @@ class MissionGuidance:
         raise ValueError(f"unknown guidance condition {kind!r}")
 
     # ------------------------------------------------------------------ laws
-    def _direction(self, t: float, nav, plant, out: dict | None = None):
+    def _direction(self, t: float, nav, vehicle, out: dict | None = None):
         """Commanded body x-axis (PCI unit vector) of the active law, None for profile and
         hold; ``out`` receives the thrust magnitude (N) the law asks for, if any."""
         mode = self.phase.guidance if self.phase is not None else "profile"
         p = self.params
         if mode in ("profile", "hold"):
             return None
-        r_T, v_T, R_IT = self.site_state(t, nav, plant)
+        r_T, v_T, R_IT = self.site_state(t, nav, vehicle)
         if mode == "retrograde":
             return self._retrograde(nav, R_IT)
         if mode == "vertical":
             return R_IT @ UP_T
         if mode == "boostback":
-            hit = self.impact(t, nav, plant)
+            hit = self.impact(t, nav, vehicle)
             e = np.zeros(3) if hit is None else hit[1]
             h = -np.array((e[0], e[1], 0.0))
             n = math.hypot(h[0], h[1])
@@ -259,14 +259,14 @@ class MissionGuidance:
         if mode == "aero_descent":
             u = self._retrograde(nav, R_IT)
             if self._steer is None or t - self._steer[0] >= AERO_UPDATE - 1e-9:
-                self._steer = (t, self.impact(t, nav, plant))  # the miss changes slowly
+                self._steer = (t, self.impact(t, nav, vehicle))  # the miss changes slowly
             hit = self._steer[1]
             if hit is None or nav.q_dyn <= 0.0:
                 return u
             t_go = max(hit[0] - t, 1.0)
             e = hit[1]
             a = -(2.0 / (t_go * t_go)) * np.array((e[0], e[1], 0.0))
-            lift = self._lift_per_rad(nav, plant)
+            lift = self._lift_per_rad(nav, vehicle)
             if lift == 0.0:
                 return u
             a_I = R_IT @ a
@@ -278,7 +278,7 @@ class MissionGuidance:
             n = a_perp / mag * math.copysign(1.0, lift)
             return math.cos(tilt) * u + math.sin(tilt) * n
         if mode in ("landing", "terminal"):
-            thrust_T = self._landing_thrust(t, nav, plant, mode, r_T, v_T)
+            thrust_T = self._landing_thrust(t, nav, vehicle, mode, r_T, v_T)
             mag = math.sqrt(float(thrust_T @ thrust_T))
             if out is not None:
                 out["thrust"] = mag
@@ -290,10 +290,10 @@ class MissionGuidance:
         s = math.sqrt(float(v_air_I @ v_air_I))
         return -v_air_I / s if s > 1.0 else R_IT @ UP_T
 
-    def _lift_per_rad(self, nav, plant) -> float:
+    def _lift_per_rad(self, nav, vehicle) -> float:
         """Lift acceleration (m/s^2 per rad) of the body tilted from retrograde towards its
         nose (negative: towards its base), from the active table at the current Mach."""
-        db = plant.options.aero
+        db = vehicle.aero
         if db is None:
             return 0.0
         d = math.radians(2.0)
@@ -301,7 +301,7 @@ class MissionGuidance:
         lift = -(c.cx * math.sin(d) + c.cz * math.cos(d))
         return lift * nav.q_dyn * db.reference_area / nav.mass / d
 
-    def _landing_thrust(self, t, nav, plant, mode, r_T, v_T) -> np.ndarray:
+    def _landing_thrust(self, t, nav, vehicle, mode, r_T, v_T) -> np.ndarray:
         """Thrust vector (N, T axes) of the landing or terminal law.
 
         The horizontal command a_h is met by tilting the thrust; in the dense air of the landing
@@ -314,7 +314,7 @@ class MissionGuidance:
         p = self.params
         m, g = nav.mass, self.site.g
         if mode == "landing":
-            height, speed, k, _, _, _ = self._braking(t, nav, plant, self.phase)
+            height, speed, k, _, _, _ = self._braking(t, nav, vehicle, self.phase)
             b = landing.braking_deceleration(speed, p.gate_speed, max(height, 0.05), k)
             t_go = landing.stop_time(speed, p.gate_speed, b, k)
             # the energy-optimal transfer brakes hardest at its end: aimed divert_lead before
@@ -324,7 +324,7 @@ class MissionGuidance:
             a_h = np.asarray(landing.zem_zev(r_T[:2], v_T[:2], (0.0, 0.0), (0.0, 0.0), t_h))
             up = max(m * (b + g), 0.0)
             tilt_max = p.landing_max_tilt
-            lift = self._lift_per_rad(nav, plant)
+            lift = self._lift_per_rad(nav, vehicle)
             per_rad = up / m + lift
         else:
             v_up = -float(v_T[2])
@@ -333,7 +333,7 @@ class MissionGuidance:
             a_h = -2.0 * wn * v_T[:2] - wn * wn * r_T[:2]
             # the tilt allowed shrinks with the height: gate_max_tilt at the gate,
             # terminal_max_tilt at touchdown
-            h = self.lowest_point_height(nav, r_T, plant)
+            h = self.lowest_point_height(nav, r_T, vehicle)
             f = min(max(h / p.gate_height, 0.0), 1.0) if p.gate_height > 0.0 else 0.0
             tilt_max = p.terminal_max_tilt + f * max(p.gate_max_tilt - p.terminal_max_tilt, 0.0)
             per_rad = up / m
@@ -345,29 +345,29 @@ class MissionGuidance:
         tilt = min(abs(signed), tilt_max)
         d = a_h / n * math.copysign(1.0, signed)
         s = math.tan(tilt) * up
-        full = self._available_thrust(plant, nav, self.phase)
+        full = self._available_thrust(vehicle, nav, self.phase)
         if s * s + up * up > full * full:  # braking first: the tilt takes what thrust is left
             s = math.sqrt(max(full * full - up * up, 0.0))
         return np.array((d[0] * s, d[1] * s, -up))
 
-    def __call__(self, t: float, nav, plant):
+    def __call__(self, t: float, nav, vehicle):
         phase = self.phase
         mode = phase.guidance if phase is not None else "profile"
-        base = self.profile(t, nav, plant) if mode == "profile" else None
-        lay = plant.layout
+        base = self.profile(t, nav, vehicle) if mode == "profile" else None
+        lay = vehicle.layout
         if self._names is None or self._names[0] is not lay:
             self._names = (lay, [e.name for e in lay.engines])
         names = self._names[1]
         use = None if phase is None or phase.engines is None else set(phase.engines)
         out: dict = {}
-        u_I = self._direction(t, nav, plant, out)
+        u_I = self._direction(t, nav, vehicle, out)
         if mode == "profile":
             throttle = np.asarray(base.throttle, float).copy()
         else:
             level = phase.throttle if phase.throttle is not None else 0.0
             if "thrust" in out:
-                level = out["thrust"] / max(self._available_thrust(plant, nav, phase), 1.0)
-            throttle = np.full(plant.ne, level)
+                level = out["thrust"] / max(self._available_thrust(vehicle, nav, phase), 1.0)
+            throttle = np.full(vehicle.ne, level)
         for k, name in enumerate(names):
             if use is not None and name not in use:
                 throttle[k] = 0.0
@@ -378,7 +378,7 @@ class MissionGuidance:
             R_GB = self._hold_R_GB
         else:
             R_IB_cmd = _rotation_between(nav.R_IB[:, 0], u_I) @ nav.R_IB
-            R_GB = self.R_GI(t, plant) @ R_IB_cmd
+            R_GB = self.R_GI(t, vehicle) @ R_IB_cmd
         return Reference(throttle, (0.0, 0.0, 0.0), np.zeros(3), R_GB)
 
     def _count_ignitions(self, throttle, names, nav) -> None:

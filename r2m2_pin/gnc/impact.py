@@ -19,6 +19,7 @@ from ..environment.frames import pci_to_geodetic
 from ..environment.gravity import gravity_xyz
 from ..forces import ANGLE0, COESA, E2, GM, J2, J3, RADIUS, RATE
 from ..jit import kernel
+from ..roots import illinois_trial, illinois_update
 
 
 @kernel
@@ -84,20 +85,12 @@ def propagate_to_ground(env, cda_mach, cda, mass, t0, state, alt_target, h, t_ma
             best = s1
             side = 0
             for _ in range(80):
-                trial = hi - ghi * (hi - lo) / (ghi - glo)
-                trial = min(max(trial, lo + 1e-12), hi)
+                trial = illinois_trial(lo, hi, glo, ghi)
                 st = _rk4(env, cda_mach, cda, mass, t, s, trial)
                 g = _altitude(env, t + trial, st) - alt_target
-                if g > 0.0:
-                    lo, glo = trial, g
-                    if side == -1:
-                        ghi *= 0.5
-                    side = -1
-                else:
-                    hi, ghi, best = trial, g, st
-                    if side == 1:
-                        glo *= 0.5
-                    side = 1
+                lo, hi, glo, ghi, side, moved = illinois_update(trial, g, lo, hi, glo, ghi, side)
+                if moved:
+                    best = st
                 if hi - lo < 1e-6:
                     break
             return t + hi, best, True
@@ -108,7 +101,7 @@ def propagate_to_ground(env, cda_mach, cda, mass, t0, state, alt_target, h, t_ma
 
 
 def impact_point(
-    plant,
+    env,
     t: float,
     r_I,
     v_I,
@@ -123,7 +116,6 @@ def impact_point(
     point mass at (r_I, v_I) PCI, time t, with drag C_D A (``cda``, m^2) against Mach; the
     plant supplies the planet, gravity and atmosphere. None if it does not come down within
     ``t_max``."""
-    env = plant.tables.env
     state = np.concatenate((np.asarray(r_I, float), np.asarray(v_I, float)))
     t_i, s, found = propagate_to_ground(
         env,

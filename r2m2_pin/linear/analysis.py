@@ -100,9 +100,10 @@ def rigid_body_figures(lm: LinearModel, plant) -> dict:
     }
 
 
-def control_law(gnc, plant, t, q, v, x, held_in):
+def control_law(gnc, vehicle, plant, t, q, v, x, held_in):
     """(K (3, n), F_x (m, n), F_M (m, 3)): the linearized controller about a state, by central
-    differences through navigation, guidance, the PD law and the allocation (RCS frozen)."""
+    differences through navigation, guidance, the PD law and the allocation (RCS frozen); the
+    flight software's ``vehicle`` data, the plant's state."""
     nv = plant.nv
     dyn = slice(plant.state_layout.n_tanks, plant.state_layout.size)
     n = 2 * nv + (dyn.stop - dyn.start)
@@ -119,10 +120,10 @@ def control_law(gnc, plant, t, q, v, x, held_in):
         return gnc.navigation(nav) if gnc.navigation is not None else nav
 
     def commands(nav, M=None):
-        M_cmd, _, _, _, throttle = gnc.moment_command(t, nav, plant)
+        M_cmd, _, _, throttle = gnc.moment_command(t, nav, vehicle)
         M_use = M_cmd if M is None else M
         allocator._axis_active = active.copy()
-        gimbal, fins, _ = allocator(t, nav, M_use, plant, throttle)
+        gimbal, fins, _ = allocator(t, nav, M_use, vehicle, throttle)
         u = np.zeros(nu)
         u[:ng], u[ng : ng + nf] = gimbal, fins
         return M_cmd, u
@@ -259,7 +260,7 @@ def analyse(prepared, times, delay: int = 0, laws: list | None = None):
     of each time (for :func:`loop_response`)."""
 
     def law(t, plant, q, v, x, held_in):  # the controller as it is at that sample
-        return control_law(prepared.controller, plant, t, q, v, x, held_in)
+        return control_law(prepared.gnc, prepared.vehicle, plant, t, q, v, x, held_in)
 
     captured = flight_points(prepared, times, law)
     period = prepared.config.controller_dt

@@ -20,7 +20,7 @@ def pd_schedule(prepared, times, bandwidth: float, damping: float, roll=(None, N
     its linear models at ``times``: pitch and yaw to natural frequency ``bandwidth`` (rad/s)
     and damping ratio ``damping``; roll gains ``roll`` (kp, kd), default the scenario's."""
     c = prepared.scenario.controller
-    gains = prepared.controller.controller.gains
+    gains = prepared.gnc.controller.gains
     kp_now, kd_now = gains(0.0) if c.schedule is not None else (c.kp, c.kd)
     kp_roll = float(kp_now[0]) if roll[0] is None else roll[0]
     kd_roll = float(kd_now[0]) if roll[1] is None else roll[1]

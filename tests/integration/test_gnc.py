@@ -34,15 +34,15 @@ def test_gyro_bias_degrades_tracking_reproducibly():
 
 
 def test_user_guidance_callable_replaces_the_profiles():
-    """The plug-in interface: guidance(t, nav, plant) -> Reference."""
+    """The plug-in interface: guidance(t, nav, vehicle) -> Reference."""
     prepared = prepare("benchmark-ascent", overrides=SHORT)
-    default = prepared.controller.guidance
+    default = prepared.gnc.guidance
 
-    def hold_vertical(t, nav, plant):
-        ref = default(t, nav, plant)
+    def hold_vertical(t, nav, vehicle):
+        ref = default(t, nav, vehicle)
         return Reference(ref.throttle, (0.0, np.pi / 2, 0.0), np.zeros(3))
 
-    prepared.controller.guidance = hold_vertical
+    prepared.gnc.guidance = hold_vertical
     result = prepared.run()
     assert np.degrees(result["euler_G"][-1, 1]) == pytest.approx(90.0, abs=0.05)
 
@@ -123,7 +123,7 @@ def test_fin_share_allocation_delivers_half_the_commanded_moment():
     """allocation.fins = "share": the fins' extra deflections beyond nulling their local angle
     of attack give half the commanded moment through dF/d delta = -q c_N A (1e-9)."""
     prepared = prepare("benchmark-ascent", overrides={**SHORT, "allocation.fins": "share"})
-    plant, gnc = prepared.plant, prepared.controller
+    plant, gnc = prepared.plant, prepared.gnc
     from r2m2_pin.environment import initial_state
 
     state = initial_state(
@@ -133,8 +133,8 @@ def test_fin_share_allocation_delivers_half_the_commanded_moment():
     demand = np.array([2.0e3, -4.0e3, 3.0e3])
     throttle = np.full(plant.ne, 0.84)
     alloc = type(gnc.allocator)
-    _, share, _ = alloc(fins="share")(1.0, nav, demand, plant, throttle)
-    _, null, _ = alloc(fins="null_alpha")(1.0, nav, demand, plant, throttle)
+    _, share, _ = alloc(fins="share")(1.0, nav, demand, prepared.vehicle, throttle)
+    _, null, _ = alloc(fins="null_alpha")(1.0, nav, demand, prepared.vehicle, throttle)
     assert np.abs(share).max() < plant.actuators.angle_max[len(plant.gimbal_q) :].min()
     moment = np.zeros(3)
     for f, extra in zip(plant.layout.fins, share - null):
@@ -147,13 +147,17 @@ def test_weighted_tvc_delivers_roll_equal_tvc_leaves_it_to_the_rcs():
     from r2m2_pin.simulation import initial_configuration, navigation
 
     prepared = prepare("benchmark-ascent")
-    plant, gnc = prepared.plant, prepared.controller
+    plant, gnc = prepared.plant, prepared.gnc
     nav = navigation(plant, 1.0, *initial_configuration(plant, prepared.initial))
     demand = np.array([2.0e4, -1.0e5, 5.0e4])  # N m roll, pitch, yaw
     throttle = np.full(plant.ne, 0.84)
     alloc = type(gnc.allocator)
-    g_w, _, rcs_w = alloc(tvc="weighted", rcs_deadband=1e9)(1.0, nav, demand, plant, throttle)
-    g_e, _, rcs_e = alloc(tvc="equal", rcs_deadband=1e3)(1.0, nav, demand, plant, throttle)
+    g_w, _, rcs_w = alloc(tvc="weighted", rcs_deadband=1e9)(
+        1.0, nav, demand, prepared.vehicle, throttle
+    )
+    g_e, _, rcs_e = alloc(tvc="equal", rcs_deadband=1e3)(
+        1.0, nav, demand, prepared.vehicle, throttle
+    )
     B = []  # linearised TVC moment per deflection, as the allocator uses it
     T = 0.84 * plant.prop.thrust_max
     for k, e in enumerate(plant.layout.engines):

@@ -13,6 +13,7 @@ import pytest
 
 from r2m2_pin.errors import SpecError
 from r2m2_pin.fileio import write_text_atomic
+from r2m2_pin.navigation import NavState
 from r2m2_pin.run import prepare
 
 from ..conftest import VEHICLES
@@ -73,13 +74,14 @@ def _scenario(tmp_path, phases: str, **extra) -> str:
 def test_each_condition_begins_its_phase_at_the_crossing(tmp_path):
     p = prepare(_scenario(tmp_path, PHASES))
     seen = []
-    enter = p.controller.enter_phase
+    guidance = p.fsw.task("guidance")
+    enter = guidance.enter_phase
 
-    def spy(phase, t, nav, plant):
-        seen.append((phase.name, t, nav))
-        enter(phase, t, nav, plant)
+    def spy(phase, t, inputs):
+        seen.append((phase.name, t, inputs[NavState]))
+        enter(phase, t, inputs)
 
-    p.controller.enter_phase = spy
+    guidance.enter_phase = spy
     result = p.run()
     assert result.status == "ok"
     names = [s[0] for s in seen]
@@ -108,13 +110,14 @@ def test_each_condition_begins_its_phase_at_the_crossing(tmp_path):
 def test_propellant_condition_is_met_at_the_threshold(tmp_path):
     p = prepare(_scenario(tmp_path, PHASES))
     seen = {}
-    enter = p.controller.enter_phase
+    guidance = p.fsw.task("guidance")
+    enter = guidance.enter_phase
 
-    def spy(phase, t, nav, plant):
+    def spy(phase, t, inputs):
         seen[phase.name] = t
-        enter(phase, t, nav, plant)
+        enter(phase, t, inputs)
 
-    p.controller.enter_phase = spy
+    guidance.enter_phase = spy
     result = p.run()
     t = seen["lighter"]
     times, propellant = result.channels["t"], result.channels["propellant"].sum(axis=1)

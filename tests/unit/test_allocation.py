@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from r2m2_pin.fsw import VehicleData
 from r2m2_pin.gnc import Allocator
 from r2m2_pin.navigation import navigation
 from r2m2_pin.run import prepare
@@ -23,7 +24,7 @@ def benchmark():
 
 
 def _moment_of(allocator, plant, nav, M, throttle):
-    gimbal, fins, _ = allocator(0.0, nav, M, plant, throttle)
+    gimbal, fins, _ = allocator(0.0, nav, M, VehicleData.of(plant), throttle)
     return gimbal, fins
 
 

@@ -90,7 +90,7 @@ def test_every_channel_equals_its_definition(scenario):
     t = 30.0
     expected = _expected(plant, run, t, cmd, held_in)
     recorder = Recorder()
-    recorder.record(run, t, cmd, held_in, prepared.controller)
+    recorder.record(run, t, cmd, held_in, prepared.fsw.telemetry())
     got = recorder.channels()
     assert set(CORE) <= set(got)
     for name in CORE:
@@ -114,8 +114,8 @@ def test_a_sample_at_the_same_time_is_returned_not_stored():
     run, cmd, held_in = _state(prepared.plant, prepared)
     recorder = Recorder(capacity=8)
     for k in range(20):  # past the first reservation: the table grows
-        recorder.record(run, 0.1 * k, cmd, held_in, prepared.controller)
-    sample = recorder.record(run, 1.9, cmd, held_in, prepared.controller)
+        recorder.record(run, 0.1 * k, cmd, held_in, {})
+    sample = recorder.record(run, 1.9, cmd, held_in, {})
     assert sample["t"] == 1.9 and "q_dyn" in sample and sample["omega_B"].shape == (3,)
     ch = recorder.channels()
     assert ch["t"].shape == (20,) and np.all(np.diff(ch["t"]) > 0)

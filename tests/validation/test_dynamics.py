@@ -207,8 +207,8 @@ def test_nan_stops_the_run_with_a_message_and_keeps_the_data():
     plant = space_plant(load_vehicle("benchmark"))
 
     class Broken(OpenLoop):
-        def __call__(self, t, nav, plant):
-            cmd = super().__call__(t, nav, plant)
+        def step(self, t, inputs):
+            cmd = super().step(t, inputs)
             if t > 0.5:
                 cmd.gimbal[:] = np.nan
             return cmd

@@ -21,14 +21,22 @@ def test_predicted_impact_matches_the_simulated_one(velocity):
     assert result.status == "impact"
     r_end = result.channels["r_I"][-1]
     hit = impact_point(
-        p.plant, 0.0, p.initial.r_I, p.initial.v_I, 100.0, [0.0], [0.47 * 0.785398], 0.5
+        p.vehicle.env, 0.0, p.initial.r_I, p.initial.v_I, 100.0, [0.0], [0.47 * 0.785398], 0.5
     )
     t_i, _, _, r_I, _ = hit
     assert abs(t_i - result.summary["t_final"]) < 1e-3
     assert np.linalg.norm(r_I - r_end) < 1.0
     # a coarse step for guidance stays within centimetres
     coarse = impact_point(
-        p.plant, 0.0, p.initial.r_I, p.initial.v_I, 100.0, [0.0], [0.47 * 0.785398], 0.5, step=2.0
+        p.vehicle.env,
+        0.0,
+        p.initial.r_I,
+        p.initial.v_I,
+        100.0,
+        [0.0],
+        [0.47 * 0.785398],
+        0.5,
+        step=2.0,
     )
     assert np.linalg.norm(coarse[3] - r_end) < 0.2
 
@@ -36,5 +44,5 @@ def test_predicted_impact_matches_the_simulated_one(velocity):
 def test_no_impact_within_the_horizon_is_none():
     p = prepare("dropped-sphere")
     up = p.initial.r_I / np.linalg.norm(p.initial.r_I)
-    assert impact_point(p.plant, 0.0, p.initial.r_I, up * 11200.0, 100.0, [0.0], [0.0], 0.0,
+    assert impact_point(p.vehicle.env, 0.0, p.initial.r_I, up * 11200.0, 100.0, [0.0], [0.0], 0.0,
                         t_max=50.0) is None  # fmt: skip

@@ -118,7 +118,7 @@ def test_compiled_and_python_kernels_agree():
         "q, v, x = initial_configuration(plant, p.initial)\n"
         "v[:3] += [250.0, 3.0, -4.0]; v[3:6] += [0.02, -0.01, 0.03]; q[plant.gimbal_q] = 0.02\n"
         "x[plant.state_layout.engine] = 1.0e6\n"
-        "cmd = p.controller(0.0, navigation(plant, 0.0, q, v, x), plant)\n"
+        "cmd = p.gnc(0.0, navigation(plant, 0.0, q, v, x), p.vehicle)\n"
         "f = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))\n"
         "d = Detail(); a, xdot = plant.rhs(30.0, q, v, x, plant.hold(cmd, f), False, d)\n"
         "print(json.dumps({'a': a.tolist(), 'xdot': xdot.tolist(),"
@@ -157,7 +157,7 @@ def test_warm_up_leaves_no_trace():
         q, v, x = initial_configuration(plant, prepared.initial)
         v[:3] += [250.0, 3.0, -4.0]
         x[plant.state_layout.engine] = 4.0e5
-        cmd = prepared.controller(0.0, navigation(plant, 0.0, q, v, x), plant)
+        cmd = prepared.gnc(0.0, navigation(plant, 0.0, q, v, x), prepared.vehicle)
         f = Failures(np.ones(plant.ne), np.ones(plant.ne, bool), np.zeros(plant.nr, bool))
         outs.append(plant.rhs(30.0, q, v, x, plant.hold(cmd, f)))
     for before, after in zip(outs[0], outs[1]):

@@ -110,18 +110,21 @@ def test_an_exception_inside_a_run_ends_as_an_error_result():
     plant = space_plant(layout_from(cylinder_spec("uniform", thrust=30000.0)))
     calls = []
 
-    def controller(t, nav, plant):
-        calls.append(t)
-        if t > 1.0:
-            raise RuntimeError("guidance lost its table")
-        return OpenLoop(1.0)(t, nav, plant)
+    class Failing(OpenLoop):
+        def step(self, t, inputs):
+            calls.append(t)
+            if t > 1.0:
+                raise RuntimeError("guidance lost its table")
+            return super().step(t, inputs)
 
     result = simulate(
-        plant, space_state(), controller, RunConfig(t_end=3.0, dt=0.01, output_dt=0.1)
+        plant, space_state(), Failing(1.0), RunConfig(t_end=3.0, dt=0.01, output_dt=0.1)
     )
     assert result.status == "error"
-    assert "RuntimeError: guidance lost its table at t = 1" in result.message
-    assert result["t"][-1] == pytest.approx(1.0, abs=0.011)  # the data up to the failure
+    assert "task 'open_loop' raised RuntimeError: guidance lost its table at t = 1.02 s" in (
+        result.message
+    )  # the first sample after 1 s on the task's grid, k 0.02 s
+    assert result["t"][-1] == pytest.approx(1.02, abs=1e-12)  # the data up to the failure
 
 
 def test_divergence_names_the_state_that_blew_up(monkeypatch):

@@ -83,7 +83,7 @@ def test_the_scheduled_benchmark_autopilot_keeps_its_margins_along_the_flight():
 
 def test_gain_schedule_interpolates_and_holds():
     prepared = prepare("benchmark-ascent", {"end.time": 1.0})
-    ctl = prepared.controller.controller
+    ctl = prepared.gnc.controller
     times, kp, kd = ctl.schedule
     mid = 0.5 * (times[8] + times[9])
     np.testing.assert_allclose(ctl.gains(mid)[0], 0.5 * (kp[8] + kp[9]))
@@ -135,7 +135,7 @@ def _frozen_closed_loop(prepared, lm, state, axis: int, gain: float, horizon=12.
     from r2m2_pin.navigation import navigation
 
     t, plant, q, v, x, _ = state
-    gnc = prepared.controller
+    gnc = prepared.gnc
     gnc.allocator.rcs_deadband = 1e12  # a linear loop: no on/off thrusters
     nv = plant.nv
     dyn = slice(plant.state_layout.n_tanks, plant.state_layout.size)
@@ -146,11 +146,11 @@ def _frozen_closed_loop(prepared, lm, state, axis: int, gain: float, horizon=12.
         xx = x.copy()
         xx[dyn] += z[2 * nv :]
         nav = navigation(plant, t, qq, v + z[nv : 2 * nv], xx)
-        M, _, _, _, throttle = gnc.moment_command(t, nav, plant)
+        M, _, _, throttle = gnc.moment_command(t, nav, prepared.vehicle)
         if M0 is not None:
             M = M.copy()
             M[axis] = M0[axis] + gain * (M[axis] - M0[axis])
-        gimbal, fins, _ = gnc.allocator(t, nav, M, plant, throttle)
+        gimbal, fins, _ = gnc.allocator(t, nav, M, prepared.vehicle, throttle)
         return plant.hold(Commands(throttle, gimbal, fins, np.zeros(plant.nr, bool)), failures), M
 
     def f(z, h):

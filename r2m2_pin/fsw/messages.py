@@ -1,0 +1,43 @@
+"""Messages between the flight software's tasks (small dataclasses, SI units, frames in names).
+
+* :class:`~r2m2_pin.navigation.NavState`: the navigation solution (navigation's output).
+* :class:`~r2m2_pin.gnc.Reference`: guidance's output (throttle, attitude, rates).
+* :class:`MomentCommand`: control's output.
+* :class:`~r2m2_pin.dynamics.Commands`: allocation's output, the actuator commands the plant
+  holds until the next one is published.
+* :class:`~r2m2_pin.fsw.vehicle.VehicleData`: the nominal vehicle, published by the flight
+  software itself (at set-up, a separation, a change of aerodynamic regime).
+* :class:`TruthView`: the plant's true state, given only to a task that declares it (a sensor
+  model, or the perfect "truth" navigation for design work).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(slots=True)
+class MomentCommand:
+    """Control's output: ``M_cmd_B`` the commanded moment (N m, body axes), ``attitude_error``
+    (rotation vector, rad, body axes), ``throttle`` per engine (0-1, guidance's, clipped),
+    ``euler_G`` the vehicle's (roll, pitch elevation, yaw) in the guidance frame G and
+    ``euler_cmd`` the commanded ones (rad)."""
+
+    M_cmd_B: np.ndarray
+    attitude_error: np.ndarray
+    throttle: np.ndarray
+    euler_G: np.ndarray
+    euler_cmd: np.ndarray
+
+
+@dataclass(slots=True)
+class TruthView:
+    """The one door from the plant to the flight software: ``navigation()`` the perfect
+    navigation state (:class:`~r2m2_pin.navigation.NavState`) at the current instant, ``t``
+    (s). Read-only: nothing a task does with it changes the plant."""
+
+    t: float
+    navigation: Callable[[], object]

@@ -1,0 +1,150 @@
+"""The shipped flight software as tasks: navigation, guidance, control, allocation.
+
+Each task wraps one part of an :class:`~r2m2_pin.gnc.Gnc` (looked up at every sample, so a
+part replaced on the Gnc takes effect) and reads only its declared messages:
+
+======================  ==================================  ======================
+task                    inputs                              output
+======================  ==================================  ======================
+``navigation``          TruthView                           NavState
+``guidance``            NavState, VehicleData               Reference
+``control``             NavState, Reference, VehicleData    MomentCommand
+``allocation``          NavState, MomentCommand, VehicleData Commands
+``open_loop``           VehicleData                         Commands
+======================  ==================================  ======================
+
+The navigation task is the "truth" sensor: perfect navigation (r2m2_pin.navigation) with the
+scenario's gyro model, constant errors and rate filter on top, for design work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dynamics import Commands
+from ..gnc import Reference
+from ..navigation import NavState
+from .messages import MomentCommand, TruthView
+from .vehicle import VehicleData
+
+
+@dataclass
+class _Rate:
+    period: float | None = None  # s (None: the run's integrator.controller_dt)
+    offset: float = 0.0
+    latency: float = 0.0
+
+
+@dataclass
+class NavigationTask(_Rate):
+    """Truth-sensor navigation: the perfect state through the scenario's navigation models."""
+
+    gnc: object = None
+    name: str = "navigation"
+    inputs: tuple = (TruthView,)
+    output: type = NavState
+
+    def step(self, t: float, inputs: dict) -> NavState:
+        return self.gnc.navigate(t, inputs[TruthView].navigation())
+
+
+@dataclass
+class GuidanceTask(_Rate):
+    """The scenario's guidance law (profiles, or a mission's phase laws)."""
+
+    gnc: object = None
+    name: str = "guidance"
+    inputs: tuple = (NavState, VehicleData)
+    output: type = Reference
+
+    def step(self, t: float, inputs: dict) -> Reference:
+        return self.gnc.guidance(t, inputs[NavState], inputs[VehicleData])
+
+    def enter_phase(self, phase, t: float, inputs: dict) -> None:
+        self.gnc.enter_guidance(phase, t, inputs[NavState], inputs[VehicleData])
+
+    def condition(self, kind: str, t: float, nav, vehicle, phase) -> float:
+        return self.gnc.condition(kind, t, nav, vehicle, phase)
+
+
+@dataclass
+class ControlTask(_Rate):
+    """PD + dynamic inversion on the guidance reference; records the attitude channels."""
+
+    gnc: object = None
+    name: str = "control"
+    inputs: tuple = (NavState, Reference, VehicleData)
+    output: type = MomentCommand
+    telemetry: dict = field(default_factory=dict)
+
+    def step(self, t: float, inputs: dict) -> MomentCommand:
+        m = self.gnc.control(t, inputs[NavState], inputs[Reference], inputs[VehicleData])
+        self.telemetry = {
+            "euler_cmd": m.euler_cmd,
+            "euler_G": m.euler_G,
+            "attitude_error": m.attitude_error,
+            "M_cmd_B": m.M_cmd_B,
+        }
+        return m
+
+    def enter_phase(self, phase, t: float, inputs: dict) -> None:
+        self.gnc.enter_control(phase, t)
+
+
+@dataclass
+class AllocationTask(_Rate):
+    """TVC, fins and RCS for the moment command."""
+
+    gnc: object = None
+    name: str = "allocation"
+    inputs: tuple = (NavState, MomentCommand, VehicleData)
+    output: type = Commands
+
+    def step(self, t: float, inputs: dict) -> Commands:
+        return self.gnc.allocate(t, inputs[NavState], inputs[MomentCommand], inputs[VehicleData])
+
+    def enter_phase(self, phase, t: float, inputs: dict) -> None:
+        self.gnc.enter_allocation(phase)
+
+
+@dataclass
+class OpenLoop(_Rate):
+    """Constant commands: throttle per engine (or one for all), zero deflections unless given.
+    ``OpenLoop(0.5)`` flies half throttle; ``simulate`` takes it as the whole flight software."""
+
+    throttle: float | list = 1.0
+    gimbal: list | None = None
+    fins: list | None = None
+    name: str = "open_loop"
+    inputs: tuple = (VehicleData,)
+    output: type = Commands
+
+    def __init__(self, throttle: float | list = 1.0, gimbal: list | None = None,
+                 fins: list | None = None, period: float | None = None):  # fmt: skip
+        self.throttle, self.gimbal, self.fins = throttle, gimbal, fins
+        self.period, self.offset, self.latency = period, 0.0, 0.0
+        self.name, self.inputs, self.output = "open_loop", (VehicleData,), Commands
+
+    def step(self, t: float, inputs: dict) -> Commands:
+        v = inputs[VehicleData]
+        return Commands(
+            np.broadcast_to(np.asarray(self.throttle, float), (v.ne,)).copy(),
+            np.zeros(v.ng) if self.gimbal is None else np.asarray(self.gimbal, float),
+            np.zeros(v.nf) if self.fins is None else np.asarray(self.fins, float),
+            np.zeros(v.nr, bool),
+        )
+
+
+OpenLoopTask = OpenLoop
+
+
+def gnc_tasks(gnc, period: float) -> list:
+    """The shipped chain on a Gnc, every task at ``period`` s, no offset or latency."""
+    return [
+        NavigationTask(period, gnc=gnc),
+        GuidanceTask(period, gnc=gnc),
+        ControlTask(period, gnc=gnc),
+        AllocationTask(period, gnc=gnc),
+    ]
