@@ -294,9 +294,11 @@ def _start(plant, initial, fsw, config, plant_factory, observer) -> _Run:
     _set_ground(run)
     if config.phases:
         _enter_phase(run, 0, "start")
+    if run.cmd is None:  # until the flight software's first commands: idle actuators
+        run.cmd = Commands(np.zeros(plant.ne), np.zeros(len(plant.gimbal_q)),
+                           np.zeros(plant.nf), np.zeros(plant.nr, bool))  # fmt: skip
+        _hold(run)
     _flight_software(run)
-    if run.cmd is None:
-        raise ValueError("the flight software published no Commands at t = 0")
     _outputs(run)
     return run
 
@@ -985,8 +987,9 @@ def _apply_time_event(run: _Run, event: TimeEvent) -> dict:
         _transfer(run, new_plant)
         fsw = run.fsw
         fsw.reconfigure(fsw.vehicle.without(dropped, new_plant.options))
-        run.cmd = _commands_for(run.cmd, lay, new_plant.layout)
-        _hold(run)
+        if run.cmd is not None:
+            run.cmd = _commands_for(run.cmd, lay, new_plant.layout)
+            _hold(run)
         if run.touchdown_site is not None:
             run.touchdown_site = run.touchdown_site.with_layout(new_plant.layout)
         new_plant.vm.set_tank_masses(run.x[new_plant.state_layout.tanks])  # the loads now

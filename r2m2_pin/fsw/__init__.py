@@ -26,6 +26,8 @@ from __future__ import annotations
 import math
 from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
+
 from ..dynamics import Commands
 from .messages import MomentCommand, TruthView
 from .vehicle import VehicleData
@@ -41,6 +43,7 @@ __all__ = [
 ]
 
 EPS = 1e-9  # s: two instants closer than this are the same sample
+_NAN3 = np.full(3, np.nan)
 
 
 @runtime_checkable
@@ -90,23 +93,47 @@ class FlightSoftware:
     ``gnc`` the shipped parts the tasks share (r2m2_pin.gnc.Gnc), if any."""
 
     def __init__(self, tasks, vehicle: VehicleData, gnc=None):
-        self.tasks = list(tasks)
-        names = [t.name for t in self.tasks]
-        for task in self.tasks:
-            check_task(task)
-        if len(set(names)) != len(names):
-            raise ValueError(f"flight software task names repeat: {names}")
         self.gnc = gnc
         self.bus: dict[type, Any] = {VehicleData: vehicle}
         self.commands_published = 0  # how many Commands messages reached the bus
-        self._k = [0] * len(self.tasks)  # each task's next sample index on its grid
-        self._next = [t.offset for t in self.tasks]  # and its time, offset + k period
-        self._t_next = min(self._next, default=math.inf)
         self._pending: list[tuple[float, int, type, Any]] = []  # (publish time, seq, type, msg)
         self._seq = 0
-        self._inputs = [tuple(t.inputs) for t in self.tasks]
+        self._set_tasks(list(tasks))
+
+    def _set_tasks(self, tasks: list) -> None:
+        """Check the tasks and set up their clocks (before a flight)."""
+        names = [t.name for t in tasks]
+        for task in tasks:
+            check_task(task)
+        if len(set(names)) != len(names):
+            raise ValueError(f"flight software task names repeat: {names}")
+        self.tasks = tasks
+        self._k = [0] * len(tasks)  # each task's next sample index on its grid
+        self._next = [t.offset for t in tasks]  # and its time, offset + k period
+        self._inputs = [tuple(t.inputs) for t in tasks]
         self._bus_inputs = [tuple(k for k in i if k is not TruthView) for i in self._inputs]
         self._reads_truth = [TruthView in i for i in self._inputs]
+        self._moments = any(t.output is MomentCommand for t in tasks)
+        self._update_next()
+
+    def replace(self, name: str, task) -> None:
+        """Fly ``task`` in place of the task ``name`` (before the flight)."""
+        tasks = list(self.tasks)
+        tasks[[t.name for t in tasks].index(name)] = task
+        self._set_tasks(tasks)
+
+    def insert(self, task, after: str | None = None) -> None:
+        """Add ``task`` after the task ``after`` (default: at the end), before the flight."""
+        tasks = list(self.tasks)
+        at = len(tasks) if after is None else [t.name for t in tasks].index(after) + 1
+        tasks.insert(at, task)
+        self._set_tasks(tasks)
+
+    def set_rate(self, name: str, period: float, offset: float = 0.0, latency: float = 0.0):
+        """Re-rate the task ``name``: ``period``, ``offset`` and ``latency`` (s)."""
+        task = self.task(name)
+        task.period, task.offset, task.latency = period, offset, latency
+        self._set_tasks(list(self.tasks))
 
     # ------------------------------------------------------------------ bus
     @property
@@ -234,8 +261,17 @@ class FlightSoftware:
         return self.task("guidance").condition(kind, t, nav, self.vehicle, phase)
 
     def telemetry(self) -> dict:
-        """The tasks' telemetry channels, merged in task order."""
+        """The channels of the flight software: the latest moment command's (commanded and
+        flown attitude in G, attitude error, moment; NaN before the first) where a task
+        publishes them, then the tasks' own ``telemetry``, in task order."""
         out: dict = {}
+        if self._moments:
+            m = self.bus.get(MomentCommand)
+            if m is None:
+                out.update(euler_cmd=_NAN3, euler_G=_NAN3, attitude_error=_NAN3, M_cmd_B=_NAN3)
+            else:
+                out.update(euler_cmd=m.euler_cmd, euler_G=m.euler_G,
+                           attitude_error=m.attitude_error, M_cmd_B=m.M_cmd_B)  # fmt: skip
         for task in self.tasks:
             out.update(getattr(task, "telemetry", None) or {})
         return out

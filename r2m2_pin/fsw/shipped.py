@@ -13,13 +13,16 @@ task                    inputs                              output
 ``open_loop``           VehicleData                         Commands
 ======================  ==================================  ======================
 
-The navigation task is the "truth" sensor: perfect navigation (r2m2_pin.navigation) with the
-scenario's gyro model, constant errors and rate filter on top, for design work.
+A task whose inputs are not all published yet (an upstream task's first output still in its
+latency) publishes nothing; until the first commands arrive the plant holds idle ones (engines
+at zero throttle, no deflection, RCS closed). The navigation task is the "truth" sensor:
+perfect navigation (r2m2_pin.navigation) with the scenario's gyro model, constant errors and
+rate filter on top, for design work.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -59,7 +62,9 @@ class GuidanceTask(_Rate):
     inputs: tuple = (NavState, VehicleData)
     output: type = Reference
 
-    def step(self, t: float, inputs: dict) -> Reference:
+    def step(self, t: float, inputs: dict) -> Reference | None:
+        if NavState not in inputs:  # nothing navigated yet (a delayed navigation)
+            return None
         return self.gnc.guidance(t, inputs[NavState], inputs[VehicleData])
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
@@ -71,23 +76,17 @@ class GuidanceTask(_Rate):
 
 @dataclass
 class ControlTask(_Rate):
-    """PD + dynamic inversion on the guidance reference; records the attitude channels."""
+    """PD + dynamic inversion on the guidance reference."""
 
     gnc: object = None
     name: str = "control"
     inputs: tuple = (NavState, Reference, VehicleData)
     output: type = MomentCommand
-    telemetry: dict = field(default_factory=dict)
 
-    def step(self, t: float, inputs: dict) -> MomentCommand:
-        m = self.gnc.control(t, inputs[NavState], inputs[Reference], inputs[VehicleData])
-        self.telemetry = {
-            "euler_cmd": m.euler_cmd,
-            "euler_G": m.euler_G,
-            "attitude_error": m.attitude_error,
-            "M_cmd_B": m.M_cmd_B,
-        }
-        return m
+    def step(self, t: float, inputs: dict) -> MomentCommand | None:
+        if NavState not in inputs or Reference not in inputs:
+            return None
+        return self.gnc.control(t, inputs[NavState], inputs[Reference], inputs[VehicleData])
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
         self.gnc.enter_control(phase, t)
@@ -102,7 +101,9 @@ class AllocationTask(_Rate):
     inputs: tuple = (NavState, MomentCommand, VehicleData)
     output: type = Commands
 
-    def step(self, t: float, inputs: dict) -> Commands:
+    def step(self, t: float, inputs: dict) -> Commands | None:
+        if NavState not in inputs or MomentCommand not in inputs:
+            return None
         return self.gnc.allocate(t, inputs[NavState], inputs[MomentCommand], inputs[VehicleData])
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
