@@ -395,6 +395,18 @@ def prepare(
             "the adaptive integrator is for runs without a discrete controller "
             "(controller.type = open_loop) that start in flight",
         )
+    if config.method == "adaptive":
+        limits = s.abort.model_dump(exclude={"after_time"})
+        for field, used, what in (
+            ("mission", s.mission is not None, "a landing (touchdown, legs' contact)"),
+            ("flight_software", bool(s.flight_software), "discrete flight software tasks"),
+            ("abort", any(v is not None for v in limits.values()), "abort limits"),
+        ):
+            if used:
+                raise SpecError(
+                    str(path), "integrator.method", "adaptive",
+                    f"the adaptive integrator cannot serve {what} ({field}): use rk4",
+                )  # fmt: skip
     if phases and s.controller.type != "pd":
         raise SpecError(
             str(path), "controller.type", s.controller.type, "mission phases need the pd controller"

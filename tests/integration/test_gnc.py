@@ -86,6 +86,25 @@ def test_adaptive_rejects_a_discrete_controller():
         prepare("benchmark-ascent", overrides={"integrator.method": "adaptive"})
 
 
+@pytest.mark.parametrize(
+    ("override", "what"),
+    [
+        ({"flight_software": [{"name": "open_loop", "period": 0.1}]}, "flight_software"),
+        ({"abort.load_factor": 5.0}, "abort"),
+        ({"mission": {}}, "mission"),
+    ],
+)
+def test_adaptive_refuses_what_it_cannot_serve_naming_it(override, what):
+    """The variable-step run has no discrete tasks, output-sample limits or contact: each is
+    refused in one line naming the option (the same runs fly with rk4)."""
+    from r2m2_pin.errors import SpecError
+
+    with pytest.raises(SpecError) as err:
+        prepare("tumbling-brick", overrides={"integrator.method": "adaptive", **override})
+    assert err.value.field == "integrator.method" and f"({what})" in str(err.value)
+    assert prepare("tumbling-brick", overrides=override).run().status in ("ok", "impact")
+
+
 @pytest.mark.parametrize("tvc", ["equal", "weighted"])
 def test_tvc_allocation_in_flight_delivers_the_commanded_moment(tvc):
     """At every output sample with the gimbals inside their limits, the recorded TVC commands
