@@ -35,25 +35,35 @@ zero for a fin without air.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from .actuators import servo_accelerations
-from .aero.database import AeroTables
 from .aero.loads import aero_state, body_loads_of, drag_force, fin_load
 from .environment.atmosphere import coesa1976, vacuum
 from .environment.frames import pci_to_geodetic
 from .environment.gravity import gravity_xyz
 from .environment.wind import wind_at
+from .force_tables import ForceTables
+from .force_unpack import unpack_tables
 from .jit import kernel
+from .packing import leaves
 from .propulsion import ambient_thrust, engine_thrust
 from .variable_mass import exhaust_terms, inertia_rate
 
-# Offsets into ``sc`` (module docstring); module constants are compile-time constants in numba.
-WRENCH, GRAVITY, GEODETIC, ATMOSPHERE, AERO_STATE, AERO_SET = 0, 6, 9, 12, 17, 26
-LOADS, COM_B, COM_I, VCOM_I, ATTITUDE = 27, 37, 40, 43, 46
-M_JET, M_IDOT, F_CORIOLIS, WIND_N, N_SCALARS = 55, 59, 63, 67, 70
+#: the slots of ``sc`` (module docstring), in order: (name, length); each offset is the sum of
+#: the lengths before it (module constants are compile-time constants in numba)
+SC_LAYOUT = (
+    ("WRENCH", 6), ("GRAVITY", 3), ("GEODETIC", 3), ("ATMOSPHERE", 5), ("AERO_STATE", 9),
+    ("AERO_SET", 1), ("LOADS", 10), ("COM_B", 3), ("COM_I", 3), ("VCOM_I", 3), ("ATTITUDE", 9),
+    ("M_JET", 4), ("M_IDOT", 4), ("F_CORIOLIS", 4), ("WIND_N", 3),
+)  # fmt: skip
+SC_OFFSETS = dict(zip([n for n, _ in SC_LAYOUT], np.cumsum([0] + [k for _, k in SC_LAYOUT])))
+(WRENCH, GRAVITY, GEODETIC, ATMOSPHERE, AERO_STATE, AERO_SET, LOADS, COM_B, COM_I, VCOM_I,
+ ATTITUDE, M_JET, M_IDOT, F_CORIOLIS, WIND_N) = (
+    int(SC_OFFSETS[n]) for n, _ in SC_LAYOUT
+)  # fmt: skip
+N_SCALARS = int(sum(k for _, k in SC_LAYOUT))
 
 # ForceTables.env: plant options and planet constants, and their indices.
 ENV_FIELDS = (
@@ -64,43 +74,6 @@ ENV_FIELDS = (
 (JET_DAMPING, CORIOLIS, INERTIA_RATE, VALVE_TAU, PRESSURE_CORRECTION, DRAG, DRAG_AREA) = range(
     12, 19
 )
-
-
-class ForceTables(NamedTuple):
-    """Constant data of one plant for :func:`applied_forces`.
-
-    ``env`` (len(ENV_FIELDS),) options and planet constants; ``aero`` the packed body database
-    (a placeholder when there is none); ``drag`` (2, n) Mach and C_D of the exact drag model
-    (:func:`~r2m2_pin.aero.loads.drag_force`); ``fins`` the :func:`fin_table`; ``exhaust`` the
-    variable-mass exhaust table; ``fixed_wrench``
-    (n_engines, 6) base wrench per newton of a fixed engine (zero rows for gimballed ones);
-    ``g0_isp`` (n_engines,) m/s; ``exit_area`` (n_engines,) m^2; ``feed`` (n_tanks, n_engines);
-    ``tanks`` the model's tank table; ``joints`` the servo table; ``A B C D`` engine dynamics;
-    ``rcs_wrench`` (n_thrusters, 6) base wrench of each open thruster; ``wind_profile``,
-    ``wind_gusts``, ``wind_turbulence``, ``wind_params`` the scenario's wind
-    (:func:`r2m2_pin.environment.wind.pack`).
-    """
-
-    env: np.ndarray
-    aero: AeroTables
-    drag: np.ndarray
-    fins: np.ndarray
-    exhaust: np.ndarray
-    fixed_wrench: np.ndarray
-    g0_isp: np.ndarray
-    exit_area: np.ndarray
-    feed: np.ndarray
-    tanks: np.ndarray
-    joints: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    rcs_wrench: np.ndarray
-    wind_profile: np.ndarray
-    wind_gusts: np.ndarray
-    wind_turbulence: np.ndarray
-    wind_params: np.ndarray
 
 
 def fin_table(fins, fin_q) -> np.ndarray:
@@ -383,36 +356,8 @@ def applied_forces(
 # applied_forces_packed with the tables in two flat buffers and the held inputs in one, and
 # unpacks them as views inside compiled code (no copy).
 
-#: ForceTables leaves in packing order: (name, ndim, integer); aero's fields in AeroTables' order
-TABLE_LEAVES = (
-    ("env", 1, False),
-    ("aero.header", 1, False),
-    ("aero.mach", 1, False),
-    ("aero.kinds", 1, True),
-    ("aero.n_angles", 1, True),
-    ("aero.angles", 2, False),
-    ("aero.values", 3, False),
-    ("aero.damping_angles", 1, False),
-    ("aero.damping", 3, False),
-    ("drag", 2, False),
-    ("fins", 2, False),
-    ("exhaust", 2, False),
-    ("fixed_wrench", 2, False),
-    ("g0_isp", 1, False),
-    ("exit_area", 1, False),
-    ("feed", 2, False),
-    ("tanks", 2, False),
-    ("joints", 2, False),
-    ("A", 2, False),
-    ("B", 2, False),
-    ("C", 2, False),
-    ("D", 2, False),
-    ("rcs_wrench", 2, False),
-    ("wind_profile", 2, False),
-    ("wind_gusts", 2, False),
-    ("wind_turbulence", 2, False),
-    ("wind_params", 1, False),
-)
+#: ForceTables leaves in packing order, (dotted name, ndim, integer): from its declaration
+TABLE_LEAVES = leaves(ForceTables)
 
 
 def pack_tables(tb: ForceTables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -441,39 +386,6 @@ def pack_tables(tb: ForceTables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         np.concatenate(ints) if ints else np.zeros(0, np.int64),
         np.array(layout, np.int64),
     )
-
-
-@kernel
-def _f1(buf, row):
-    return buf[row[0] : row[0] + row[1]]
-
-
-@kernel
-def _f2(buf, row):
-    return buf[row[0] : row[0] + row[1] * row[2]].reshape((row[1], row[2]))
-
-
-@kernel
-def _f3(buf, row):
-    n = row[1] * row[2] * row[3]
-    return buf[row[0] : row[0] + n].reshape((row[1], row[2], row[3]))
-
-
-@kernel
-def unpack_tables(floats, ints, layout) -> ForceTables:
-    """ForceTables of views into the buffers of :func:`pack_tables`."""
-    L = layout
-    aero = AeroTables(
-        _f1(floats, L[1]), _f1(floats, L[2]), _f1(ints, L[3]), _f1(ints, L[4]),
-        _f2(floats, L[5]), _f3(floats, L[6]), _f1(floats, L[7]), _f3(floats, L[8]),
-    )  # fmt: skip
-    return ForceTables(
-        _f1(floats, L[0]), aero, _f2(floats, L[9]), _f2(floats, L[10]), _f2(floats, L[11]),
-        _f2(floats, L[12]), _f1(floats, L[13]), _f1(floats, L[14]), _f2(floats, L[15]),
-        _f2(floats, L[16]), _f2(floats, L[17]), _f2(floats, L[18]), _f2(floats, L[19]),
-        _f2(floats, L[20]), _f2(floats, L[21]), _f2(floats, L[22]), _f2(floats, L[23]),
-        _f2(floats, L[24]), _f2(floats, L[25]), _f1(floats, L[26]),
-    )  # fmt: skip
 
 
 #: ``held`` of applied_forces_packed: per-engine, per-joint and per-thruster slices of the

@@ -45,6 +45,7 @@ import numpy as np
 from ..errors import MISSING, SpecError
 from ..fileio import read_bytes, read_toml
 from ..jit import kernel
+from ..packing import F1, F2, F3, I1
 
 COEFFICIENTS = {
     "cx": "alpha_tot",
@@ -126,14 +127,14 @@ class AeroTables(NamedTuple):
     where absent.
     """
 
-    header: np.ndarray
-    mach: np.ndarray
-    kinds: np.ndarray
-    n_angles: np.ndarray
-    angles: np.ndarray
-    values: np.ndarray
-    damping_angles: np.ndarray
-    damping: np.ndarray
+    header: F1
+    mach: F1
+    kinds: I1
+    n_angles: I1
+    angles: F2
+    values: F3
+    damping_angles: F1
+    damping: F3
 
 
 _KIND_CODE = {"alpha": 0, "beta": 1, "alpha_tot": 2}
