@@ -149,6 +149,7 @@ class _Run:
     touchdown: dict | None = None
     touchdown_site: object | None = None
     nav_memo: tuple | None = None  # (t, q, v, x, nav) of the last event evaluation, used once
+    step_function: Callable | None = None  # the plant's, for its configuration
     contact: dict | None = None  # legs on the ground: first contact, its status, settling
     dt: float = 0.0  # s, the integration step
     substeps: int = 1  # RK4 steps of the dynamics per step
@@ -291,6 +292,7 @@ def _start(plant, initial, fsw, config, plant_factory, observer) -> _Run:
         ground_slope=config.ground_slope,
     )  # fmt: skip
     run.site_up = _site_up(plant, q, 0.0) if config.on_pad else None
+    run.step_function = _step_function(run)
     _set_ground(run)
     if config.phases:
         _enter_phase(run, 0, "start")
@@ -322,7 +324,7 @@ def _step(run: _Run, t1: float):
     if h <= 1e-12:
         return None
     run.steps += 1
-    q1, v1, x1 = _advance(run, run.f, t, h)
+    q1, v1, x1 = _advance(run, t, h)
     if run.before is None or run.inputs_changed:
         run.before = _event_values(run, t, run.q, run.v, run.x,
                                    run.before if run.inputs_changed else None)  # fmt: skip
@@ -441,6 +443,7 @@ def _on_touchdown(run: _Run, info: dict) -> None:
         run.status, run.message = _touchdown(run, run.t)
         return
     run.contact = _first_contact(run, run.t)  # the run goes on, on the legs
+    run.step_function = _step_function(run)
     beyond = _beyond_the_legs(run)
     if beyond is not None:
         run.status, run.message = "crashed", beyond
@@ -659,7 +662,7 @@ def _illinois(run, t, h, key, g0, g1, end_state):
     side = 0
     for _ in range(60):
         trial = illinois_trial(lo, hi, glo, ghi)
-        s = _advance(run, run.f, t, trial, locating=True)
+        s = _advance(run, t, trial, locating=True)
         g = _event_values(run, t + trial, *s).get(key, 0.0)
         lo, hi, glo, ghi, side, moved = illinois_update(trial, g, lo, hi, glo, ghi, side)
         if moved:
@@ -803,26 +806,43 @@ def _first_contact(run: _Run, t: float) -> dict:
     }
 
 
-def _advance(run: _Run, f, t: float, h: float, locating: bool = False):
-    """(q, v, x) one step of h from the run's state, by the plant's step for its configuration:
-    one native call where it applies, else RKMK4 in the run's substeps, or on the legs in the
-    contact's substeps. ``locating``: a trial step of an event's root finder (counted apart,
-    and the friction anchors left as they were)."""
-    if run.contact is None and run.substeps == 1:
-        native = run.plant.native_step(t, run.q, run.v, run.x, h, run.held_in, run.held)
-        if native is not None:
-            run.rhs_calls += 4
-            run.one_call_steps += 0 if locating else 1
-            return native
-        return rkmk4_step(run.plant.model, f, t, run.q, run.v, run.x, h, run.plant.rk_scratch)
-    if run.contact is None:
-        return _substeps(run, f, t, h, run.substeps)
+def _step_function(run: _Run) -> Callable:
+    """The plant's step function for its configuration, chosen here alone (at the start and
+    whenever the configuration changes: the first foot contact, a separation): on the legs,
+    the contact's substeps; with substeps, RKMK4 in them; else one native call where the
+    plant allows it (RKMK4 otherwise)."""
+    if run.contact is not None:
+        return _legs_step
+    return _substeps_step if run.substeps > 1 else _single_step
+
+
+def _advance(run: _Run, t: float, h: float, locating: bool = False):
+    """(q, v, x) one step of h from the run's state by the plant's step function.
+    ``locating``: a trial step of an event's root finder (counted apart, and the friction
+    anchors left as they were)."""
+    return run.step_function(run, t, h, locating)
+
+
+def _single_step(run: _Run, t: float, h: float, locating: bool):
+    native = run.plant.native_step(t, run.q, run.v, run.x, h, run.held_in, run.held)
+    if native is not None:
+        run.rhs_calls += 4
+        run.one_call_steps += 0 if locating else 1
+        return native
+    return rkmk4_step(run.plant.model, run.f, t, run.q, run.v, run.x, h, run.plant.rk_scratch)
+
+
+def _substeps_step(run: _Run, t: float, h: float, locating: bool):
+    return _substeps(run, run.f, t, h, run.substeps)
+
+
+def _legs_step(run: _Run, t: float, h: float, locating: bool):
     if not locating:  # on the legs: substeps for the stiff contact, anchors moved after each
-        return _contact_step(run, f, t, h)
+        return _contact_step(run, run.f, t, h)
     legs, peaks = run.plant.legs, run.contact["max_force"]
     anchors, before = list(legs.anchors_E), peaks.copy()
     try:
-        return _contact_step(run, f, t, h)
+        return _contact_step(run, run.f, t, h)
     finally:
         legs.anchors_E[:] = anchors
         peaks[:] = before
