@@ -39,9 +39,8 @@ class PdAttitude:
             vehicle.inertia_full - vehicle.inertia_empty
         )
         M = inertia * (self.kp * error - self.kd * rate)
-        euler_cmd = np.array(ref.attitude if ref.R_GB is None else attitude_G(ref.R_GB))
         throttle = np.clip(ref.throttle, 0.0, 1.0)
-        return MomentCommand(M, error, throttle, np.array(attitude_G(R_GB)), euler_cmd)
+        return MomentCommand(M, error, throttle, euler_G=np.array(attitude_G(R_GB)))
 
 
 def main(end_time: float = 112.0):

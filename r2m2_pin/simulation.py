@@ -150,6 +150,7 @@ class _Run:
     touchdown_site: object | None = None
     nav_memo: tuple | None = None  # (t, q, v, x, nav) of the last event evaluation, used once
     step_function: Callable | None = None  # the plant's, for its configuration
+    truth: TruthView | None = None  # the truth sensor's view
     contact: dict | None = None  # legs on the ground: first contact, its status, settling
     dt: float = 0.0  # s, the integration step
     substeps: int = 1  # RK4 steps of the dynamics per step
@@ -176,8 +177,12 @@ def _navigation(run: _Run, t: float):
 
 
 def _truth(run: _Run) -> TruthView:
-    """The truth sensor's view of the run at its current instant."""
-    return TruthView(run.t, run.navigate_now)
+    """The truth sensor's view of the run at its current instant (one object per run)."""
+    view = run.truth
+    if view is None:
+        view = run.truth = TruthView(run.t, run.navigate_now)
+    view.t = run.t
+    return view
 
 
 def warm_up(plant: Plant, initial: InertialState) -> float:

@@ -29,13 +29,14 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from ..dynamics import Commands
-from .messages import MomentCommand, TruthView
+from .messages import MomentCommand, Reference, TruthView
 from .vehicle import VehicleData
 
 __all__ = [
     "Commands",
     "FlightSoftware",
     "MomentCommand",
+    "Reference",
     "Task",
     "TaskError",
     "TruthView",
@@ -186,16 +187,22 @@ class FlightSoftware:
     def run(self, t: float, truth: TruthView, activate: bool = False) -> None:
         """The tasks due at ``t`` (s), after the delayed messages due then; every task with
         ``activate`` (the flight software changed mode: a phase began, the vehicle changed)."""
-        self.deliver(t)
-        nxt, late = self._next, t + EPS
+        if self._pending:
+            self.deliver(t)
+        nxt, ks, late = self._next, self._k, t + EPS
         for i, task in enumerate(self.tasks):
-            due = nxt[i] <= late
-            if due:
-                k = max(self._k[i] + 1, math.floor((t - task.offset) / task.period) + 1)
-                self._k[i], nxt[i] = k, task.offset + k * task.period
-            if due or activate:
-                self._step(i, t, truth)
-        self._update_next()
+            if nxt[i] <= late:
+                k = ks[i] + 1
+                due = task.offset + k * task.period
+                if due <= late:  # samples skipped (a task added late): back on the grid
+                    k = math.floor((t - task.offset) / task.period) + 1
+                    due = task.offset + k * task.period
+                ks[i], nxt[i] = k, due
+            elif not activate:
+                continue
+            self._step(i, t, truth)
+        t_next = min(nxt)
+        self._t_next = min(t_next, self._pending[0][0]) if self._pending else t_next
 
     def enter_phase(self, phase, t: float, truth: TruthView) -> None:
         """A mission phase begins at ``t``: the tasks that read the truth (the sensors) sample
@@ -222,7 +229,8 @@ class FlightSoftware:
             raise _failed(task, t, exc) from exc
         if out is None:
             return
-        if task.output is not None and not isinstance(out, task.output):
+        output = task.output
+        if type(out) is not output and output is not None and not isinstance(out, output):
             raise TaskError(
                 f"task {task.name!r} returned {type(out).__name__} at t = {t:.6g} s, "
                 f"not its declared output {task.output.__name__}"
@@ -270,8 +278,13 @@ class FlightSoftware:
             if m is None:
                 out.update(euler_cmd=_NAN3, euler_G=_NAN3, attitude_error=_NAN3, M_cmd_B=_NAN3)
             else:
-                out.update(euler_cmd=m.euler_cmd, euler_G=m.euler_G,
-                           attitude_error=m.attitude_error, M_cmd_B=m.M_cmd_B)  # fmt: skip
+                cmd = m.euler_cmd
+                if cmd is None:  # the reference's attitude
+                    ref = self.bus.get(Reference)
+                    cmd = _NAN3 if ref is None else ref.euler()
+                euler_G = _NAN3 if m.euler_G is None else m.euler_G
+                out.update(euler_cmd=cmd, euler_G=euler_G, attitude_error=m.attitude_error,
+                           M_cmd_B=m.M_cmd_B)  # fmt: skip
         for task in self.tasks:
             out.update(getattr(task, "telemetry", None) or {})
         return out

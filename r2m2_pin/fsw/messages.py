@@ -13,24 +13,48 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..environment.frames import R_to_euler321
+
+
+def attitude_G(R_GB: np.ndarray) -> tuple[float, float, float]:
+    """(roll, pitch elevation, yaw) rad of B in G: R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll)."""
+    yaw, tilt, roll = R_to_euler321(R_GB)
+    return roll, math.pi / 2 - tilt, yaw
+
+
+@dataclass
+class Reference:
+    """Guidance output: throttle per engine, attitude (roll, pitch, yaw) rad in G, rates rad/s."""
+
+    throttle: np.ndarray
+    attitude: tuple[float, float, float]
+    rate: np.ndarray
+    R_GB: np.ndarray | None = None  # a commanded attitude matrix instead of the angles
+
+    def euler(self) -> np.ndarray:
+        """(roll, pitch elevation, yaw) rad in G commanded."""
+        return np.array(self.attitude if self.R_GB is None else attitude_G(self.R_GB))
+
 
 @dataclass(slots=True)
 class MomentCommand:
     """Control's output: ``M_cmd_B`` the commanded moment (N m, body axes), ``attitude_error``
-    (rotation vector, rad, body axes), ``throttle`` per engine (0-1, guidance's, clipped),
-    ``euler_G`` the vehicle's (roll, pitch elevation, yaw) in the guidance frame G and
-    ``euler_cmd`` the commanded ones (rad)."""
+    (rotation vector, rad, body axes), ``throttle`` per engine (0-1, guidance's, clipped);
+    for the records, optionally ``euler_G`` the vehicle's (roll, pitch elevation, yaw) in the
+    guidance frame G and ``euler_cmd`` the commanded ones (rad; None: the guidance
+    reference's)."""
 
     M_cmd_B: np.ndarray
     attitude_error: np.ndarray
     throttle: np.ndarray
-    euler_G: np.ndarray
-    euler_cmd: np.ndarray
+    euler_G: np.ndarray | None = None
+    euler_cmd: np.ndarray | None = None
 
 
 @dataclass(slots=True)

@@ -35,9 +35,9 @@ import numpy as np
 from scipy.optimize import nnls
 
 from ..dynamics import Commands
-from ..environment.frames import R_EN, R_IE, R_to_euler321, euler321_to_R
+from ..environment.frames import R_EN, R_IE, euler321_to_R
 from ..errors import SpecError, closest
-from ..fsw.messages import MomentCommand
+from ..fsw.messages import MomentCommand, Reference, attitude_G  # noqa: F401 - re-exported
 from .allocation import FINS as FIN_MODES
 from .allocation import TVC as TVC_MODES
 from .allocation import fins_and_tvc
@@ -57,12 +57,6 @@ def launch_frame(lat: float, lon: float, azimuth: float) -> np.ndarray:
     downrange = math.cos(azimuth) * north + math.sin(azimuth) * east
     y = np.cross(up, downrange)
     return np.column_stack([up, y, -downrange])
-
-
-def attitude_G(R_GB: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch elevation, yaw) rad of B in G: R_GB = Rz(yaw) Ry(pi/2 - pitch) Rx(roll)."""
-    yaw, tilt, roll = R_to_euler321(R_GB)
-    return roll, math.pi / 2 - tilt, yaw
 
 
 def R_GB_from(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -89,16 +83,6 @@ class Profile:
         if t1 == t0:
             return values[k + 1]
         return values[k] + (t - t0) / (t1 - t0) * (values[k + 1] - values[k])
-
-
-@dataclass
-class Reference:
-    """Guidance output: throttle per engine, attitude (roll, pitch, yaw) rad in G, rates rad/s."""
-
-    throttle: np.ndarray
-    attitude: tuple[float, float, float]
-    rate: np.ndarray
-    R_GB: np.ndarray | None = None  # a commanded attitude matrix instead of the angles
 
 
 @dataclass
@@ -426,9 +410,8 @@ class Gnc:
         R_GB, euler_G = np.empty((3, 3)), np.empty(3)
         guidance_attitude(self.R_EG, theta, nav.R_IB, R_GB, euler_G)
         M_cmd, err = self.controller(t, nav, ref, R_GB)
-        throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
-        euler_cmd = np.array(ref.attitude if ref.R_GB is None else attitude_G(ref.R_GB))
-        return MomentCommand(M_cmd, err, throttle, euler_G, euler_cmd)
+        throttle = np.asarray(ref.throttle, float).clip(0.0, 1.0)
+        return MomentCommand(M_cmd, err, throttle, euler_G)
 
     def allocate(self, t: float, nav, moment: MomentCommand, vehicle) -> Commands:
         gimbal, fins, rcs = self.allocator(t, nav, moment.M_cmd_B, vehicle, moment.throttle)
