@@ -151,6 +151,7 @@ class _Run:
     nav_memo: tuple | None = None  # (t, q, v, x, nav) of the last event evaluation, used once
     step_function: Callable | None = None  # the plant's, for its configuration
     truth: TruthView | None = None  # the truth sensor's view
+    feeding: tuple = ()  # tanks the burning engines draw from, under the held commands
     contact: dict | None = None  # legs on the ground: first contact, its status, settling
     dt: float = 0.0  # s, the integration step
     substeps: int = 1  # RK4 steps of the dynamics per step
@@ -369,9 +370,18 @@ def _take_commands(run: _Run) -> None:
 
 
 def _hold(run: _Run) -> None:
-    """The held form of the commands for the plant and its failures as they are now."""
-    run.held_in = run.plant.hold(run.cmd, run.failures)
-    run.inputs_changed = True  # the state is the same: its own events stand
+    """The held form of the commands for the plant and its failures as they are now, and the
+    tanks the burning engines draw from (their depletion is a witness)."""
+    plant = run.plant
+    held_in = run.held_in = plant.hold(run.cmd, run.failures)
+    on, feeding = run.failures.engine_on, set()
+    for k, (thrust, feeds) in enumerate(zip(held_in.thrust_list, plant.feeds)):
+        if thrust > 0.0 and on[k]:
+            feeding.update(feeds)
+    feeding = tuple(sorted(feeding))
+    if feeding != run.feeding or run.held:  # the witnesses at this state change
+        run.feeding = feeding
+        run.inputs_changed = True  # (the state is the same: its own events stand)
 
 
 def _flight_software(run: _Run, activate: bool = False) -> None:
@@ -553,15 +563,10 @@ def _event_values(run: _Run, t, q, v, x, known=None) -> dict:
     """The witness functions' values at (t, q, v, x) under the held inputs, keyed (kind,
     index): > 0 before the event, <= 0 from it on. The STATE_ONLY ones found in ``known``
     (values at this same state) are reused."""
-    plant, config, held_in = run.plant, run.config, run.held_in
+    plant, config = run.plant, run.config
     values = {}
     masses = x[plant.state_layout.tanks]
-    feeding = set()
-    on = run.failures.engine_on
-    for k, (thrust, feeds) in enumerate(zip(held_in.thrust_list, plant.feeds)):
-        if thrust > 0.0 and on[k]:
-            feeding.update(feeds)
-    for tnk in feeding:
+    for tnk in run.feeding:
         values[("depletion", tnk)] = float(masses[tnk] - plant.residual[tnk])
     if config.phases and run.phase + 1 < len(config.phases):
         nxt = config.phases[run.phase + 1]

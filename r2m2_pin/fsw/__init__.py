@@ -229,18 +229,28 @@ class FlightSoftware:
             raise _failed(task, t, exc) from exc
         if out is None:
             return
-        output = task.output
-        if type(out) is not output and output is not None and not isinstance(out, output):
-            raise TaskError(
-                f"task {task.name!r} returned {type(out).__name__} at t = {t:.6g} s, "
-                f"not its declared output {task.output.__name__}"
-            )
+        kind = type(out)
+        if kind is not task.output and not self._declared(task, out):
+            return
         if task.latency > 0.0:
             self.publish(out, t + task.latency)
-        else:
-            bus[type(out)] = out
-            if type(out) is Commands:
-                self.commands_published += 1
+            return
+        bus[kind] = out
+        if kind is Commands:
+            self.commands_published += 1
+
+    @staticmethod
+    def _declared(task, out) -> bool:
+        """Whether ``out`` may be published by ``task`` (its declared output type or a
+        subclass); a task that declares none publishes nothing."""
+        if task.output is None:
+            return False
+        if not isinstance(out, task.output):
+            raise TaskError(
+                f"task {task.name!r} returned {type(out).__name__}, not its declared output "
+                f"{task.output.__name__}"
+            )
+        return True
 
     def _read(self, i: int, truth: TruthView) -> dict:
         bus = self.bus

@@ -410,7 +410,7 @@ class Gnc:
         R_GB, euler_G = np.empty((3, 3)), np.empty(3)
         guidance_attitude(self.R_EG, theta, nav.R_IB, R_GB, euler_G)
         M_cmd, err = self.controller(t, nav, ref, R_GB)
-        throttle = np.asarray(ref.throttle, float).clip(0.0, 1.0)
+        throttle = np.minimum(np.maximum(ref.throttle, 0.0), 1.0)
         return MomentCommand(M_cmd, err, throttle, euler_G)
 
     def allocate(self, t: float, nav, moment: MomentCommand, vehicle) -> Commands:
