@@ -245,8 +245,9 @@ def simulate(
         return simulate_adaptive(plant, initial, fsw, config)
     startup = warm_up(plant, initial)
     wall0 = _time.perf_counter()
-    run = _start(plant, initial, fsw, config, plant_factory, observer)
+    run = _new_run(plant, initial, fsw, config, plant_factory, observer)
     try:
+        _begin(run)
         while run.status is None and run.t < config.t_end - 1e-12:
             if run.held and _liftoff_margin(run, run.t, run.q, run.v, run.x) > 0.0:
                 _handle(run, "liftoff", {})  # the thrust already exceeds the weight
@@ -283,8 +284,8 @@ def flight_software_for(plant: Plant, tasks, config: RunConfig) -> FlightSoftwar
     return FlightSoftware(tasks, VehicleData.of(plant))
 
 
-def _start(plant, initial, fsw, config, plant_factory, observer) -> _Run:
-    """The run at t = 0: its first phase entered and the flight software's first samples."""
+def _new_run(plant, initial, fsw, config, plant_factory, observer) -> _Run:
+    """The run at t = 0, before anything has run."""
     q, v, x = initial_configuration(plant, initial)
     run = _Run(
         plant, q, v, x,
@@ -300,15 +301,26 @@ def _start(plant, initial, fsw, config, plant_factory, observer) -> _Run:
     run.site_up = _site_up(plant, q, 0.0) if config.on_pad else None
     run.step_function = _step_function(run)
     _set_ground(run)
-    if config.phases:
+    return run
+
+
+def _begin(run: _Run) -> None:
+    """At t = 0: the first phase entered, the flight software's first samples, the first
+    output."""
+    if run.config.phases:
         _enter_phase(run, 0, "start")
     if run.cmd is None:  # until the flight software's first commands: idle actuators
-        run.cmd = Commands(np.zeros(plant.ne), np.zeros(len(plant.gimbal_q)),
-                           np.zeros(plant.nf), np.zeros(plant.nr, bool))  # fmt: skip
-        _hold(run)
+        _idle(run)
     _flight_software(run)
     _outputs(run)
-    return run
+
+
+def _idle(run: _Run) -> None:
+    """Hold idle commands: zero throttle, no deflection, RCS closed."""
+    plant = run.plant
+    run.cmd = Commands(np.zeros(plant.ne), np.zeros(len(plant.gimbal_q)), np.zeros(plant.nf),
+                       np.zeros(plant.nr, bool))  # fmt: skip
+    _hold(run)
 
 
 def _next_time(run: _Run) -> float:
@@ -426,7 +438,9 @@ def _result(run: _Run, wall0: float, startup: float) -> Result:
     if run.status is None:
         run.status = "ok"
     rec = run.recorder
-    if rec.times and rec.times[-1] < run.t - 1e-12 and run.status != "diverged":
+    if run.cmd is None:
+        _idle(run)
+    if (not rec.times or rec.times[-1] < run.t - 1e-12) and run.status != "diverged":
         try:  # the last good state; after an error it may itself fail, then the data ends before
             rec.record(run, run.t, run.cmd, run.held_in, _telemetry(run))
         except Exception:  # noqa: BLE001

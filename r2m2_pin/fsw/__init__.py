@@ -230,7 +230,7 @@ class FlightSoftware:
         if out is None:
             return
         kind = type(out)
-        if kind is not task.output and not self._declared(task, out):
+        if kind is not task.output and not self._declared(task, out, t):
             return
         if task.latency > 0.0:
             self.publish(out, t + task.latency)
@@ -240,15 +240,15 @@ class FlightSoftware:
             self.commands_published += 1
 
     @staticmethod
-    def _declared(task, out) -> bool:
+    def _declared(task, out, t: float) -> bool:
         """Whether ``out`` may be published by ``task`` (its declared output type or a
         subclass); a task that declares none publishes nothing."""
         if task.output is None:
             return False
         if not isinstance(out, task.output):
             raise TaskError(
-                f"task {task.name!r} returned {type(out).__name__}, not its declared output "
-                f"{task.output.__name__}"
+                f"task {task.name!r} returned {type(out).__name__} at t = {t:.6g} s, not its "
+                f"declared output {task.output.__name__}"
             )
         return True
 

@@ -229,3 +229,14 @@ def test_a_period_must_be_positive(tmp_path):
     with pytest.raises(SpecError) as err:
         prepare(_scenario(tmp_path, '[[flight_software]]\nname = "guidance"\nperiod = 0.0\n'))
     assert "flight_software" in str(err.value) and "period" in str(err.value)
+
+
+def test_a_task_that_returns_another_message_than_it_declares_ends_the_run():
+    prepared = prepare("benchmark-ascent", overrides={"end.time": 1.0})
+    guidance = prepared.fsw.task("guidance")
+    guidance.step = lambda t, inputs: "a string"
+    result = prepared.run()
+    assert result.status == "error"
+    assert "task 'guidance' returned str at t = 0 s, not its declared output Reference" in (
+        result.message
+    )
