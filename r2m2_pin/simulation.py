@@ -258,8 +258,10 @@ def simulate(
                 _handle(run, *hit)
             elif run.contact is not None:
                 _settle(run)
-            _time_events(run)
-            _flight_software(run)
+            if run.pending or run.config.phases:
+                _time_events(run)
+            if run.fsw.t_next <= run.t + 1e-9:
+                _flight_software(run)
             _outputs(run)
             if progress is not None:
                 progress(run.t)
@@ -342,7 +344,7 @@ def _step(run: _Run, t1: float):
     if h <= 1e-12:
         return None
     run.steps += 1
-    q1, v1, x1 = _advance(run, t, h)
+    q1, v1, x1 = run.step_function(run, t, h, False)
     if run.before is None or run.inputs_changed:
         run.before = _event_values(run, t, run.q, run.v, run.x,
                                    run.before if run.inputs_changed else None)  # fmt: skip
@@ -402,7 +404,7 @@ def _flight_software(run: _Run, activate: bool = False) -> None:
     if run.status is not None:
         return
     fsw = run.fsw
-    if activate or fsw.next_time() <= run.t + 1e-9:
+    if activate or fsw.t_next <= run.t + 1e-9:
         fsw.run(run.t, _truth(run), activate)
         _take_commands(run)
 

@@ -161,7 +161,7 @@ class FlightSoftware:
         self._seq += 1
         self._pending.append((at, self._seq, type(message), message))
         self._pending.sort(key=lambda p: (p[0], p[1]))
-        self._t_next = min(self._t_next, at)
+        self.t_next = min(self.t_next, at)
 
     def deliver(self, t: float) -> None:
         """Publish every delayed message whose time has come."""
@@ -178,11 +178,12 @@ class FlightSoftware:
     # ------------------------------------------------------------------ schedule
     def _update_next(self) -> None:
         t = min(self._next, default=math.inf)
-        self._t_next = min(t, self._pending[0][0]) if self._pending else t
+        self.t_next = min(t, self._pending[0][0]) if self._pending else t
 
     def next_time(self) -> float:
-        """The next instant something happens: a task's sample or a delayed message."""
-        return self._t_next
+        """The next instant something happens: a task's sample or a delayed message (also
+        the attribute ``t_next``)."""
+        return self.t_next
 
     def run(self, t: float, truth: TruthView, activate: bool = False) -> None:
         """The tasks due at ``t`` (s), after the delayed messages due then; every task with
@@ -202,7 +203,7 @@ class FlightSoftware:
                 continue
             self._step(i, t, truth)
         t_next = min(nxt)
-        self._t_next = min(t_next, self._pending[0][0]) if self._pending else t_next
+        self.t_next = min(t_next, self._pending[0][0]) if self._pending else t_next
 
     def enter_phase(self, phase, t: float, truth: TruthView) -> None:
         """A mission phase begins at ``t``: the tasks that read the truth (the sensors) sample
