@@ -158,8 +158,13 @@ class _Run:
     ground_slope: tuple = (0.0, 0.0)  # rad: the pad's slope and the azimuth it falls towards
 
     def navigate_now(self):
-        """Perfect navigation at the run's current instant and state."""
-        return _navigation(self, self.t)
+        """Perfect navigation at the run's current instant and state (the events' own, if
+        they computed it at this very state)."""
+        memo, self.nav_memo = self.nav_memo, None
+        if memo is not None and memo[0] == self.t and memo[1] is self.q and memo[2] is self.v:
+            if memo[3] is self.x:
+                return memo[4]
+        return navigation(self.plant, self.t, self.q, self.v, self.x, self)
 
     def f(self, t, q, v, x):
         """The plant's right-hand side under the held commands."""
@@ -168,13 +173,9 @@ class _Run:
 
 
 def _navigation(run: _Run, t: float):
-    """Perfect navigation at the run's current state: the one the events computed at this
-    very state (same time, same arrays) if there is one, else a fresh one."""
-    memo, run.nav_memo = run.nav_memo, None
-    if memo is not None and memo[0] == t and memo[1] is run.q and memo[2] is run.v:
-        if memo[3] is run.x:
-            return memo[4]
-    return navigation(run.plant, t, run.q, run.v, run.x, run)
+    """Perfect navigation at the run's current state (``t`` its time): the one the events
+    computed at this very state if there is one, else a fresh one."""
+    return run.navigate_now()
 
 
 def _truth(run: _Run) -> TruthView:

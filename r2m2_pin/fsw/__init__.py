@@ -218,8 +218,10 @@ class FlightSoftware:
                 self._call(task, t, hook, phase, t, self._read(i, truth))
 
     def _step(self, i: int, t: float, truth: TruthView) -> None:
-        task, bus = self.tasks[i], self.bus
-        inputs = {k: bus[k] for k in self._bus_inputs[i] if k in bus}
+        task, bus, inputs = self.tasks[i], self.bus, {}
+        for k in self._bus_inputs[i]:
+            if k in bus:
+                inputs[k] = bus[k]
         if self._reads_truth[i]:
             inputs[TruthView] = truth
         try:
