@@ -570,9 +570,9 @@ def _base_altitude(plant: Plant, t, q) -> float:
     return pci_to_geodetic(a, e2, rate, angle0, t, float(q[0]), float(q[1]), float(q[2]))[2]
 
 
-#: event functions of the state alone (not of the held inputs): after a controller update at
-#: an unchanged state, their values at the step's start are those computed at the end of the
-#: previous step
+#: witness functions of the state alone (not of the held inputs): after new commands at an
+#: unchanged state, their values at the step's start are those computed at the end of the
+#: previous step (depletion's values are too; which tanks it watches follows the commands)
 STATE_ONLY = ("phase", "touchdown", "ground")
 
 
