@@ -344,7 +344,7 @@ class _Timers:
 #: the parts of a step, and the functions of r2m2_pin.simulation they are made of
 STEP_PARTS = {
     "integrator": ("rkmk4_step", "_substeps", "_contact_step"),
-    "navigation": ("navigation", "_navigation"),
+    "navigation": ("navigation",),
     "events": ("_event_values", "_state_events", "check_state", "_liftoff_margin"),
 }
 

@@ -21,7 +21,7 @@ from .environment.wind import DrydenTurbulence, Gust, Wind, WindProfile
 from .errors import MISSING, SpecError, closest
 from .fileio import is_file
 from .fsw import FlightSoftware, VehicleData
-from .fsw.shipped import OpenLoopTask, gnc_tasks
+from .fsw.shipped import OpenLoop, gnc_tasks
 from .paths import resolve_spec
 from .phases import build_phases
 from .propulsion import EngineDynamics
@@ -256,7 +256,7 @@ def build_flight_software(
     period = s.integrator.controller_dt
     gnc = None
     if s.controller.type == "open_loop":
-        tasks = [OpenLoopTask(s.controller.throttle, period=period)]
+        tasks = [OpenLoop(s.controller.throttle, period=period)]
     else:
         from .gnc import build_gnc
 

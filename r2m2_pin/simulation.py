@@ -172,12 +172,6 @@ class _Run:
         return self.plant.rhs(t, q, v, x, self.held_in, self.held)
 
 
-def _navigation(run: _Run, t: float):
-    """Perfect navigation at the run's current state (``t`` its time): the one the events
-    computed at this very state if there is one, else a fresh one."""
-    return run.navigate_now()
-
-
 def _truth(run: _Run) -> TruthView:
     """The truth sensor's view of the run at its current instant (one object per run)."""
     view = run.truth
@@ -430,7 +424,7 @@ def _telemetry(run: _Run) -> dict:
     """The flight software's channels, and where the vehicle truly is relative to the site."""
     out = run.fsw.telemetry()
     if run.touchdown_site is not None and run.config.phases:
-        nav = _navigation(run, run.t)
+        nav = run.navigate_now()
         r_T, v_T, _ = touchdown_site_state(run.plant.options.planet, run.touchdown_site, run.t,
                                            nav.r_I, nav.v_I)  # fmt: skip
         out["r_site_T"], out["v_site_T"] = r_T, v_T

@@ -110,17 +110,10 @@ class AllocationTask(_Rate):
         self.gnc.enter_allocation(phase)
 
 
-@dataclass
-class OpenLoop(_Rate):
-    """Constant commands: throttle per engine (or one for all), zero deflections unless given.
+class OpenLoop:
+    """Constant commands: throttle per engine (or one for all), zero deflections unless given
+    (gimbal and fin angles, rad); ``period`` None takes the run's controller_dt.
     ``OpenLoop(0.5)`` flies half throttle; ``simulate`` takes it as the whole flight software."""
-
-    throttle: float | list = 1.0
-    gimbal: list | None = None
-    fins: list | None = None
-    name: str = "open_loop"
-    inputs: tuple = (VehicleData,)
-    output: type = Commands
 
     def __init__(self, throttle: float | list = 1.0, gimbal: list | None = None,
                  fins: list | None = None, period: float | None = None):  # fmt: skip
@@ -136,9 +129,6 @@ class OpenLoop(_Rate):
             np.zeros(v.nf) if self.fins is None else np.asarray(self.fins, float),
             np.zeros(v.nr, bool),
         )
-
-
-OpenLoopTask = OpenLoop
 
 
 def gnc_tasks(gnc, period: float) -> list:
