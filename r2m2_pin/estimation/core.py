@@ -220,18 +220,28 @@ NAV_OUT = N_VALUES + 7  # navigation_values, then mass, com_B (3), inertia diago
 
 
 @kernel
-def nav_output(S, omega, station_B, nominal, burnt: float, env, t: float, out) -> None:
+def nav_output(S, omega, station_B, table, m_full: float, m_empty: float, burnt: float, env,
+               t: float, out) -> None:  # fmt: skip
     """The navigation solution of the CoM into ``out`` (NAV_OUT,): r2m2_pin.navigation's
     navigation_values (0..N_VALUES-1), then the bookkept mass (kg), the nominal CoM (m, body
-    axes) and diagonal inertia (kg m^2) at that mass. ``nominal`` (14,): full and empty mass,
-    full and empty CoM, full and empty inertia diagonal; ``burnt`` kg of propellant used."""
-    m_full, m_empty = nominal[0], nominal[1]
+    axes) and diagonal inertia (kg m^2) at that mass, interpolated in ``table`` (rows of
+    mass decreasing, CoM, inertia: r2m2_pin.fsw.vehicle.mass_table; held past its ends);
+    ``m_full``/``m_empty`` bound the mass (kg); ``burnt`` kg of propellant used."""
     mass = min(max(m_full - burnt, m_empty), m_full)
-    w = min(max((mass - m_empty) / max(m_full - m_empty, 1e-9), 0.0), 1.0)
     com_B, inertia_B = np.empty(3), np.empty(3)
+    n = table.shape[0]
+    k, w = n - 1, 0.0
+    if mass >= table[0, 0]:
+        k = 0
+    elif mass > table[n - 1, 0]:
+        k = 0
+        while table[k + 1, 0] > mass:
+            k += 1
+        w = (table[k, 0] - mass) / (table[k, 0] - table[k + 1, 0])
+    k1 = min(k + 1, n - 1)
     for i in range(3):
-        com_B[i] = nominal[5 + i] + w * (nominal[2 + i] - nominal[5 + i])
-        inertia_B[i] = nominal[11 + i] + w * (nominal[8 + i] - nominal[11 + i])
+        com_B[i] = table[k, 1 + i] + w * (table[k1, 1 + i] - table[k, 1 + i])
+        inertia_B[i] = table[k, 4 + i] + w * (table[k1, 4 + i] - table[k, 4 + i])
     r, v, R = S[0:3], S[3:6], S[6:15].reshape(3, 3)
     base, com_W, h_lin, inertia_W = np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3))
     com_frame(r, v, R, omega, station_B, com_B, inertia_B, mass, base, com_W, h_lin, inertia_W)

@@ -180,8 +180,7 @@ class InsNavigation:
         self._all_on = np.ones(len(engines), bool)
         self._none_on = np.zeros(len(engines), bool)
         v = vehicle
-        self._nominal = np.r_[v.mass_full, v.mass_empty, v.com_full, v.com_empty,
-                              v.inertia_full, v.inertia_empty]  # fmt: skip
+        self._table = np.ascontiguousarray(v.mass_table)
         env = vehicle.env
         self._gravity = np.array([env[GM], env[RADIUS], env[J2], env[J3]])
         self._planet = np.array([env[ANGLE0], env[RATE], env[RADIUS], env[E2]])
@@ -276,7 +275,8 @@ class InsNavigation:
     def _nav(self, t: float, vehicle, station_B) -> NavState:
         out = np.empty(NAV_OUT)
         burnt = float(self._burnt.sum()) - self._mass_offset
-        nav_output(self.S, self.omega, station_B, self._nominal, burnt, vehicle.env, t, out)
+        nav_output(self.S, self.omega, station_B, self._table, vehicle.mass_full, vehicle.mass_empty,
+                   burnt, vehicle.env, t, out)  # fmt: skip
         self._last_out = out
         S, n, x = self.S.copy(), N_VALUES, out.tolist()
         R = S[6:15].reshape(3, 3)

@@ -13,8 +13,32 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..forces import ENV_FIELDS
-from ..propulsion import build_propulsion
+from ..propulsion import build_propulsion, usable_propellant
 from ..vehicle.layout import VehicleLayout, without
+
+
+MASS_POINTS = 41  # samples of the nominal mass properties along the burn
+
+
+def mass_table(vm, loads, residuals, feed) -> np.ndarray:
+    """(MASS_POINTS, 7): mass (kg), CoM (m, A) and diagonal inertia about the CoM (kg m^2) of
+    ``vm`` as the tanks drain from ``loads`` in proportion to their share of the engines' flow
+    (``feed`` (tanks, engines)), until the first reaches its residual (kg); the tanks are left
+    at ``loads``."""
+    loads, residuals = np.asarray(loads, float), np.asarray(residuals, float)
+    share = np.asarray(feed, float).sum(axis=1) if len(loads) else np.zeros(0)
+    total = share.sum()
+    share = share / total if total > 0.0 else share
+    usable = usable_propellant(loads, residuals, feed) if len(loads) else 0.0
+    out = np.empty((MASS_POINTS, 7))
+    for i, burnt in enumerate(np.linspace(0.0, usable, MASS_POINTS)):
+        if len(loads):
+            vm.set_tank_masses(np.maximum(loads - share * burnt, residuals))
+        c = vm.centroidal(vm.neutral())
+        out[i, 0], out[i, 1:4], out[i, 4:7] = c.mass, c.com_A, np.diag(c.inertia_G_A)
+    if len(loads):
+        vm.set_tank_masses(loads)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,7 +53,9 @@ class VehicleData:
     ``residual`` unusable mass per tank (kg); ``feed`` (tanks, engines) kg of tank per kg of
     engine propellant; ``inertia_full``/``inertia_empty`` (kg m^2, diagonal about the CoM) and
     ``mass_full``/``mass_empty`` (kg) and ``com_full``/``com_empty`` (m, A) of the stack at full
-    and residual loads.
+    and residual loads; ``mass_table`` (MASS_POINTS, 7) the stack's mass (kg, decreasing), CoM
+    (m, A) and diagonal inertia about it (kg m^2) as the nominal loads drain at the engines'
+    mixture ratios (r2m2_pin.propulsion.usable_propellant), from full to the first residual.
     """
 
     layout: VehicleLayout
@@ -47,6 +73,7 @@ class VehicleData:
     mass_empty: float
     com_full: np.ndarray
     com_empty: np.ndarray
+    mass_table: np.ndarray | None = None
 
     @property
     def ne(self) -> int:
@@ -82,6 +109,7 @@ class VehicleData:
         full = vm.centroidal(vm.neutral())
         vm.set_tank_masses([t.residual_mass for t in layout.tanks])
         empty = vm.centroidal(vm.neutral())
+        table = mass_table(vm, loads, [t.residual_mass for t in layout.tanks], prop.feed)
         vm.set_tank_masses(loads)
         return VehicleData(
             layout=layout,
@@ -102,6 +130,7 @@ class VehicleData:
             mass_empty=float(empty.mass),
             com_full=np.array(full.com_A, float),
             com_empty=np.array(empty.com_A, float),
+            mass_table=table,
         )
 
     @staticmethod

@@ -8,16 +8,17 @@ vehicle axis above the launch horizontal, 90 deg - tilt (90 deg on the pad), as 
 pitch programmes are written; yaw and roll are zero on the nominal trajectory.
 
 * Guidance: open-loop tables against time (throttle, pitch, yaw, roll), linearly interpolated.
-* Navigation: perfect, or a strapdown gyro (white noise + constant bias, seeded) integrated from the
-  true initial attitude (accelerometers are not modelled: the attitude estimate needs none), plus
-  optional constant position and velocity errors in the local NED frame (the residual biases of
-  an aided solution, :class:`NavigationBias`).
+* Navigation: the flight software's navigation task (r2m2_pin.estimation: strapdown INS and
+  error-state EKF on the IMU, GNSS and altimeter), or the named truth sensor ("perfect"), or
+  its older design-work variants (a strapdown gyro integrated from the true initial attitude,
+  constant NED position and velocity errors, :class:`NavigationBias`).
 * Control: PD with dynamic inversion, M = I_hat (kp e - kd w_err) + w x I_hat w, with I_hat scaled
   linearly with mass between the full and empty inertia (paper Fig. 21), at the controller rate.
 * Allocation: TVC first (equal deflection on all gimballed engines for pitch and yaw, or a
   weighted pseudo-inverse over all gimbals including roll), clipped to the gimbal limits; fins
-  null their local angle of attack (or share the moment); RCS on/off (non-negative least squares
-  over the thrusters, deadband and hysteresis) for what TVC cannot deliver - roll with equal TVC,
+  null their local angle of attack (or share the moment); RCS on/off (the thruster set of least
+  moment or angular-acceleration error, r2m2_pin.gnc.allocation.rcs_select, per-axis deadband
+  and hysteresis) for what TVC cannot deliver - roll with equal TVC,
   and everything once TVC effectiveness vanishes (low throttle, after cut-off).
 
 A user can replace any of the three with a callable: ``Gnc(guidance=..., controller=...,
@@ -32,7 +33,6 @@ from bisect import bisect_right
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import nnls
 
 from ..dynamics import Commands
 from ..environment.frames import R_EN, R_IE, euler321_to_R
@@ -40,7 +40,7 @@ from ..errors import SpecError, closest
 from ..fsw.messages import MomentCommand, Reference, attitude_G  # noqa: F401 - re-exported
 from .allocation import FINS as FIN_MODES
 from .allocation import TVC as TVC_MODES
-from .allocation import fins_and_tvc
+from .allocation import fins_and_tvc, rcs_select
 from .control import pd_moment, scheduled_gains
 from .filters import RateFilter, design
 from .profiles import guidance_attitude, reference_values
@@ -295,6 +295,7 @@ class Allocator:
     rcs_enabled: bool = True
     rcs_fit: str = "moment"
     _axis_active: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
+    _unit: np.ndarray = field(default_factory=lambda: np.ones(3))
 
     def _tables(self, vehicle) -> dict:
         """Geometry arrays of the nominal vehicle, computed once per vehicle data (a separation
@@ -361,12 +362,12 @@ class Allocator:
                     )
                 ).T
                 if self.rcs_fit == "acceleration":  # rows in rad/s^2: 1 / inertia
-                    w = 1.0 / np.maximum(np.diag(nav.inertia_C_B), 1e-9)
-                    A, demand = A * w[:, None], demand * w
-                s, _ = nnls(A, demand)
+                    weight = 1.0 / np.maximum(np.diag(nav.inertia_C_B), 1e-9)
+                else:
+                    weight = self._unit
+                s = np.empty(vehicle.nr)
+                rcs_select(np.ascontiguousarray(A), demand, weight, s)
                 rcs = s > 0.5
-                if not rcs.any() and s.max() > 0.0:
-                    rcs[np.argmax(s)] = True
         return gimbal, fins, rcs
 
 

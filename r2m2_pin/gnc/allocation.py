@@ -1,6 +1,6 @@
 """Control allocation of fins and thrust vectoring, compiled (the hot part of
-:class:`r2m2_pin.gnc.Allocator`; the RCS selection stays in Python, it runs only when an axis
-is past its deadband).
+:class:`r2m2_pin.gnc.Allocator`, and its RCS selection, which runs only when an axis is past
+its deadband).
 
 Fins (paper section 2.6.3): each fin first nulls its local angle of attack from the air
 velocity at its centre of pressure (in reversed flow, engines first, the null is -atan(w_f /
@@ -149,3 +149,60 @@ def fins_and_tvc(fin_mode, tvc_mode, q_dyn, com, omega_rel, v_air, M_cmd, hinge_
         achieved[0] += B[0, j] * g
         achieved[1] += B[1, j] * g
         achieved[2] += B[2, j] * g
+
+
+EXACT_RCS = 12  # thrusters up to which the on/off selection enumerates every combination
+
+
+@kernel
+def rcs_select(A, demand, weight, out) -> float:
+    """On/off RCS selection: the thruster set s (``out``, 1.0 on) minimising
+    sum_i (weight_i (A s - demand)_i)^2, with A (3, n) each thruster's moment about the CoM
+    (N m, body axes) and ``demand`` the moment wanted (N m; 0 on axes that must not be
+    disturbed). Exact by enumeration up to EXACT_RCS thrusters (ties go to fewer thrusters);
+    beyond, greedy: add, then drop, the thruster that lowers the cost most, until none does.
+    Returns the cost."""
+    n = A.shape[1]
+    for j in range(n):
+        out[j] = 0.0
+    d0, d1, d2 = demand[0] * weight[0], demand[1] * weight[1], demand[2] * weight[2]
+    if n <= EXACT_RCS:
+        best, best_mask, best_count = d0 * d0 + d1 * d1 + d2 * d2, 0, 0
+        for mask in range(1, 1 << n):
+            m0 = m1 = m2 = 0.0
+            count = 0
+            for j in range(n):
+                if mask >> j & 1:
+                    m0 += A[0, j]
+                    m1 += A[1, j]
+                    m2 += A[2, j]
+                    count += 1
+            e0, e1, e2 = m0 * weight[0] - d0, m1 * weight[1] - d1, m2 * weight[2] - d2
+            cost = e0 * e0 + e1 * e1 + e2 * e2
+            tie = abs(cost - best) <= 1e-12 * best
+            if (cost < best and not tie) or (tie and count < best_count):
+                best, best_mask, best_count = cost, mask, count
+        for j in range(n):
+            if best_mask >> j & 1:
+                out[j] = 1.0
+        return best
+    m0 = m1 = m2 = 0.0
+    best = d0 * d0 + d1 * d1 + d2 * d2
+    while True:
+        pick, pick_cost = -1, best
+        for j in range(n):
+            sign = -1.0 if out[j] > 0.5 else 1.0
+            e0 = (m0 + sign * A[0, j]) * weight[0] - d0
+            e1 = (m1 + sign * A[1, j]) * weight[1] - d1
+            e2 = (m2 + sign * A[2, j]) * weight[2] - d2
+            cost = e0 * e0 + e1 * e1 + e2 * e2
+            if cost < pick_cost * (1.0 - 1e-12):
+                pick, pick_cost = j, cost
+        if pick < 0:
+            return best
+        sign = -1.0 if out[pick] > 0.5 else 1.0
+        out[pick] = 1.0 if sign > 0.0 else 0.0
+        m0 += sign * A[0, pick]
+        m1 += sign * A[1, pick]
+        m2 += sign * A[2, pick]
+        best = pick_cost

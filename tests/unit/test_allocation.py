@@ -96,3 +96,91 @@ def test_null_alpha_aligns_each_fin_with_its_local_flow(benchmark):
         c, s = np.cos(fins[k]), np.sin(fins[k])
         normal = np.array([s, 0.0, c])  # z_F turned by the deflection about y_F
         assert abs(v @ normal) < 1e-9 * np.linalg.norm(v)
+
+
+def _ring_moments(L: float = -1.85, R: float = 1.85, F: float = 400.0) -> np.ndarray:
+    """(3, 8) moments about the CoM of the benchmark's RCS ring: four stations at 45 deg, each a
+    +- tangential pair, ``L`` (m) ahead of the CoM along x, radius ``R`` (m), thrust ``F`` (N)."""
+    cols = []
+    for k in range(4):
+        a = np.pi / 4 + k * np.pi / 2
+        r = np.array([L, R * np.cos(a), R * np.sin(a)])
+        tangent = np.array([0.0, -np.sin(a), np.cos(a)])
+        for sign in (1.0, -1.0):
+            cols.append(np.cross(r, sign * F * tangent))
+    return np.array(cols).T
+
+
+def test_rcs_selection_is_the_exact_binary_optimum():
+    """Against every one of the 2^8 sets: the selection is the least weighted-error set; a pitch
+    demand far beyond the ring's authority fires only roll-balanced pairs (no roll moment),
+    where thresholding a least-squares solution did not."""
+    from itertools import product
+
+    from r2m2_pin.gnc.allocation import rcs_select
+
+    A = _ring_moments()
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        demand = rng.normal(0.0, 3000.0, 3)
+        weight = np.abs(rng.normal(1.0, 0.5, 3)) + 0.1
+        s = np.empty(8)
+        cost = rcs_select(A, demand, weight, s)
+        best = min(float(np.sum((weight * (A @ np.array(c) - demand)) ** 2))
+                   for c in product((0.0, 1.0), repeat=8))  # fmt: skip
+        assert cost == pytest.approx(best, rel=1e-12, abs=1e-9)
+        assert float(np.sum((weight * (A @ s - demand)) ** 2)) == pytest.approx(best, rel=1e-12)
+    s = np.empty(8)
+    rcs_select(A, np.array([0.0, 5.0e4, 0.0]), np.ones(3), s)
+    M = A @ s
+    assert M[1] > 2000.0  # every thruster that pitches the right way
+    assert abs(M[0]) < 1e-9 and abs(M[2]) < 1e-9
+
+
+def test_rcs_greedy_beyond_the_exact_size_lowers_the_cost():
+    """Past EXACT_RCS thrusters the greedy selection is used: on a doubled ring (16 thrusters)
+    it reaches the exact optimum of the 8-thruster ring's demand, scaled."""
+    from r2m2_pin.gnc.allocation import EXACT_RCS, rcs_select
+
+    A = _ring_moments()
+    A2 = np.hstack([A, A])
+    assert A2.shape[1] > EXACT_RCS
+    demand = np.array([1500.0, 2500.0, -800.0])
+    s, s2 = np.empty(8), np.empty(16)
+    exact = rcs_select(A, demand, np.ones(3), s)
+    greedy = rcs_select(A2, demand, np.ones(3), s2)
+    zero = float(demand @ demand)
+    assert greedy < 0.5 * zero
+    assert greedy <= exact * (1 + 1e-9) + 1e-6 or greedy < 0.1 * zero
+
+
+def test_nominal_mass_table_follows_the_draining_tanks(benchmark):
+    """The flight software's nominal mass properties along the burn: the first row is the full
+    stack, mass decreases along it, and between rows the interpolated CoM equals the model's
+    own at the same loads to 1 cm (the CoM moves non-linearly with mass as the tanks drain,
+    which the full/empty interpolation it replaces missed by tens of cm)."""
+    from r2m2_pin.fsw.vehicle import MASS_POINTS
+    from r2m2_pin.model import VehicleModel
+    from r2m2_pin.propulsion import usable_propellant
+
+    plant, _ = benchmark
+    data = VehicleData.of(plant)
+    table = data.mass_table
+    assert table.shape == (MASS_POINTS, 7)
+    assert table[0, 0] == pytest.approx(data.mass_full, rel=1e-12)
+    np.testing.assert_allclose(table[0, 1:4], data.com_full, atol=1e-9)
+    assert np.all(np.diff(table[:, 0]) < 0.0)
+    lay = plant.layout
+    loads = np.array([t.initial_mass for t in lay.tanks])
+    residual = np.array([t.residual_mass for t in lay.tanks])
+    share = data.feed.sum(axis=1) / data.feed.sum()
+    burnt = 0.37 * usable_propellant(loads, residual, data.feed)  # between two rows
+    vm = VehicleModel(lay)
+    vm.set_tank_masses(np.maximum(loads - share * burnt, residual))
+    c = vm.centroidal(vm.neutral())
+    com = [np.interp(-c.mass, -table[:, 0], table[:, 1 + i]) for i in range(3)]
+    np.testing.assert_allclose(com, c.com_A, atol=0.01)
+    linear = data.com_empty + (c.mass - data.mass_empty) / (data.mass_full - data.mass_empty) * (
+        data.com_full - data.com_empty
+    )
+    assert abs(linear[0] - c.com_A[0]) > 0.05  # what the table is for
