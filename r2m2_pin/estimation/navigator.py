@@ -18,17 +18,16 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from ..dynamics import Commands
+from ..dynamics import NO_AERO, Commands
 from ..forces import ANGLE0, E2, GM, J2, J3, RADIUS, RATE
 from ..fsw.vehicle import VehicleData
 from ..navigation import N_VALUES, NavState
 from ..sensors.messages import AltimeterFrame, GnssFrame, ImuFrame
 from .assess import sigma_values
+from .knowledge import bookkept_mass, knowledge
 from .core import NAV_OUT, frame_step, gnss_correct, history_at, nav_output, push, range_correct
 
 G0 = 9.80665
-PERSIST = 5  # frames of evidence before the engines are believed out (or back)
-SETTLE = 0.5  # s at a held throttle before the thrust is taken as the commanded one
 
 
 @dataclass(slots=True)
@@ -105,9 +104,8 @@ class InsNavigation:
         self.f_mean = np.zeros(3)
         self.updates = {"gnss": 0, "gnss_rejected": 0, "altimeter": 0, "altimeter_rejected": 0}
         self._dx = np.zeros(15)
-        self._thrusting, self._count = True, 0  # engines seen firing; frames of contrary evidence
-        self._mass_offset = 0.0  # kg: the measured correction of the bookkept mass
-        self._last_throttle, self._steady_since, self._last_out = None, 0.0, None
+        self.K = np.array([1.0, 0.0, 0.0, 0.0, 0.0])  # r2m2_pin.estimation.knowledge
+        self._last_out, self._no_out = None, np.zeros(NAV_OUT)
 
     @property
     def state(self):
@@ -133,15 +131,18 @@ class InsNavigation:
             throttle = commands.throttle if commands is not None else self._idle
             if throttle.size != self._mdot.size:  # commands of the vehicle before a separation
                 throttle = self._idle
-            if not self._thrusting:  # no propellant flows through engines that do not fire
+            if self.K[0] < 0.5:  # no propellant flows through engines that do not fire
                 throttle = self._idle
             frame_step(self.S, self.P, frame.dtheta_B, frame.dv_B, frame.h, self._gravity,
                        self.taus, self.q, t, self.f_mean, self.omega, self.HT, self.HS, self.HC,
                        self.Hi, self.C, throttle, self._mdot, self._burnt)  # fmt: skip
             if commands is not None and commands.throttle.size == self._mdot.size:
-                self._detect_thrust(commands.throttle, vehicle)
-                if self.model.mass_correction_time > 0.0:
-                    self._correct_mass(t, commands.throttle, vehicle, frame.h * len(frame.dv_B))
+                last = self._last_out
+                knowledge(self.K, self._held, commands.throttle, vehicle.thrust_max,
+                          self.S[6:15], self.f_mean, float(self._burnt.sum()),
+                          vehicle.mass_full, vehicle.mass_empty, t, frame.h * len(frame.dv_B),
+                          self.model.mass_correction_time, self._no_out if last is None else last,
+                          last is not None, self._aero, self._has_aero)  # fmt: skip
         self._frame = frame
         self.t = t
         gnss = inputs.get(GnssFrame)
@@ -184,70 +185,21 @@ class InsNavigation:
         env = vehicle.env
         self._gravity = np.array([env[GM], env[RADIUS], env[J2], env[J3]])
         self._planet = np.array([env[ANGLE0], env[RATE], env[RADIUS], env[E2]])
+        self._held = np.zeros(len(engines))
+        self.K[4] = 0.0  # the throttle of the engines before is no evidence
+        self._aero = NO_AERO if vehicle.aero is None else vehicle.aero.packed
+        self._has_aero = vehicle.aero is not None
         self._vehicle = vehicle
-
-    def _detect_thrust(self, throttle, vehicle) -> None:
-        """Whether the engines fire, from the measured axial specific force against the
-        commanded nominal thrust: out after ``PERSIST`` frames below a quarter of it, back
-        after as many above half of it (the hysteresis and persistence keep ignition
-        transients from toggling it); unchanged while no thrust is commanded."""
-        commanded = float(throttle @ vehicle.thrust_max)
-        if commanded <= 0.0:
-            self._count = 0
-            return
-        R = self.S[6:15]
-        axial = R[0] * self.f_mean[0] + R[3] * self.f_mean[1] + R[6] * self.f_mean[2]
-        ratio = axial * self.mass() / commanded
-        if (ratio < 0.25) if self._thrusting else (ratio > 0.5):
-            self._count += 1
-            if self._count >= PERSIST:
-                self._thrusting, self._count = not self._thrusting, 0
-        else:
-            self._count = 0
-
-    def _correct_mass(self, t: float, throttle, vehicle, T: float) -> None:
-        """Blend the bookkept mass towards the one the measured axial specific force implies
-        with the commanded nominal thrust and the nominal axial aerodynamic force,
-        m = (T_nominal + F_aero_x) / f_x, with time constant ``mass_correction_time``; only
-        while the engines fire at a throttle held for SETTLE s and f_x > 2 m/s^2. Thrust
-        dispersions then enter the mass: what guidance needs is the acceleration the commanded
-        throttle gives, and that comes out right."""
-        if self._last_throttle is None or not np.array_equal(throttle, self._last_throttle):
-            self._last_throttle, self._steady_since = throttle.copy(), t
-        commanded = float(throttle @ vehicle.thrust_max)
-        last = self._last_out
-        settled = t - self._steady_since >= SETTLE
-        if not (self._thrusting and commanded > 0.0 and settled and last is not None):
-            return
-        R = self.S[6:15]
-        f_x = R[0] * self.f_mean[0] + R[3] * self.f_mean[1] + R[6] * self.f_mean[2]
-        if f_x < 2.0:
-            return
-        aero_x = 0.0
-        db = vehicle.aero
-        if db is not None and last[27] > 0.0:
-            u, v, w = last[32], last[33], last[34]
-            V = math.sqrt(u * u + v * v + w * w)
-            if V > 1.0:
-                c = db.lookup(last[28], math.atan2(w, u), math.asin(max(-1.0, min(1.0, v / V))),
-                              math.acos(max(-1.0, min(1.0, u / V))))  # fmt: skip
-                aero_x = -last[27] * db.reference_area * c.cx
-        measured = (commanded + aero_x) / f_x
-        k = min(T / self.model.mass_correction_time, 1.0)
-        correction = self._mass_offset + k * (measured - self.mass())
-        limit = 0.1 * vehicle.mass_full  # a belief, not a free parameter
-        self._mass_offset = min(max(correction, -limit), limit)
 
     @property
     def engine_on(self) -> np.ndarray:
         """The engines as navigation believes them: all firing unless it saw the thrust go."""
-        return self._all_on if self._thrusting else self._none_on
+        return self._all_on if self.K[0] > 0.5 else self._none_on
 
     def mass(self, vehicle=None) -> float:
         """The navigated mass (kg) of the current vehicle: bookkept, with its correction."""
         v = self._vehicle if vehicle is None else vehicle
-        burnt = float(self._burnt.sum()) - self._mass_offset
-        return min(max(v.mass_full - burnt, v.mass_empty), v.mass_full)
+        return bookkept_mass(v.mass_full, v.mass_empty, float(self._burnt.sum()), self.K[2])
 
     # ------------------------------------------------------------------ aiding
     def _at(self, t: float):
@@ -274,7 +226,7 @@ class InsNavigation:
     # ------------------------------------------------------------------ the output
     def _nav(self, t: float, vehicle, station_B) -> NavState:
         out = np.empty(NAV_OUT)
-        burnt = float(self._burnt.sum()) - self._mass_offset
+        burnt = float(self._burnt.sum()) - self.K[2]
         nav_output(self.S, self.omega, station_B, self._table, vehicle.mass_full, vehicle.mass_empty,
                    burnt, vehicle.env, t, out)  # fmt: skip
         self._last_out = out

@@ -158,7 +158,7 @@ def test_nominal_mass_table_follows_the_draining_tanks(benchmark):
     """The flight software's nominal mass properties along the burn: the first row is the full
     stack, mass decreases along it, and between rows the interpolated CoM equals the model's
     own at the same loads to 1 cm (the CoM moves non-linearly with mass as the tanks drain,
-    which the full/empty interpolation it replaces missed by tens of cm)."""
+    which the full/empty interpolation it replaces missed by up to 1.6 m on the benchmark)."""
     from r2m2_pin.fsw.vehicle import MASS_POINTS
     from r2m2_pin.model import VehicleModel
     from r2m2_pin.propulsion import usable_propellant
@@ -183,4 +183,4 @@ def test_nominal_mass_table_follows_the_draining_tanks(benchmark):
     linear = data.com_empty + (c.mass - data.mass_empty) / (data.mass_full - data.mass_empty) * (
         data.com_full - data.com_empty
     )
-    assert abs(linear[0] - c.com_A[0]) > 0.05  # what the table is for
+    assert abs(linear[0] - c.com_A[0]) > 0.5  # what the table is for
