@@ -24,8 +24,8 @@ from ..fsw.vehicle import VehicleData
 from ..navigation import N_VALUES, NavState
 from ..sensors.messages import AltimeterFrame, GnssFrame, ImuFrame
 from .assess import sigma_values
-from .knowledge import bookkept_mass, knowledge
 from .core import NAV_OUT, frame_step, gnss_correct, history_at, nav_output, push, range_correct
+from .knowledge import bookkept_mass, knowledge
 
 G0 = 9.80665
 
@@ -227,8 +227,8 @@ class InsNavigation:
     def _nav(self, t: float, vehicle, station_B) -> NavState:
         out = np.empty(NAV_OUT)
         burnt = float(self._burnt.sum()) - self.K[2]
-        nav_output(self.S, self.omega, station_B, self._table, vehicle.mass_full, vehicle.mass_empty,
-                   burnt, vehicle.env, t, out)  # fmt: skip
+        nav_output(self.S, self.omega, station_B, self._table, vehicle.mass_full,
+                   vehicle.mass_empty, burnt, vehicle.env, t, out)  # fmt: skip
         self._last_out = out
         S, n, x = self.S.copy(), N_VALUES, out.tolist()
         R = S[6:15].reshape(3, 3)

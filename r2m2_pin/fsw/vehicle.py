@@ -16,7 +16,6 @@ from ..forces import ENV_FIELDS
 from ..propulsion import build_propulsion, usable_propellant
 from ..vehicle.layout import VehicleLayout, without
 
-
 MASS_POINTS = 41  # samples of the nominal mass properties along the burn
 
 
