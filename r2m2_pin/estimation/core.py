@@ -15,20 +15,22 @@ import math
 
 import numpy as np
 
+from ..aero.database import AeroTables
 from ..environment.frames import geodetic_xyz
 from ..jit import kernel
 from ..navigation import N_VALUES, navigation_values
 from ..sensors.kinematics import so3_exp
 from .ekf import N, predict, update
 from .ins import mechanise
+from .knowledge import knowledge
 
 
 @kernel
 def frame_step(S, P, dtheta, dv, h: float, grav, taus, q, t: float, f_mean, omega, HT, HS, HC,
-               Hi, C, throttle, mdot, burnt) -> None:  # fmt: skip
+               Hi, C, throttle, mdot, burnt, flowing: bool) -> None:  # fmt: skip
     """One IMU frame: mechanise its samples, propagate P over it, keep the solution at ``t``
-    in the history, and add the propellant burnt at the commanded ``throttle`` (per engine,
-    nominal mass flows ``mdot`` kg/s) to ``burnt`` (kg)."""
+    in the history, and if ``flowing`` add the propellant burnt at the commanded
+    ``throttle`` (per engine, nominal mass flows ``mdot`` kg/s) to ``burnt`` (kg)."""
     n = dtheta.shape[0]
     r, v, R, bias = S[0:3], S[3:6], S[6:15].reshape(3, 3), S[15:21]
     if n > 0:
@@ -37,7 +39,7 @@ def frame_step(S, P, dtheta, dv, h: float, grav, taus, q, t: float, f_mean, omeg
                   omega)  # fmt: skip
         T = n * h
         predict(P, 0.5 * (R0 + R), f_mean, r, T, grav[0], taus[0], taus[1], q)
-        for e in range(throttle.size):
+        for e in range(throttle.size if flowing else 0):
             if throttle[e] > 0.0:
                 burnt[e] += throttle[e] * mdot[e] * T
     push(t, S, C, HT, HS, HC, Hi)
@@ -216,7 +218,9 @@ def range_correct(S, P, C, HT, HS, HC, Hi, t_s: float, rho: float, sigma: float,
     return 1
 
 
-NAV_OUT = N_VALUES + 7  # navigation_values, then mass, com_B (3), inertia diagonal (3)
+NAV_OUT = N_VALUES + 37  # navigation_values, mass, com_B (3), inertia diagonal (3), then
+INERTIA_AT = N_VALUES + 7  # the inertia as a 3 x 3 matrix (row-major, by nav_solution)
+SOLUTION_AT = N_VALUES + 16  # and the filter's solution S (21,) at the output
 
 
 @kernel
@@ -269,3 +273,135 @@ def com_frame(r, v, R, omega, station_B, com_B, inertia_B, mass: float, base, co
         for j in range(3):
             inertia_W[i, j] = (R[i, 0] * inertia_B[0] * R[j, 0] + R[i, 1] * inertia_B[1] * R[j, 1]
                                + R[i, 2] * inertia_B[2] * R[j, 2])  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- packed frame
+# A compiled call pays about 0.1 us per array it is handed. The navigation task's arrays are
+# therefore views of two buffers, the filter's W (fixed size) and the vehicle's V (rebuilt per
+# vehicle data), each with its table of offsets, and one frame is two calls.
+
+#: the filter buffer W: S, P (15 x 15), corrections C, the frame's mean specific force
+#: (m/s^2, PCI) and body rate (rad/s), knowledge K (r2m2_pin.estimation.knowledge), process
+#: noise q, bias time constants (s), history times, solutions (K x 15) and corrections (K x 9),
+#: the last output (NAV_OUT) and scalars (mass correction time s, a last output exists 1/0)
+W_FIELDS = ("S", "P", "C", "f_mean", "omega", "K", "q", "taus", "HT", "HS", "HC", "last",
+            "scalars")  # fmt: skip
+#: the vehicle buffer V: nominal mass flow (kg/s), propellant burnt (kg), throttle last held,
+#: full thrust (N), per engine; the mass table (r2m2_pin.fsw.vehicle.mass_table, row-major),
+#: the kernels' environment constants, (full, empty) mass (kg) and gravity (gm, radius, J2, J3)
+V_FIELDS = ("mdot", "burnt", "held", "thrust_max", "table", "env", "masses", "gravity")
+
+
+def filter_sizes(history: int) -> list[int]:
+    """Sizes of the W_FIELDS for a history of ``history`` frames."""
+    return [21, 225, 9, 3, 3, 5, 4, 2, history, 15 * history, 9 * history, NAV_OUT, 2]
+
+
+def vehicle_sizes(engines: int, table_rows: int, env: int) -> list[int]:
+    """Sizes of the V_FIELDS."""
+    return [engines, engines, engines, engines, 7 * table_rows, env, 2, 4]
+
+
+def packed_buffer(sizes) -> tuple[np.ndarray, np.ndarray]:
+    """(zeroed buffer, offsets (n + 1,)) for fields of the given sizes."""
+    offsets = np.zeros(len(sizes) + 1, np.int64)
+    offsets[1:] = np.cumsum(sizes)
+    return np.zeros(int(offsets[-1])), offsets
+
+
+def unpack_views(buffer, offsets, names) -> dict[str, np.ndarray]:
+    """The named fields of a packed buffer, as views (1-D)."""
+    return {n: buffer[offsets[i] : offsets[i + 1]] for i, n in enumerate(names)}
+
+
+def pack_aero(tables):
+    """An AeroTables as (floats, ints, layout): its arrays flattened into one float64 and one
+    int64 buffer, ``layout`` (8, 4) offset and up to three dimensions per field."""
+    floats, ints, layout, nf, ni = [], [], [], 0, 0
+    for arr in tables:
+        arr = np.asarray(arr)
+        shape = list(arr.shape) + [1] * (3 - arr.ndim)
+        if arr.dtype.kind == "i":
+            layout.append([ni, *shape])
+            ints.append(arr.astype(np.int64).ravel())
+            ni += arr.size
+        else:
+            layout.append([nf, *shape])
+            floats.append(arr.astype(np.float64).ravel())
+            nf += arr.size
+    return np.concatenate(floats), np.concatenate(ints), np.array(layout, np.int64)
+
+
+@kernel
+def unpack_aero(f, i, lay):
+    """The AeroTables of :func:`pack_aero`'s buffers, as views."""
+    return AeroTables(
+        f[lay[0, 0] : lay[0, 0] + lay[0, 1]],
+        f[lay[1, 0] : lay[1, 0] + lay[1, 1]],
+        i[lay[2, 0] : lay[2, 0] + lay[2, 1]],
+        i[lay[3, 0] : lay[3, 0] + lay[3, 1]],
+        f[lay[4, 0] : lay[4, 0] + lay[4, 1] * lay[4, 2]].reshape((lay[4, 1], lay[4, 2])),
+        f[lay[5, 0] : lay[5, 0] + lay[5, 1] * lay[5, 2] * lay[5, 3]].reshape(
+            (lay[5, 1], lay[5, 2], lay[5, 3])
+        ),
+        f[lay[6, 0] : lay[6, 0] + lay[6, 1]],
+        f[lay[7, 0] : lay[7, 0] + lay[7, 1] * lay[7, 2] * lay[7, 3]].reshape(
+            (lay[7, 1], lay[7, 2], lay[7, 3])
+        ),
+    )
+
+
+@kernel
+def nav_frame(W, LW, V, LV, Hi, dtheta, dv, h: float, t: float, throttle, commanded: bool,
+              aero_f, aero_i, aero_l, has_aero: bool) -> None:  # fmt: skip
+    """One IMU frame on the packed buffers (W_FIELDS, V_FIELDS): :func:`frame_step`, the
+    propellant flowing at the commanded ``throttle`` while the engines are believed firing,
+    then r2m2_pin.estimation.knowledge (if ``commanded``: a throttle of this vehicle)."""
+    S, P, C = W[LW[0] : LW[1]], W[LW[1] : LW[2]].reshape((15, 15)), W[LW[2] : LW[3]]
+    f_mean, omega, K = W[LW[3] : LW[4]], W[LW[4] : LW[5]], W[LW[5] : LW[6]]
+    q, taus, HT = W[LW[6] : LW[7]], W[LW[7] : LW[8]], W[LW[8] : LW[9]]
+    nh = HT.size
+    HS, HC = W[LW[9] : LW[10]].reshape((nh, 15)), W[LW[10] : LW[11]].reshape((nh, 9))
+    last, scalars = W[LW[11] : LW[12]], W[LW[12] : LW[13]]
+    mdot, burnt, held, thrust_max = (
+        V[LV[0] : LV[1]],
+        V[LV[1] : LV[2]],
+        V[LV[2] : LV[3]],
+        V[LV[3] : LV[4]],
+    )
+    masses, grav = V[LV[6] : LV[7]], V[LV[7] : LV[8]]
+    flowing = commanded and K[0] > 0.5
+    frame_step(S, P, dtheta, dv, h, grav, taus, q, t, f_mean, omega, HT, HS, HC, Hi, C,
+               throttle, mdot, burnt, flowing)  # fmt: skip
+    if commanded:
+        total = 0.0
+        for e in range(burnt.size):
+            total += burnt[e]
+        knowledge(K, held, throttle, thrust_max, S[6:15], f_mean, total, masses[0], masses[1], t,
+                  h * dtheta.shape[0], scalars[0], last, scalars[1] > 0.5,
+                  unpack_aero(aero_f, aero_i, aero_l), has_aero)  # fmt: skip
+
+
+@kernel
+def nav_solution(W, LW, V, LV, station_B, t: float, out) -> None:
+    """:func:`nav_output` on the packed buffers, kept as the last output."""
+    S, omega, K = W[LW[0] : LW[1]], W[LW[4] : LW[5]], W[LW[5] : LW[6]]
+    last, scalars = W[LW[11] : LW[12]], W[LW[12] : LW[13]]
+    burnt, table, env, masses = (
+        V[LV[1] : LV[2]],
+        V[LV[4] : LV[5]],
+        V[LV[5] : LV[6]],
+        V[LV[6] : LV[7]],
+    )
+    total = 0.0
+    for e in range(burnt.size):
+        total += burnt[e]
+    nav_output(S, omega, station_B, table.reshape((table.size // 7, 7)), masses[0], masses[1],
+               total - K[2], env, t, out)  # fmt: skip
+    for i in range(9):
+        out[INERTIA_AT + i] = out[N_VALUES + 4 + i // 3] if i % 4 == 0 else 0.0
+    for i in range(21):
+        out[SOLUTION_AT + i] = S[i]
+    for i in range(out.size):
+        last[i] = out[i]
+    scalars[1] = 1.0

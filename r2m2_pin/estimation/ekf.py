@@ -52,35 +52,124 @@ def predict(P, R, f_I, r, T: float, gm: float, tau_g: float, tau_a: float, q) ->
         Qc[6 + i, 6 + i] = q[0]
         Qc[9 + i, 9 + i] = q[2]
         Qc[12 + i, 12 + i] = q[3]
-    FT = F * T
-    Phi = np.eye(N) + FT + 0.5 * (FT @ FT)
-    FQ = F @ Qc
-    Q = Qc * T + (FQ + FQ.T) * (0.5 * T * T) + (FQ @ F.T) * (T**3 / 3.0)
-    Pn = Phi @ P @ Phi.T + Q
+    Phi = np.zeros((N, N))  # I + F T + (F T)^2 / 2, the products over F's non-zeros
+    FQ = np.zeros((N, N))  # F Qc (Qc diagonal)
+    qd = np.empty(N)
+    for k in range(N):
+        qd[k] = Qc[k, k]
     for i in range(N):
+        Phi[i, i] = 1.0
+        for k in range(N):
+            f = F[i, k]
+            if f != 0.0:
+                Phi[i, k] += f * T
+                FQ[i, k] = f * qd[k]
+                c = 0.5 * f * T * T
+                for j in range(N):
+                    Phi[i, j] += c * F[k, j]
+    # Q = Qc T + (F Qc + Qc F^T) T^2 / 2 + F Qc F^T T^3 / 3
+    Q = np.zeros((N, N))
+    T2, T3 = 0.5 * T * T, T**3 / 3.0
+    for i in range(N):
+        Q[i, i] += qd[i] * T
         for j in range(N):
-            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+            Q[i, j] += (FQ[i, j] + FQ[j, i]) * T2
+            acc = 0.0
+            for k in range(N):
+                acc += FQ[i, k] * F[j, k]
+            Q[i, j] += acc * T3
+    X = np.zeros((N, N))  # Phi P
+    for i in range(N):
+        for k in range(N):
+            a = Phi[i, k]
+            if a != 0.0:
+                for j in range(N):
+                    X[i, j] += a * P[k, j]
+    for i in range(N):  # P = X Phi^T + Q, symmetrised
+        for j in range(i, N):
+            acc = 0.0
+            for k in range(N):
+                acc += X[i, k] * Phi[j, k]
+            acc2 = 0.0
+            for k in range(N):
+                acc2 += X[j, k] * Phi[i, k]
+            v = 0.5 * (acc + acc2) + 0.5 * (Q[i, j] + Q[j, i])
+            P[i, j] = v
+            P[j, i] = v
 
 
 @kernel
 def update(P, H, y, Rm, gate: float, dx) -> float:
     """One measurement update in place: ``H`` (m, 15), innovation ``y`` (m,), noise ``Rm``
     (m, m). Returns the normalised innovation squared; above ``gate`` the measurement is
-    rejected (P unchanged, dx zero), else ``dx`` (15,) gets the correction."""
-    S = H @ P @ H.T + Rm
+    rejected (P unchanged, dx zero), else ``dx`` (15,) gets the correction. Joseph form,
+    P+ = (I - KH) P (I - KH)^T + K Rm K^T, evaluated as products with the (m, 15) factors
+    (P symmetric: P H^T = (H P)^T)."""
+    m = H.shape[0]
+    HP = np.zeros((m, N))
+    for i in range(m):
+        for k in range(N):
+            h = H[i, k]
+            if h != 0.0:
+                for j in range(N):
+                    HP[i, j] += h * P[k, j]
+    S = np.empty((m, m))
+    for i in range(m):
+        for j in range(m):
+            acc = Rm[i, j]
+            for k in range(N):
+                acc += HP[i, k] * H[j, k]
+            S[i, j] = acc
     Sinv = np.linalg.inv(S)
-    nis = float(y @ Sinv @ y)
+    nis = 0.0
+    for i in range(m):
+        for j in range(m):
+            nis += y[i] * Sinv[i, j] * y[j]
     for i in range(N):
         dx[i] = 0.0
     if not nis <= gate:
         return nis
-    K = P @ H.T @ Sinv
-    d = K @ y
+    K = np.zeros((N, m))  # (H P)^T S^-1
     for i in range(N):
-        dx[i] = d[i]
-    A = np.eye(N) - K @ H
-    Pn = A @ P @ A.T + K @ Rm @ K.T
+        for j in range(m):
+            acc = 0.0
+            for k in range(m):
+                acc += HP[k, i] * Sinv[k, j]
+            K[i, j] = acc
     for i in range(N):
+        acc = 0.0
+        for j in range(m):
+            acc += K[i, j] * y[j]
+        dx[i] = acc
+    X = P.copy()  # (I - K H) P = P - K (H P)
+    for i in range(N):
+        for k in range(m):
+            kk = K[i, k]
+            for j in range(N):
+                X[i, j] -= kk * HP[k, j]
+    XH = np.zeros((N, m))  # X H^T
+    for i in range(N):
+        for j in range(m):
+            acc = 0.0
+            for k in range(N):
+                acc += X[i, k] * H[j, k]
+            XH[i, j] = acc
+    KR = np.zeros((N, m))  # K Rm
+    for i in range(N):
+        for j in range(m):
+            acc = 0.0
+            for k in range(m):
+                acc += K[i, k] * Rm[k, j]
+            KR[i, j] = acc
+    for i in range(N):  # X (I - K H)^T + K Rm K^T = X - (X H^T) K^T + (K Rm) K^T
         for j in range(N):
-            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+            acc = X[i, j]
+            for k in range(m):
+                acc += (KR[i, k] - XH[i, k]) * K[j, k]
+            X[i, j] = acc
+    for i in range(N):
+        for j in range(i, N):
+            v = 0.5 * (X[i, j] + X[j, i])
+            P[i, j] = v
+            P[j, i] = v
     return nis

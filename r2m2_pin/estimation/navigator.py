@@ -24,8 +24,25 @@ from ..fsw.vehicle import VehicleData
 from ..navigation import N_VALUES, NavState
 from ..sensors.messages import AltimeterFrame, GnssFrame, ImuFrame
 from .assess import sigma_values
-from .core import NAV_OUT, frame_step, gnss_correct, history_at, nav_output, push, range_correct
-from .knowledge import bookkept_mass, knowledge
+from .core import (
+    INERTIA_AT,
+    NAV_OUT,
+    SOLUTION_AT,
+    V_FIELDS,
+    W_FIELDS,
+    filter_sizes,
+    gnss_correct,
+    history_at,
+    nav_frame,
+    nav_solution,
+    pack_aero,
+    packed_buffer,
+    push,
+    range_correct,
+    unpack_views,
+    vehicle_sizes,
+)  # fmt: skip
+from .knowledge import bookkept_mass
 
 G0 = 9.80665
 
@@ -89,29 +106,45 @@ class InsNavigation:
         ])  # fmt: skip
         self.taus = np.array([m.gyro_tau, m.accel_tau], float)
         self.gate = {n: float(chi2.ppf(model.gate_probability, n)) for n in (1, 6)}
-        self.S = None  # (21,): the station's r, v, R_IB (row-major), biases
-        self.P = np.zeros((15, 15))
-        self.C = np.zeros(9)  # the corrections applied so far (r, v, theta), summed
         K = max(2, int(history / (period or 0.04)) + 2)
-        self.HT, self.HS, self.HC = np.zeros(K), np.zeros((K, 15)), np.zeros((K, 9))
+        # the filter's arrays are views of one buffer W, handed whole to the compiled frame
+        # (r2m2_pin.estimation.core.W_FIELDS); the vehicle's of V, rebuilt per vehicle data
+        self.W, self.LW = packed_buffer(filter_sizes(K))
+        views = unpack_views(self.W, self.LW, W_FIELDS)
+        self.S, self.P, self.C = views["S"], views["P"].reshape(15, 15), views["C"]
+        self.f_mean, self.omega, self.K = views["f_mean"], views["omega"], views["K"]
+        self.HT, self.HS, self.HC = (
+            views["HT"],
+            views["HS"].reshape(K, 15),
+            views["HC"].reshape(K, 9),
+        )
+        self._last = views["last"]
+        views["q"][:] = [
+            k * m.arw**2, k * m.vrw**2,
+            2.0 * m.gyro_instability**2 / m.gyro_tau if m.gyro_tau > 0 else 0.0,
+            2.0 * m.accel_instability**2 / m.accel_tau if m.accel_tau > 0 else 0.0,
+        ]  # fmt: skip
+        self.q = views["q"]
+        views["taus"][:] = [m.gyro_tau, m.accel_tau]
+        self.taus = views["taus"]
+        self._scalars = views["scalars"]  # mass correction time (s), a previous output (1/0)
+        self._scalars[0] = m.mass_correction_time
+        self.K[0] = 1.0  # engines believed firing (r2m2_pin.estimation.knowledge)
         self.Hi = np.zeros(2, np.int64)
+        self.started = False
         self.t = None
         self._frame = None
         self._fix_t = self._range_t = -math.inf
         self.consumed: dict[str, float] = {}  # kg per engine name, of the vehicles before
         self._vehicle = None  # the vehicle data the arrays below are of
-        self.omega = np.zeros(3)
-        self.f_mean = np.zeros(3)
         self.updates = {"gnss": 0, "gnss_rejected": 0, "altimeter": 0, "altimeter_rejected": 0}
         self._dx = np.zeros(15)
-        self.K = np.array([1.0, 0.0, 0.0, 0.0, 0.0])  # r2m2_pin.estimation.knowledge
-        self._last_out, self._no_out = None, np.zeros(NAV_OUT)
 
     @property
     def state(self):
         """(r, v, R_IB, biases) of the IMU station (views of the packed solution), or None."""
         S = self.S
-        return None if S is None else (S[0:3], S[3:6], S[6:15].reshape(3, 3), S[15:21])
+        return None if not self.started else (S[0:3], S[3:6], S[6:15].reshape(3, 3), S[15:21])
 
     # ------------------------------------------------------------------ the task
     def step(self, t: float, inputs: dict) -> NavState | None:
@@ -122,27 +155,16 @@ class InsNavigation:
         commands = inputs.get(Commands)
         if vehicle is not self._vehicle:
             self._new_vehicle(vehicle)
-        if self.S is None:
+        if not self.started:
             if frame.alignment is None:
                 return None
             self._start(frame)
             push(t, self.S, self.C, self.HT, self.HS, self.HC, self.Hi)
         elif frame is not self._frame:
-            throttle = commands.throttle if commands is not None else self._idle
-            if throttle.size != self._mdot.size:  # commands of the vehicle before a separation
-                throttle = self._idle
-            if self.K[0] < 0.5:  # no propellant flows through engines that do not fire
-                throttle = self._idle
-            frame_step(self.S, self.P, frame.dtheta_B, frame.dv_B, frame.h, self._gravity,
-                       self.taus, self.q, t, self.f_mean, self.omega, self.HT, self.HS, self.HC,
-                       self.Hi, self.C, throttle, self._mdot, self._burnt)  # fmt: skip
-            if commands is not None and commands.throttle.size == self._mdot.size:
-                last = self._last_out
-                knowledge(self.K, self._held, commands.throttle, vehicle.thrust_max,
-                          self.S[6:15], self.f_mean, float(self._burnt.sum()),
-                          vehicle.mass_full, vehicle.mass_empty, t, frame.h * len(frame.dv_B),
-                          self.model.mass_correction_time, self._no_out if last is None else last,
-                          last is not None, self._aero, self._has_aero)  # fmt: skip
+            ok = commands is not None and commands.throttle.size == self._ne
+            throttle = commands.throttle if ok else self._idle
+            nav_frame(self.W, self.LW, self.V, self.LV, self.Hi, frame.dtheta_B, frame.dv_B,
+                      frame.h, t, throttle, ok, *self._aero)  # fmt: skip
         self._frame = frame
         self.t = t
         gnss = inputs.get(GnssFrame)
@@ -161,10 +183,11 @@ class InsNavigation:
 
     def _start(self, frame: ImuFrame) -> None:
         a, m = frame.alignment, self.model
-        self.S = np.r_[a.r_I, a.v_I, a.R_IB.ravel(), np.zeros(6)].astype(float)
+        self.S[:] = np.r_[a.r_I, a.v_I, a.R_IB.ravel(), np.zeros(6)]
         s = np.r_[a.sigma, np.full(3, math.hypot(m.gyro_bias, m.gyro_instability)),
                   np.full(3, math.hypot(m.accel_bias, m.accel_instability))]  # fmt: skip
-        self.P = np.diag(s**2)
+        self.P[:] = np.diag(s**2)
+        self.started = True
 
     def _new_vehicle(self, vehicle) -> None:
         """The nominal tables of new vehicle data (set-up, a separation): the engines' mass
@@ -174,21 +197,27 @@ class InsNavigation:
             for e, kg in zip(self._vehicle.layout.engines, self._burnt.tolist()):
                 self.consumed[e.name] = kg
         engines = vehicle.layout.engines
-        self._mdot = np.array([e.thrust_max / (e.isp * G0) for e in engines], float)
-        self._burnt = np.array([self.consumed.get(e.name, 0.0) for e in engines], float)
-        self._idle = np.zeros(len(engines))
-        self._no_thrust = np.zeros(len(engines))  # (thrust is not navigated)
-        self._all_on = np.ones(len(engines), bool)
-        self._none_on = np.zeros(len(engines), bool)
-        v = vehicle
-        self._table = np.ascontiguousarray(v.mass_table)
-        env = vehicle.env
-        self._gravity = np.array([env[GM], env[RADIUS], env[J2], env[J3]])
-        self._planet = np.array([env[ANGLE0], env[RATE], env[RADIUS], env[E2]])
-        self._held = np.zeros(len(engines))
+        ne = self._ne = len(engines)
+        env = np.asarray(vehicle.env, float)
+        table = np.asarray(vehicle.mass_table, float)
+        self.V, self.LV = packed_buffer(vehicle_sizes(ne, table.shape[0], env.size))
+        views = unpack_views(self.V, self.LV, V_FIELDS)
+        views["mdot"][:] = [e.thrust_max / (e.isp * G0) for e in engines]
+        views["burnt"][:] = [self.consumed.get(e.name, 0.0) for e in engines]
+        views["thrust_max"][:] = vehicle.thrust_max
+        views["table"][:] = table.ravel()
+        views["env"][:] = env
+        views["masses"][:] = [vehicle.mass_full, vehicle.mass_empty]
+        views["gravity"][:] = [env[GM], env[RADIUS], env[J2], env[J3]]
+        self._mdot, self._burnt = views["mdot"], views["burnt"]
+        self._idle = np.zeros(ne)
+        self._no_thrust = np.zeros(ne)  # (thrust is not navigated)
+        self._all_on = np.ones(ne, bool)
+        self._none_on = np.zeros(ne, bool)
         self.K[4] = 0.0  # the throttle of the engines before is no evidence
-        self._aero = NO_AERO if vehicle.aero is None else vehicle.aero.packed
-        self._has_aero = vehicle.aero is not None
+        self._aero = pack_aero(NO_AERO if vehicle.aero is None else vehicle.aero.packed)
+        self._aero = (*self._aero, vehicle.aero is not None)
+        self._planet = np.array([env[ANGLE0], env[RATE], env[RADIUS], env[E2]])
         self._vehicle = vehicle
 
     @property
@@ -226,26 +255,25 @@ class InsNavigation:
     # ------------------------------------------------------------------ the output
     def _nav(self, t: float, vehicle, station_B) -> NavState:
         out = np.empty(NAV_OUT)
-        burnt = float(self._burnt.sum()) - self.K[2]
-        nav_output(self.S, self.omega, station_B, self._table, vehicle.mass_full,
-                   vehicle.mass_empty, burnt, vehicle.env, t, out)  # fmt: skip
-        self._last_out = out
-        S, n, x = self.S.copy(), N_VALUES, out.tolist()
-        R = S[6:15].reshape(3, 3)
+        nav_solution(self.W, self.LW, self.V, self.LV, station_B, t, out)
+        n, x, s = N_VALUES, out.tolist(), SOLUTION_AT
+        R = out[s + 6 : s + 15].reshape(3, 3)
         omega = self.omega.copy()
         omega_ctl = omega if self.rate_filter is None else self.rate_filter(t, omega)
         return NavState(
             t, out[0:3], out[3:6], R, omega_ctl, x[6], x[7], x[8], out[9:12],
-            (x[12], x[13], x[14]), x[n], out[n + 1 : n + 4], np.diag(out[n + 4 : n + 7]),
-            x[27], x[28], self._no_thrust, None, self.engine_on, out[29:32], out[32:35],
-            Solution(t, S[0:3], S[3:6], R, S[15:21], self.P.copy(), station_B),
+            (x[12], x[13], x[14]), x[n], out[n + 1 : n + 4],
+            out[INERTIA_AT : INERTIA_AT + 9].reshape(3, 3), x[27], x[28], self._no_thrust, None,
+            self.engine_on, out[29:32], out[32:35],
+            Solution(t, out[s : s + 3], out[s + 3 : s + 6], R, out[s + 15 : s + 21],
+                     self.P.copy(), station_B),
         )  # fmt: skip
 
     @property
     def telemetry(self) -> dict:
         """The filter's 1-sigma in the local NED axes of its own position (channels
         nav_sigma_r_N m, nav_sigma_v_N m/s, nav_sigma_att rad)."""
-        if self.S is None or self.t is None:
+        if not self.started or self.t is None:
             nan = np.full(3, np.nan)
             return {"nav_sigma_r_N": nan, "nav_sigma_v_N": nan, "nav_sigma_att": nan}
         out = np.empty(9)

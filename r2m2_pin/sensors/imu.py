@@ -149,6 +149,9 @@ def _axes(rng, scale: float, misalignment: float) -> np.ndarray:
     return M
 
 
+NOISE_BLOCK = 1024  # samples of white noise drawn at a time
+
+
 class ImuTask:
     """The IMU as a task: reads the truth at its frames (``period`` s), publishes an
     :class:`~r2m2_pin.sensors.messages.ImuFrame` with the samples at ``rate_hz`` since the last
@@ -177,6 +180,7 @@ class ImuTask:
                                  e.arw, e.vrw, e.gyro_quantum, e.accel_quantum, e.gyro_range,
                                  e.accel_range], float)  # fmt: skip
         self._last = None  # (t, r, v, R, omega, p) at the last frame
+        self._noise, self._drawn = np.zeros((0, 12)), 0  # drawn ahead (_draws)
 
     def step(self, t: float, inputs: dict) -> ImuFrame | None:
         r, v, R, w, p = inputs[TruthView].station(self.station_B)
@@ -192,9 +196,19 @@ class ImuTask:
         n = max(1, round(T * self.rate_hz))
         out_th, out_v = np.empty((n, 3)), np.empty((n, 3))
         imu_measure(T, n, r0, v0, R0, w0, r, v, R, w, p, self.gravity, self.M_g, self.M_a,
-                    self.figures, self.state, self.rng.standard_normal((n, 12)), out_th,
-                    out_v)  # fmt: skip
+                    self.figures, self.state, self._draws(n), out_th, out_v)  # fmt: skip
         return ImuFrame(t0, T / n, out_th, out_v, self.station_B)
+
+    def _draws(self, n: int) -> np.ndarray:
+        """The next n samples' standard normal draws (n, 12), taken from the generator in
+        blocks: the same stream as n at a time."""
+        k = self._drawn
+        if k + n > self._noise.shape[0]:
+            rest = self._noise[k:]
+            self._noise = np.concatenate([rest, self.rng.standard_normal((NOISE_BLOCK, 12))])
+            k = 0
+        self._drawn = k + n
+        return self._noise[k : k + n]
 
     def _align(self, r, v, R, w, p) -> Alignment:
         """The station's true state with the alignment errors drawn once."""
