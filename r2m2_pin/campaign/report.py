@@ -58,6 +58,16 @@ TOUCHDOWN_OUTPUTS = (
     "touchdown_propellant_margin",
     "touchdown_max_leg_force",
 )
+def _bins(values: np.ndarray, n: int = 20) -> int:
+    """Histogram bins: ``n``, or one when the finite values span less than their spacing in
+    floating point allows (runs that differ only by round-off)."""
+    v = values[np.isfinite(values)]
+    if v.size == 0:
+        return 1
+    span, scale = float(v.max() - v.min()), float(np.abs(v).max())
+    return n if span > 1e3 * n * np.finfo(float).eps * max(scale, 1e-300) else 1
+
+
 CHI2_2DOF_3SIGMA = 1.0 - np.exp(-4.5)  # share of a 2-D normal inside its 3-sigma ellipse
 
 
@@ -261,7 +271,7 @@ def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Pat
     for a, name in zip(np.ravel(axes), names):
         unit, factor = display(name)
         values = np.array([r.get(name, np.nan) for r in rows], float) * factor
-        a.hist(values[np.isfinite(values)], bins=20)
+        a.hist(values[np.isfinite(values)], bins=_bins(values))
         a.set_title(f"{name} [{unit}]" if unit else name, fontsize=9)
         a.set_ylabel("runs", fontsize=8)
     for a in np.ravel(axes)[len(names) :]:
@@ -358,7 +368,7 @@ def _landing_figure(folder: Path, rows: list[dict], landing: dict, limits: dict)
         values = np.array([r.get(column, np.nan) for r in touched], float)
         values = values[np.isfinite(values)]
         if values.size:
-            a.hist(values, bins=20, color="tab:blue")
+            a.hist(values, bins=_bins(values), color="tab:blue")
         if limit and limits.get(limit):
             a.axvline(limits[limit], color="r", ls="--", label="limit")
             a.legend(fontsize=8)
