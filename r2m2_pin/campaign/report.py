@@ -58,6 +58,8 @@ TOUCHDOWN_OUTPUTS = (
     "touchdown_propellant_margin",
     "touchdown_max_leg_force",
 )
+
+
 def _bins(values: np.ndarray, n: int = 20) -> int:
     """Histogram bins: ``n``, or one when the finite values span less than their spacing in
     floating point allows (runs that differ only by round-off)."""
