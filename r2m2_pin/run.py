@@ -96,6 +96,17 @@ class Prepared:
             result.summary["parts"]["bending"] = [pj.names[s] for s in pj.bending]
         result.vehicle_urdf = self.plant.vm.urdf
         guidance = getattr(self.gnc, "guidance", None)
+        planner = next((t for t in self.fsw.tasks if t.name == "planner"), None)
+        if planner is not None and hasattr(planner, "log"):
+            solves = planner.log
+            times = [e["solve_time"] for e in solves]
+            result.summary["convex"] = {
+                "solves": len(solves),
+                "failed": [e for e in solves if e["status"] != "optimal"],
+                "fallback_frames": getattr(guidance, "fallback_frames", 0),
+                "solve_time_median": float(np.median(times)) if times else None,
+                "first_plan": solves[0] if solves else None,
+            }
         if hasattr(guidance, "ignitions"):
             result.summary["relights"] = dict(guidance.ignitions)
             if guidance.refused:
@@ -269,6 +280,14 @@ def build_flight_software(
             sensors, model = sensor_tasks(s, vehicle, period, source)
             nav = InsNavigation(model, vehicle.planet, period, gnc.rate_filter)
             tasks = [*sensors, nav, *tasks[1:]]
+        if any(ph.guidance == "convex" for ph in s.phases):  # the on-board landing planner
+            from .gnc.planner import ConvexPlanner
+
+            mission = s.mission or MissionSpec()
+            planner = ConvexPlanner(gnc.guidance, mission, s.propulsion.min_throttle,
+                                    period=period, latency=mission.convex_latency)  # fmt: skip
+            at = next(i for i, t in enumerate(tasks) if t.name == "guidance")
+            tasks.insert(at, planner)
     from .fsw.user import apply_entries
 
     tasks = apply_entries(tasks, s.flight_software, period, source, base)

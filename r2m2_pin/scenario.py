@@ -413,7 +413,7 @@ class WhenSpec(_Spec):
 
 GUIDANCE_MODES = (
     "profile", "hold", "vertical", "retrograde", "boostback", "aero_descent", "landing",
-    "terminal",
+    "terminal", "convex",
 )  # fmt: skip
 
 
@@ -486,6 +486,19 @@ class MissionSpec(_Spec):
     ground_slope_azimuth: float = 0.0  # rad from north: the direction the pad falls towards
     gate_max_tilt: Annotated[float, _within(0.0, 30.0, "gate_max_tilt")] = (
         0.08726646259971647  # 5 deg at the gate, down to terminal_max_tilt at touchdown
+    )
+    # the convex landing burn (guidance "convex", r2m2_pin.gnc.planner)
+    convex_nodes: Annotated[int, Field(ge=3, le=400)] = 50
+    convex_replan: Pos = 1.0  # s between solves
+    convex_latency: NonNeg = 0.1  # s from the state a plan is solved on to its use
+    convex_throttle_margin: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.1  # of full thrust
+    convex_glide_slope: Annotated[float, _within(0.0, 89.0, "convex_glide_slope")] = (
+        0.08726646259971647  # 5 deg above the horizontal, about the landing point
+    )
+    convex_drag: Literal["previous", "none"] = "previous"  # the previous plan's drag, or none
+    convex_tracking_bandwidth: NonNeg = 0.5  # rad/s: PD on the planned state between solves
+    convex_max_tilt: Annotated[float, _within(0.0, 45.0, "convex_max_tilt")] = (
+        0.17453292519943295  # 10 deg: the plan's thrust tilt, below what guidance may fly
     )
 
 

@@ -7,7 +7,7 @@ part replaced on the Gnc takes effect) and reads only its declared messages:
 task                    inputs                              output
 ======================  ==================================  ======================
 ``navigation``          TruthView                           NavState
-``guidance``            NavState, VehicleData               Reference
+``guidance``            NavState, VehicleData, DescentPlan  Reference
 ``control``             NavState, Reference, VehicleData    MomentCommand
 ``allocation``          NavState, MomentCommand, VehicleData Commands
 ``open_loop``           VehicleData                         Commands
@@ -28,6 +28,7 @@ import numpy as np
 
 from ..dynamics import Commands
 from ..gnc import Reference
+from ..gnc.planner import DescentPlan
 from ..navigation import NavState
 from .messages import MomentCommand, TruthView
 from .vehicle import VehicleData
@@ -59,12 +60,19 @@ class GuidanceTask(_Rate):
 
     gnc: object = None
     name: str = "guidance"
-    inputs: tuple = (NavState, VehicleData)
+    inputs: tuple = (NavState, VehicleData, DescentPlan)
     output: type = Reference
+    _plan: object = None
 
     def step(self, t: float, inputs: dict) -> Reference | None:
         if NavState not in inputs:  # nothing navigated yet (a delayed navigation)
             return None
+        plan = inputs.get(DescentPlan)
+        if plan is not None and plan is not self._plan:  # a new convex plan
+            self._plan = plan
+            take = getattr(self.gnc.guidance, "take_plan", None)
+            if take is not None:
+                take(plan)
         return self.gnc.guidance(t, inputs[NavState], inputs[VehicleData])
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:

@@ -25,6 +25,9 @@ the planet; positions of the CoM relative to the site and planet-relative veloci
   ``divert_lead`` before the gate (its time to go floored at ``divert_min_time``), tilt
   limited to ``landing_max_tilt``; ignition when the ignition margin at ``landing_throttle``
   reaches zero.
+* ``convex``: the fuel-optimal burn to the gate planned on board (r2m2_pin.gnc.planner, a task
+  re-solving it every ``convex_replan`` s): the planned thrust's direction and magnitude of
+  the interval it is in; the braking law while no plan is valid.
 * ``terminal``: constant vertical speed ``gate_speed`` down to touchdown, horizontal velocity
   and position nulled by a critically damped PD of natural frequency ``terminal_bandwidth``
   (well below the attitude loop's), tilt limited to ``gate_max_tilt`` at the gate shrinking linearly
@@ -114,6 +117,13 @@ class MissionGuidance:
     _impact_memo: tuple | None = None  # (state key, prediction) of the last impact() call
     _site_memo: tuple | None = None  # (state key, site_state) of the last site_state() call
     _names: tuple | None = None  # (layout, engine names)
+    plan: object | None = None  # the convex planner's last DescentPlan with a plan
+    fallback_frames: int = 0  # frames of the convex law flown on the braking law
+
+    def take_plan(self, message) -> None:
+        """A convex plan (r2m2_pin.gnc.planner.DescentPlan): flown from now on; a failed solve
+        (no plan) hands the burn to the braking law until a plan succeeds."""
+        self.plan = message if message.plan is not None else None
 
     # ------------------------------------------------------------------ frames
     def R_GI(self, t: float, vehicle) -> np.ndarray:
@@ -277,6 +287,25 @@ class MissionGuidance:
             tilt = min(mag / abs(lift), p.aero_max_tilt)
             n = a_perp / mag * math.copysign(1.0, lift)
             return math.cos(tilt) * u + math.sin(tilt) * n
+        if mode == "convex":  # the planned thrust, else (no plan, a failed solve) braking
+            planned = None if self.plan is None else self.plan.thrust_T(t)
+            if planned is None:
+                self.fallback_frames += 1
+                thrust_T = self._landing_thrust(t, nav, vehicle, "landing", r_T, v_T)
+            else:  # its horizontal acceleration, the body's lift counted as the braking law does
+                wn = p.convex_tracking_bandwidth  # and a PD on the planned state between solves
+                if wn > 0.0:
+                    ref = self.plan.state_T(t)
+                    dr, dv = ref[0] - r_T, ref[1] - v_T  # (the plan's CoM, as r_T)
+                    planned = planned + nav.mass * (wn * wn * dr + 2.0 * wn * dv)
+                up = max(-float(planned[2]), 0.0)
+                a_h = planned[:2] / nav.mass
+                per_rad = up / nav.mass + self._lift_per_rad(nav, vehicle)
+                thrust_T = self._tilted(nav, vehicle, a_h, up, per_rad, p.landing_max_tilt)
+            mag = math.sqrt(float(thrust_T @ thrust_T))
+            if out is not None:
+                out["thrust"] = mag
+            return R_IT @ (thrust_T / mag) if mag > 0.0 else R_IT @ UP_T
         if mode in ("landing", "terminal"):
             thrust_T = self._landing_thrust(t, nav, vehicle, mode, r_T, v_T)
             mag = math.sqrt(float(thrust_T @ thrust_T))
@@ -337,6 +366,13 @@ class MissionGuidance:
             f = min(max(h / p.gate_height, 0.0), 1.0) if p.gate_height > 0.0 else 0.0
             tilt_max = p.terminal_max_tilt + f * max(p.gate_max_tilt - p.terminal_max_tilt, 0.0)
             per_rad = up / m
+        return self._tilted(nav, vehicle, a_h, up, per_rad, tilt_max)
+
+    def _tilted(self, nav, vehicle, a_h, up: float, per_rad: float, tilt_max: float):
+        """Thrust (N, T axes) of vertical component ``up`` (N) tilted for the horizontal
+        acceleration ``a_h`` (m/s^2, north-east): ``per_rad`` the horizontal acceleration per
+        radian of tilt (thrust over mass, plus the body's lift), tilt within ``tilt_max``, the
+        full thrust of the phase's engines not exceeded (braking first)."""
         n = math.hypot(a_h[0], a_h[1])
         if n < 1e-9:
             return np.array((0.0, 0.0, -up))

@@ -37,9 +37,11 @@ class Track:
         if T <= 1e-9:
             self._last = last
             return out
-        phi = np.empty(3)
-        relative_rotation(R0, R, phi)
+        phi = None  # the frame's rotation, found once an epoch falls in it
         while self._next_k * self.period <= t + 1e-9:
+            if phi is None:
+                phi = np.empty(3)
+                relative_rotation(R0, R, phi)
             te = self._next_k * self.period
             self._next_k += 1
             rs, vs, Rs, ws = np.empty(3), np.empty(3), np.empty((3, 3)), np.empty(3)

@@ -1,0 +1,62 @@
+"""booster-return-convex: the landing burn planned on board by the convex programme."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from r2m2_pin.gnc.planner import ConvexPlanner, DescentPlan
+from r2m2_pin.navigation import NavState
+from r2m2_pin.run import prepare
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def flown():
+    p = prepare("booster-return-convex")
+    return p, p.run()
+
+
+def _planner(p):
+    return next(t for t in p.fsw.tasks if t.name == "planner")
+
+
+def test_the_convex_landing_lands_within_the_limits(flown):
+    """The nominal mission on its navigation filter, its landing burn flown on the plans:
+    landed within the touchdown limits; about a solve a second over the burn, every optimal
+    plan tight (||T|| = Gamma at every node to 1e-6 relative: the relaxation is lossless on
+    the shipped case)."""
+    p, r = flown
+    assert r.status == "landed", r.message
+    c = r.summary["convex"]
+    assert c["solves"] >= 10 and c["first_plan"]["status"] == "optimal"
+    assert 0.0 < c["first_plan"]["fuel"] < 10_000.0
+    gaps = [e["gap"] for e in _planner(p).log if e["status"] == "optimal"]
+    assert len(gaps) >= 10 and max(gaps) < 1e-6
+
+
+def test_a_failed_solve_falls_back_to_the_braking_law(flown):
+    """A gate out of reach (the stage 2 km higher and falling at 900 m/s): the planner logs
+    the solver's status and publishes no plan; guidance then drops its plan and the convex
+    law flies the braking law's thrust."""
+    p, _ = flown
+    planner, guidance = _planner(p), p.gnc.guidance
+    fresh = ConvexPlanner(guidance, planner.params, planner.min_throttle)
+    phase = next(ph for ph in p.scenario.phases if ph.guidance == "convex")
+    fresh.enter_phase(phase, 0.0, {})
+    nav = p.fsw.bus[NavState]
+    vehicle = p.fsw.bus[type(p.vehicle)]
+    up = nav.r_I / np.linalg.norm(nav.r_I)
+    fast = replace(nav, r_I=nav.r_I + 2000.0 * up, v_I=nav.v_I - 900.0 * up)
+    msg = fresh.step(nav.t, {NavState: fast, type(vehicle): vehicle})
+    assert isinstance(msg, DescentPlan) and msg.plan is None
+    assert msg.status != "optimal" and fresh.log[-1]["status"] == msg.status
+    guidance.take_plan(msg)
+    assert guidance.plan is None
+    before = guidance.fallback_frames
+    guidance.enter(phase, nav.t, fast, vehicle)
+    guidance(nav.t, fast, vehicle)
+    assert guidance.fallback_frames == before + 1
