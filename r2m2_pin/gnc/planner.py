@@ -23,12 +23,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..fsw.vehicle import VehicleData
 from ..navigation import NavState
-from .convex import ConvexDescent, DescentLimits, Plan
+
+if TYPE_CHECKING:  # cvxpy is imported only when a convex phase plans (it takes a second)
+    from .convex import ConvexDescent, DescentLimits, Plan
 
 G0 = 9.80665
 
@@ -90,7 +93,7 @@ class ConvexPlanner:
     _active: bool = False
     _next: float = math.inf
     _last: DescentPlan | None = None
-    _problem: tuple | None = None  # (limits, ConvexDescent)
+    _problems: dict = field(default_factory=dict)  # DescentLimits -> ConvexDescent
     _phase: object = None
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
@@ -99,6 +102,8 @@ class ConvexPlanner:
         self._next, self._last = (t if self._active else math.inf), None
 
     def _limits(self, nav, vehicle, phase) -> DescentLimits:
+        from .convex import DescentLimits
+
         p, mg = self.params, self.mission
         names = [e.name for e in vehicle.layout.engines]
         use = phase.engines if phase is not None and phase.engines is not None else names
@@ -115,9 +120,12 @@ class ConvexPlanner:
         )  # fmt: skip
 
     def _descent(self, limits: DescentLimits) -> ConvexDescent:
-        if self._problem is None or self._problem[0] != limits:
-            self._problem = (limits, ConvexDescent(limits, self.params.convex_nodes))
-        return self._problem[1]
+        """The programme of these limits, built once."""
+        from .convex import ConvexDescent
+
+        if limits not in self._problems:
+            self._problems[limits] = ConvexDescent(limits, self.params.convex_nodes)
+        return self._problems[limits]
 
     def _drag(self, plan: Plan | None, t_shift: float, nodes: int, t_f: float, nav, vehicle):
         """The known drag (N, 3) m/s^2 per interval of a burn of t_f s starting t_shift s into
@@ -143,9 +151,8 @@ class ConvexPlanner:
         mg, p = self.mission, self.params
         self._next = t + p.convex_replan
         r_T, v_T, _ = mg.site_state(t, nav, vehicle)
-        offset = -float(r_T[2]) - mg.lowest_point_height(
-            nav, r_T, vehicle
-        )  # CoM over the low point
+        # the CoM's height over the lowest point: the gate is the lowest point's
+        offset = -float(r_T[2]) - mg.lowest_point_height(nav, r_T, vehicle)
         r0, v0 = to_U(r_T), to_U(v_T)
         r_f = (p.gate_height + offset, 0.0, 0.0)
         v_f = (-p.gate_speed, 0.0, 0.0)
@@ -161,6 +168,8 @@ class ConvexPlanner:
                 if not plan.optimal:
                     plan = cd.plan(r0, v0, nav.mass, r_f, v_f, a, (0.7 * t_go, 1.3 * t_go), 4)
         if plan is None:  # the first: drag along a velocity falling linearly to the gate's
+            from .convex import Plan
+
             guess = None
             if p.convex_drag != "none":
                 t_b = float(np.linalg.norm(v0)) / max(cd.limits.rho2 / nav.mass - mg.site.g, 1.0)
@@ -177,8 +186,8 @@ class ConvexPlanner:
                     again = cd.plan(r0, v0, nav.mass, r_f, v_f, a,
                                     (0.8 * plan.t_f, 1.2 * plan.t_f), 4)  # fmt: skip
                     plan = again if again.optimal else plan
+        t_go = plan.t_f if last is None else max(last.t_f - (t - self._last.t0), 1.0)
         if not plan.optimal:  # the target out of reach: the closest reachable gate
-            t_go = plan.t_f if last is None else max(last.t_f - (t - self._last.t0), 1.0)
             near = cd.plan(r0, v0, nav.mass, r_f, v_f, None, (0.5 * t_go, 1.5 * t_go), 4,
                            min_error=True)  # fmt: skip
             if near.optimal:
