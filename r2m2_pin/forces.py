@@ -360,20 +360,16 @@ def applied_forces(
 TABLE_LEAVES = leaves(ForceTables)
 
 
-def pack_tables(tb: ForceTables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(floats, integers, layout): the tables' arrays flattened in TABLE_LEAVES order into one
-    float64 and one int64 buffer; ``layout`` (n_leaves, 4) offset and up to three dimensions."""
+def pack_arrays(arrays, integer) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(floats, integers, layout): ``arrays`` (up to three dimensions each) flattened in order
+    into one float64 buffer and one int64 buffer (those flagged ``integer``); ``layout`` (n, 4)
+    each one's offset in its buffer and its three dimensions (1 past its own)."""
     floats, ints, layout = [], [], []
     nf = ni = 0
-    for name, ndim, integer in TABLE_LEAVES:
-        value = tb
-        for part in name.split("."):
-            value = getattr(value, part)
-        arr = np.asarray(value)
-        if arr.ndim != ndim:
-            raise ValueError(f"table {name}: {arr.ndim} dimensions, expected {ndim}")
-        shape = list(arr.shape) + [1] * (3 - ndim)
-        if integer:
+    for arr, is_int in zip(arrays, integer):
+        arr = np.asarray(arr)
+        shape = list(arr.shape) + [1] * (3 - arr.ndim)
+        if is_int:
             layout.append([ni, *shape])
             ints.append(arr.astype(np.int64).ravel())
             ni += arr.size
@@ -386,6 +382,21 @@ def pack_tables(tb: ForceTables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         np.concatenate(ints) if ints else np.zeros(0, np.int64),
         np.array(layout, np.int64),
     )
+
+
+def pack_tables(tb: ForceTables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(floats, integers, layout) of :func:`pack_arrays` for the tables' arrays in
+    TABLE_LEAVES order."""
+    arrays = []
+    for name, ndim, _ in TABLE_LEAVES:
+        value = tb
+        for part in name.split("."):
+            value = getattr(value, part)
+        arr = np.asarray(value)
+        if arr.ndim != ndim:
+            raise ValueError(f"table {name}: {arr.ndim} dimensions, expected {ndim}")
+        arrays.append(arr)
+    return pack_arrays(arrays, [integer for _, _, integer in TABLE_LEAVES])
 
 
 #: ``held`` of applied_forces_packed: per-engine, per-joint and per-thruster slices of the

@@ -17,6 +17,8 @@ import numpy as np
 
 from ..aero.database import AeroTables
 from ..environment.frames import geodetic_xyz
+from ..force_unpack import _f1, _f2, _f3
+from ..forces import pack_arrays
 from ..jit import kernel
 from ..navigation import N_VALUES, navigation_values
 from ..sensors.kinematics import so3_exp
@@ -315,40 +317,18 @@ def unpack_views(buffer, offsets, names) -> dict[str, np.ndarray]:
 
 
 def pack_aero(tables):
-    """An AeroTables as (floats, ints, layout): its arrays flattened into one float64 and one
-    int64 buffer, ``layout`` (8, 4) offset and up to three dimensions per field."""
-    floats, ints, layout, nf, ni = [], [], [], 0, 0
-    for arr in tables:
-        arr = np.asarray(arr)
-        shape = list(arr.shape) + [1] * (3 - arr.ndim)
-        if arr.dtype.kind == "i":
-            layout.append([ni, *shape])
-            ints.append(arr.astype(np.int64).ravel())
-            ni += arr.size
-        else:
-            layout.append([nf, *shape])
-            floats.append(arr.astype(np.float64).ravel())
-            nf += arr.size
-    return np.concatenate(floats), np.concatenate(ints), np.array(layout, np.int64)
+    """An AeroTables as r2m2_pin.forces.pack_arrays buffers (floats, ints, layout)."""
+    arrays = [np.asarray(a) for a in tables]
+    return pack_arrays(arrays, [a.dtype.kind == "i" for a in arrays])
 
 
 @kernel
 def unpack_aero(f, i, lay):
     """The AeroTables of :func:`pack_aero`'s buffers, as views."""
     return AeroTables(
-        f[lay[0, 0] : lay[0, 0] + lay[0, 1]],
-        f[lay[1, 0] : lay[1, 0] + lay[1, 1]],
-        i[lay[2, 0] : lay[2, 0] + lay[2, 1]],
-        i[lay[3, 0] : lay[3, 0] + lay[3, 1]],
-        f[lay[4, 0] : lay[4, 0] + lay[4, 1] * lay[4, 2]].reshape((lay[4, 1], lay[4, 2])),
-        f[lay[5, 0] : lay[5, 0] + lay[5, 1] * lay[5, 2] * lay[5, 3]].reshape(
-            (lay[5, 1], lay[5, 2], lay[5, 3])
-        ),
-        f[lay[6, 0] : lay[6, 0] + lay[6, 1]],
-        f[lay[7, 0] : lay[7, 0] + lay[7, 1] * lay[7, 2] * lay[7, 3]].reshape(
-            (lay[7, 1], lay[7, 2], lay[7, 3])
-        ),
-    )
+        _f1(f, lay[0]), _f1(f, lay[1]), _f1(i, lay[2]), _f1(i, lay[3]), _f2(f, lay[4]),
+        _f3(f, lay[5]), _f1(f, lay[6]), _f3(f, lay[7]),
+    )  # fmt: skip
 
 
 @kernel
