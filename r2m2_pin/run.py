@@ -99,14 +99,21 @@ class Prepared:
         planner = next((t for t in self.fsw.tasks if t.name == "planner"), None)
         if planner is not None and hasattr(planner, "log"):
             solves = planner.log
-            times = [e["solve_time"] for e in solves]
+            times = [s for cd in planner._problems.values() for s in cd.solve_times]
             result.summary["convex"] = {
-                "solves": len(solves),
+                "plans": len(solves),
+                "solves": len(times),  # the programme's, over the final-time searches
                 "failed": [e for e in solves if e["status"] != "optimal"],
                 "fallback_frames": getattr(guidance, "fallback_frames", 0),
                 "solve_time_median": float(np.median(times)) if times else None,
+                "solve_time_p95": float(np.percentile(times, 95)) if times else None,
                 "first_plan": solves[0] if solves else None,
+                "target_T": [float(x) for x in getattr(guidance, "target_T", np.zeros(3))[:2]],
             }
+            td = result.summary.get("touchdown")
+            if td and td.get("position_T") is not None:  # the miss from the (diverted) target
+                d = np.subtract(td["position_T"], result.summary["convex"]["target_T"])
+                result.summary["convex"]["miss_from_target"] = float(np.hypot(*d))
         if hasattr(guidance, "ignitions"):
             result.summary["relights"] = dict(guidance.ignitions)
             if guidance.refused:

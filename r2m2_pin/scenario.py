@@ -500,6 +500,8 @@ class MissionSpec(_Spec):
     convex_max_tilt: Annotated[float, _within(0.0, 45.0, "convex_max_tilt")] = (
         0.17453292519943295  # 10 deg: the plan's thrust tilt, below what guidance may fly
     )
+    convex_freeze: NonNeg = 3.0  # s of plan left below which it is tracked, no longer re-solved
+    convex_divert: float = 0.0  # m: the target moved cross-range at ignition (+: right of track)
 
 
 class OutputSpec(_Spec):

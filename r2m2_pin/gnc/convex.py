@@ -35,9 +35,12 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
-from scipy.linalg import expm
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+# Clarabel's tolerances: 1e-7 (its default 1e-8 stalls at ~1.2e-8 on some final times of the
+# shipped burn, "almost solved"); 1e-7 of the scaled fuel is grams
+TIGHT = 1e-6  # the relaxation's gap below which a plan is taken as lossless
+SOLVER_SETTINGS = {"CLARABEL": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7}}
 
 
 @dataclass(frozen=True)
@@ -84,6 +87,22 @@ class Plan:
     def optimal(self) -> bool:
         return self.status == cp.OPTIMAL
 
+    @property
+    def gap(self) -> float:
+        """The relaxation's gap, max_k | ||T_k|| - Gamma_k | / Gamma_k (0 when tight; nan
+        without a solution)."""
+        if not self.optimal:
+            return math.nan
+        T = np.linalg.norm(self.thrust_U, axis=1)
+        return float(np.max(np.abs(T - self.gamma) / self.gamma))
+
+    @property
+    def tight(self) -> bool:
+        """Optimal and lossless: ||T_k|| = Gamma_k at every node to ``TIGHT``. (Away from the
+        optimal final time the relaxation may be slack, typically on the last interval, where
+        the vertical approach asks for less than the minimum thrust: not a flyable burn.)"""
+        return self.optimal and self.gap <= TIGHT
+
 
 def _skew(w) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -91,14 +110,22 @@ def _skew(w) -> np.ndarray:
 
 def discretise(omega_U, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """(Phi (6, 6), G (6, 3)): x_{k+1} = Phi x_k + G a_k for x = (r, v) in the rotating frame
-    under an acceleration a held over dt (exact: the exponential of the augmented matrix)."""
+    under an acceleration a held over dt (exact: the exponential of the augmented matrix, by its
+    Taylor series summed to round-off; |omega| dt is tiny, so it converges in a few terms, ten
+    times faster than scipy's Pade expm on this 9 x 9 matrix)."""
     W = _skew(omega_U)
     M = np.zeros((9, 9))
     M[0:3, 3:6] = np.eye(3)
     M[3:6, 0:3] = -W @ W
     M[3:6, 3:6] = -2.0 * W
     M[3:6, 6:9] = np.eye(3)
-    E = expm(M * dt)
+    M *= dt
+    E, term = np.eye(9), np.eye(9)
+    for k in range(1, 30):
+        term = term @ M / k
+        E += term
+        if np.abs(term).max() < 1e-17 * max(1.0, dt):
+            break
     return E[0:6, 0:6], E[0:6, 6:9]
 
 
@@ -113,6 +140,7 @@ class ConvexDescent:
             raise ValueError(f"thrust band must be 0 < rho1 < rho2, got {limits.rho1}, "
                              f"{limits.rho2}")  # fmt: skip
         self.limits, self.N, self.solver = limits, int(nodes), solver
+        self.solve_times: list[float] = []  # s, every solve's (cvxpy's and the solver's)
         N = self.N
         self.p = {
             "Phi": cp.Parameter((6, 6)), "G": cp.Parameter((6, 3)),
@@ -140,13 +168,14 @@ class ConvexDescent:
             cp.norm(u, 2, axis=1) <= s,
             s >= cp.multiply(p["mu1"], 1.0 - dz[:N] + 0.5 * cp.square(dz[:N])),
             s <= cp.multiply(p["mu2"], 1.0 - dz[:N]),
-            dz >= 0.0,
-            dz <= p["dz_max"],
+            dz[1:] >= 0.0,  # (at node 0, dz = 0 is fixed: a bound there has no interior)
+            dz[1:] <= p["dz_max"][1:],
             dz[N] >= p["dz_min_f"],  # the dry mass remains
             u[:, 0] >= cos_t * s,
-            # the glide slope about the landing point (the target, or the closest reachable)
-            cp.norm(x[1:, 1:3] - np.ones((N, 1)) @ x[N : N + 1, 1:3], 2, axis=1) * tan_g
-            <= x[1:, 0] - x[N, 0],
+            # the glide slope about the landing point (the target, or the closest reachable),
+            # at the nodes before it (at the point itself the cone is its apex: no interior)
+            cp.norm(x[1:N, 1:3] - np.ones((N - 1, 1)) @ x[N : N + 1, 1:3], 2, axis=1) * tan_g
+            <= x[1:N, 0] - x[N, 0],
             x[N, 0] == p["xf"][0],
             x[N, 3:6] == p["xf"][3:6],
             u[N - 1, 1:3] == 0.0,  # upright thrust at touchdown
@@ -239,11 +268,15 @@ class ConvexDescent:
         try:
             with warnings.catch_warnings():  # an inaccurate solve is reported by its status
                 warnings.simplefilter("ignore", UserWarning)
-                prob.solve(solver=self.solver, warm_start=True)
+                prob.solve(
+                    solver=self.solver, warm_start=True, **SOLVER_SETTINGS.get(self.solver, {})
+                )
             status = prob.status
         except cp.SolverError as exc:
             status = f"solver_error: {exc}"
-        return status, time.perf_counter() - t0
+        seconds = time.perf_counter() - t0
+        self.solve_times.append(seconds)
+        return status, seconds
 
     def bracket(self, v0_U, m0: float) -> tuple[float, float]:
         """The final times (s) any burn must lie within (Açıkmeşe & Ploen, 2007): at least
@@ -260,8 +293,10 @@ class ConvexDescent:
         """The burn of least fuel (with ``min_error``: of least miss, then least fuel) over
         the final time: ``scan`` final times spread over the bracket (default
         :meth:`bracket`) find the best feasible one, then a golden-section search in the
-        intervals either side of it, to ``tol`` s. The cost need not be unimodal where the
-        burn becomes infeasible; the scan keeps the search inside the feasible part."""
+        intervals either side of it, to ``tol`` s. Only tight plans count (:attr:`Plan.tight`).
+        The cost need not be unimodal where the burn becomes infeasible (the fuel optimum often
+        lies at the shortest feasible final time); the scan keeps the search inside the
+        feasible part, and the golden section then closes on the boundary."""
         lo, hi = bracket if bracket is not None else self.bracket(v0_U, m0)
         args = (r0_U, v0_U, m0)
         kw = dict(r_f=r_f, v_f=v_f, a_ext=a_ext, min_error=min_error)
@@ -269,7 +304,7 @@ class ConvexDescent:
 
         def score(pl: Plan) -> float:
             """Fuel (kg); with ``min_error`` the miss (m) first, the fuel breaking ties."""
-            if not pl.optimal:
+            if not pl.tight:
                 return math.inf
             if not min_error:
                 return pl.fuel
@@ -280,6 +315,10 @@ class ConvexDescent:
         cost = [score(pl) for pl in plans]
         best = int(np.argmin(cost))
         if not math.isfinite(cost[best]):
+            slack = next((pl for pl in plans if pl.optimal), None)
+            if slack is not None:  # solved, but not a flyable burn at any final time tried
+                slack.status = "relaxation_not_tight"
+                return slack
             return plans[best]
         a, b = grid[max(best - 1, 0)], grid[min(best + 1, scan - 1)]
         results = {float(grid[best]): plans[best]}

@@ -119,6 +119,7 @@ class MissionGuidance:
     _names: tuple | None = None  # (layout, engine names)
     plan: object | None = None  # the convex planner's last DescentPlan with a plan
     fallback_frames: int = 0  # frames of the convex law flown on the braking law
+    target_T: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m: the divert (NED)
 
     def take_plan(self, message) -> None:
         """A convex plan (r2m2_pin.gnc.planner.DescentPlan): flown from now on; a failed solve
@@ -131,7 +132,8 @@ class MissionGuidance:
         return self.R_EG.T @ R_IE(vehicle.planet, t).T
 
     def site_state(self, t: float, nav, vehicle):
-        """(r_T m, v_T m/s, R_IT): CoM relative to the site and planet-relative velocity in T."""
+        """(r_T m, v_T m/s, R_IT): CoM relative to the target (the site, or the site moved by a
+        divert, ``target_T``) and the planet-relative velocity, in T."""
         key = (t, *nav.r_I.tolist(), *nav.v_I.tolist())
         if self._site_memo is not None and self._site_memo[0] == key:
             return self._site_memo[1]  # the same state: the law, its telemetry, a condition
@@ -141,7 +143,8 @@ class MissionGuidance:
         r, v = nav.r_I, nav.v_I
         v_rel_I = np.array((v[0] + w * r[1], v[1] - w * r[0], v[2]))
         R_IT = R_IE_t @ self.site.R_ET
-        out = (R_IT.T @ (r - R_IE_t @ self.site.r_E), R_IT.T @ v_rel_I, R_IT)
+        r_T = R_IT.T @ (r - R_IE_t @ self.site.r_E) - self.target_T
+        out = (r_T, R_IT.T @ v_rel_I, R_IT)
         self._site_memo = (key, out)
         return out
 
@@ -195,6 +198,11 @@ class MissionGuidance:
     # ------------------------------------------------------------------ phases
     def enter(self, phase, t: float, nav, vehicle) -> None:
         self.phase, self._steer = phase, None
+        d = self.params.convex_divert if self.params is not None else 0.0
+        if phase is not None and phase.guidance == "convex" and d and not self.target_T.any():
+            down = self.site.downrange_T  # the divert: the target moved right of the track
+            self.target_T = d * np.array((-down[1], down[0], 0.0))
+            self._site_memo = self._impact_memo = None
         self._hold_R_GB = self.R_GI(t, vehicle) @ nav.R_IB
 
     def _available_thrust(self, vehicle, nav, phase) -> float:
@@ -289,8 +297,10 @@ class MissionGuidance:
             return math.cos(tilt) * u + math.sin(tilt) * n
         if mode == "convex":  # the planned thrust, else (no plan, a failed solve) braking
             planned = None if self.plan is None else self.plan.thrust_T(t)
-            if planned is None:
-                self.fallback_frames += 1
+            left = math.inf if self.plan is None else self.plan.t0 + self.plan.plan.t_f - t
+            if planned is None or left < p.convex_freeze:  # no plan, or the last seconds:
+                if left >= p.convex_freeze:  # the braking law's closed loop to the gate
+                    self.fallback_frames += 1
                 thrust_T = self._landing_thrust(t, nav, vehicle, "landing", r_T, v_T)
             else:  # its horizontal acceleration, the body's lift counted as the braking law does
                 wn = p.convex_tracking_bandwidth  # and a PD on the planned state between solves

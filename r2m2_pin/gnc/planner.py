@@ -34,6 +34,11 @@ if TYPE_CHECKING:  # cvxpy is imported only when a convex phase plans (it takes 
     from .convex import ConvexDescent, DescentLimits, Plan
 
 G0 = 9.80665
+# the density's scale height near the ground (m): -1 / (d ln rho / dh) of the US Standard
+# Atmosphere 1976 troposphere, (g0 / (R L) - 1) L / T0 with L = 6.5 K/km, T0 = 288.15 K
+DENSITY_SCALE_HEIGHT = 1.0 / ((G0 / (287.05287 * 0.0065) - 1.0) * 0.0065 / 288.15)
+REPLAN_TOL = 0.25  # s: the final time's search tolerance in a re-plan
+DRAG_PASSES = 2  # re-solves of the first plan with the drag along the plan before
 
 
 @dataclass
@@ -95,6 +100,8 @@ class ConvexPlanner:
     _last: DescentPlan | None = None
     _problems: dict = field(default_factory=dict)  # DescentLimits -> ConvexDescent
     _phase: object = None
+    _vehicle: object = None
+    _R_IT: np.ndarray | None = None
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
         self._phase = phase
@@ -127,22 +134,34 @@ class ConvexPlanner:
             self._problems[limits] = ConvexDescent(limits, self.params.convex_nodes)
         return self._problems[limits]
 
-    def _drag(self, plan: Plan | None, t_shift: float, nodes: int, t_f: float, nav, vehicle):
+    def _drag(self, plan: Plan | None, t_shift: float, nodes: int, t_f: float, nav, r_T, v_T):
         """The known drag (N, 3) m/s^2 per interval of a burn of t_f s starting t_shift s into
-        ``plan``: the plan's own drag at those times (zero without a plan or drag model)."""
+        ``plan``: -rho C_D A |v_air| v_air / (2 m) at the plan's velocity, height and mass at
+        the intervals' midpoints (None without a plan or a drag model). The air data are the
+        navigated ones now: the wind held, the density scaled with height by the troposphere's
+        scale height, the speed of sound held for the Mach number."""
         if plan is None or not plan.optimal or self.params.convex_drag == "none":
             return None
         mg = self.mission
-        mach, cda = mg.cda(vehicle)
-        rho = mg._density(nav)
-        if rho <= 0.0 or not np.any(cda):
+        mach_tab, cda_tab = mg.cda(self._vehicle)
+        rho0 = mg._density(nav)
+        air = math.sqrt(float(nav.v_air_B @ nav.v_air_B))
+        if rho0 <= 0.0 or not np.any(cda_tab) or nav.mach <= 0.0:
             return None
+        sound = air / nav.mach
+        wind_U = to_U(v_T - self._R_IT.T @ (nav.R_IB @ nav.v_air_B))  # the wind, T then U
         ts = t_shift + (np.arange(nodes) + 0.5) * (t_f / nodes)
-        v = np.array([np.interp(ts, plan.t, plan.v_U[:, i]) for i in range(3)]).T
+        v = np.array([np.interp(ts, plan.t, plan.v_U[:, i]) for i in range(3)]).T - wind_U
+        h = np.interp(ts, plan.t, plan.r_U[:, 0])
         m = np.interp(ts, plan.t, plan.mass)
         speed = np.linalg.norm(v, axis=1)
-        k = rho * float(np.interp(nav.mach, mach, cda)) / (2.0 * m)
+        rho = rho0 * np.exp(-(h - float(-r_T[2])) / DENSITY_SCALE_HEIGHT)
+        k = rho * np.interp(speed / sound, mach_tab, cda_tab) / (2.0 * m)
         return -(k * speed)[:, None] * v
+
+    def _search(self, cd, state, a_ext, bracket, scan: int, tol: float) -> Plan:
+        r0, v0, m0, r_f, v_f = state
+        return cd.plan(r0, v0, m0, r_f, v_f, a_ext, bracket, scan, tol)
 
     def step(self, t: float, inputs: dict) -> DescentPlan | None:
         if not self._active or t < self._next - 1e-9 or NavState not in inputs:
@@ -150,58 +169,66 @@ class ConvexPlanner:
         nav, vehicle = inputs[NavState], inputs[VehicleData]
         mg, p = self.mission, self.params
         self._next = t + p.convex_replan
-        r_T, v_T, _ = mg.site_state(t, nav, vehicle)
+        last = self._last.plan if self._last is not None else None
+        t_go = last.t_f - (t - self._last.t0) if last is not None else math.inf
+        if t_go < p.convex_freeze:  # the last seconds: the last plan is tracked to its end
+            return None
+        r_T, v_T, self._R_IT = mg.site_state(t, nav, vehicle)
+        self._vehicle = vehicle
         # the CoM's height over the lowest point: the gate is the lowest point's
         offset = -float(r_T[2]) - mg.lowest_point_height(nav, r_T, vehicle)
-        r0, v0 = to_U(r_T), to_U(v_T)
-        r_f = (p.gate_height + offset, 0.0, 0.0)
-        v_f = (-p.gate_speed, 0.0, 0.0)
+        state = (to_U(r_T), to_U(v_T), nav.mass, (p.gate_height + offset, 0.0, 0.0),
+                 (-p.gate_speed, 0.0, 0.0))  # fmt: skip
         cd = self._descent(self._limits(nav, vehicle, self._phase))
         N = cd.N
-        last = self._last.plan if self._last is not None else None
+        drag = lambda pl, shift, tf: self._drag(pl, shift, N, tf, nav, r_T, v_T)  # noqa: E731
         plan = None
-        if last is not None and last.optimal:
-            t_go = last.t_f - (t - self._last.t0)
-            if t_go > 1.0:
-                a = self._drag(last, t - self._last.t0, N, t_go, nav, vehicle)
-                plan = cd.solve(r0, v0, nav.mass, t_go, r_f, v_f, a)
-                if not plan.optimal:
-                    plan = cd.plan(r0, v0, nav.mass, r_f, v_f, a, (0.7 * t_go, 1.3 * t_go), 4)
-        if plan is None:  # the first: drag along a velocity falling linearly to the gate's
-            from .convex import Plan
-
-            guess = None
-            if p.convex_drag != "none":
-                t_b = float(np.linalg.norm(v0)) / max(cd.limits.rho2 / nav.mass - mg.site.g, 1.0)
-                ts = np.linspace(0.0, t_b, N + 1)
-                vs = v0 + (np.asarray(v_f) - v0) * (ts / t_b)[:, None]
-                m = np.full(N + 1, nav.mass)
-                first = Plan(ts, np.zeros((N + 1, 3)), vs, np.zeros((N, 3)), m, np.zeros(N),
-                             0.0, "optimal", 0.0)  # fmt: skip
-                guess = self._drag(first, 0.0, N, t_b, nav, vehicle)
-            plan = cd.plan(r0, v0, nav.mass, r_f, v_f, guess)
-            if plan.optimal and p.convex_drag != "none":
-                a = self._drag(plan, 0.0, N, plan.t_f, nav, vehicle)
-                if a is not None:
-                    again = cd.plan(r0, v0, nav.mass, r_f, v_f, a,
-                                    (0.8 * plan.t_f, 1.2 * plan.t_f), 4)  # fmt: skip
-                    plan = again if again.optimal else plan
-        t_go = plan.t_f if last is None else max(last.t_f - (t - self._last.t0), 1.0)
+        if last is not None:  # a re-plan: the final time walked by a local search about t_go
+            a = drag(last, t - self._last.t0, t_go)
+            plan = self._search(cd, state, a, (0.9 * t_go, 1.1 * t_go), 3, REPLAN_TOL)
+            if not plan.optimal:
+                plan = self._search(cd, state, a, (0.6 * t_go, 1.5 * t_go), 6, REPLAN_TOL)
+        else:  # the first: drag along a speed falling linearly to the gate's, then iterated
+            plan = self._first(cd, state, nav, drag)
         if not plan.optimal:  # the target out of reach: the closest reachable gate
-            near = cd.plan(r0, v0, nav.mass, r_f, v_f, None, (0.5 * t_go, 1.5 * t_go), 4,
-                           min_error=True)  # fmt: skip
+            self.log.append({"time": t, "status": plan.status, "fuel": math.nan,
+                             "t_f": plan.t_f, "solve_time": plan.solve_time,
+                             "gap": math.nan})  # fmt: skip
+            span = plan.t_f if not math.isfinite(t_go) else t_go
+            near = cd.plan(*state, None, (0.5 * span, 1.5 * span), 8, min_error=True)
             if near.optimal:
-                self.log.append({"time": t, "status": plan.status, "fuel": math.nan,
-                                 "t_f": plan.t_f, "solve_time": plan.solve_time,
-                                 "gap": math.nan})  # fmt: skip
                 plan = near
-        tight = math.nan
-        if plan.optimal:  # the relaxation's gap, max | ||T|| - Gamma | / Gamma over the nodes
-            T = np.linalg.norm(plan.thrust_U, axis=1)
-            tight = float(np.max(np.abs(T - plan.gamma) / plan.gamma))
         self.log.append({"time": t, "status": plan.status, "fuel": plan.fuel, "t_f": plan.t_f,
-                         "solve_time": plan.solve_time, "gap": tight})  # fmt: skip
+                         "solve_time": plan.solve_time, "gap": plan.gap})  # fmt: skip
         out = DescentPlan(t, plan if plan.optimal else None, plan.status)
         if plan.optimal:
             self._last = out
         return out
+
+    def _first(self, cd, state, nav, drag) -> Plan:
+        """The first plan of a burn: the final time searched over the whole bracket, with the
+        drag of a speed falling linearly to the gate's, then (``DRAG_PASSES`` times) with the
+        drag along the plan before, searched +-20 % about its final time."""
+        from .convex import Plan
+
+        r0, v0, m0, r_f, v_f = state
+        N, p = cd.N, self.params
+        guess = None
+        if p.convex_drag != "none":
+            t_b = float(np.linalg.norm(v0)) / max(cd.limits.rho2 / m0 - self.mission.site.g, 1.0)
+            ts = np.linspace(0.0, t_b, N + 1)
+            vs = v0 + (np.asarray(v_f) - v0) * (ts / t_b)[:, None]
+            rs = r0 + v0 * ts[:, None] + 0.5 * (np.asarray(v_f) - v0) / t_b * ts[:, None] ** 2
+            first = Plan(ts, rs, vs, np.zeros((N, 3)), np.full(N + 1, m0), np.zeros(N),
+                         0.0, "optimal", 0.0)  # fmt: skip
+            guess = drag(first, 0.0, t_b)
+        plan = cd.plan(r0, v0, m0, r_f, v_f, guess)
+        for _ in range(DRAG_PASSES if p.convex_drag != "none" else 0):
+            if not plan.optimal:
+                break
+            a = drag(plan, 0.0, plan.t_f)
+            again = self._search(cd, state, a, (0.8 * plan.t_f, 1.2 * plan.t_f), 4, REPLAN_TOL)
+            if not again.optimal:
+                break
+            plan = again
+        return plan

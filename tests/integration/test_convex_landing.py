@@ -32,7 +32,7 @@ def test_the_convex_landing_lands_within_the_limits(flown):
     p, r = flown
     assert r.status == "landed", r.message
     c = r.summary["convex"]
-    assert c["solves"] >= 10 and c["first_plan"]["status"] == "optimal"
+    assert c["plans"] >= 10 and c["first_plan"]["status"] == "optimal"
     assert 0.0 < c["first_plan"]["fuel"] < 10_000.0
     gaps = [e["gap"] for e in _planner(p).log if e["status"] == "optimal"]
     assert len(gaps) >= 10 and max(gaps) < 1e-6

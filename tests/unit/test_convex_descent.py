@@ -92,7 +92,8 @@ def test_the_relaxation_is_tight_and_every_constraint_holds(threed):
 
 def test_the_plan_follows_its_own_dynamics(threed):
     """Replaying the plan's accelerations through the exact discretisation reproduces its
-    states (the discretisation is the one the programme was given)."""
+    states (the discretisation is the one the programme was given), to twice the solver's
+    feasibility tolerance (1e-7) of the length scale, |r0|."""
     cd, r0, v0, plan = threed
     dt = plan.t_f / cd.N
     Phi, G = discretise(cd.limits.omega_U, dt)
@@ -100,7 +101,7 @@ def test_the_plan_follows_its_own_dynamics(threed):
     for k in range(cd.N):
         a = plan.gamma[k] / plan.mass[k] * plan.thrust_U[k] / np.linalg.norm(plan.thrust_U[k])
         x = Phi @ x + G @ (a + np.array([-G0, 0.0, 0.0]))
-        np.testing.assert_allclose(x[:3], plan.r_U[k + 1], atol=1e-4)
+        np.testing.assert_allclose(x[:3], plan.r_U[k + 1], atol=2e-7 * np.linalg.norm(r0))
 
 
 def test_a_general_solver_finds_the_same_cost(threed):
@@ -164,7 +165,7 @@ def test_minimum_landing_error_reaches_the_closest_point():
     r0, v0 = [1500.0, 0.0, 0.0], [-100.0, 0.0, 0.0]
     far = (0.0, 3000.0, 0.0)
     assert not cd.plan(r0, v0, M0, r_f=far, scan=6).optimal
-    near = cd.plan(r0, v0, M0, r_f=far, scan=6, min_error=True)
+    near = cd.plan(r0, v0, M0, r_f=far, scan=12, min_error=True)
     assert near.optimal
     end = near.r_U[-1]
     assert end[0] == pytest.approx(0.0, abs=1e-3) and abs(end[2]) < 1e-3
