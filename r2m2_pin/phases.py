@@ -30,6 +30,7 @@ GUIDANCE_CONDITIONS = (
     "impact_error_below",
     "attitude_error_below",
     "height_below",
+    "convex_ignition_below",
 )
 
 
@@ -105,6 +106,12 @@ def build_phases(scenario, layout, load_table, source: str) -> tuple[Phase, ...]
                         f"(time = {last_time[1]:g} s)",
                     )  # fmt: skip
                 last_time = (p.name, condition[1])
+            if condition[0] == "convex_ignition_below" and p.guidance != "convex":
+                raise SpecError(
+                    source, f"{where}.when.convex_ignition_below", condition[1],
+                    f"the convex planner predicts the ignition of a convex burn: this phase "
+                    f"flies guidance {p.guidance!r}",
+                )  # fmt: skip
         if p.separate is not None:
             dropped = {s.strip() for s in p.separate.split(",")}
             unknown = sorted(dropped - structures)

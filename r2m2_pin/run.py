@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -110,10 +110,7 @@ class Prepared:
                 "first_plan": solves[0] if solves else None,
                 "target_T": [float(x) for x in getattr(guidance, "target_T", np.zeros(3))[:2]],
             }
-            td = result.summary.get("touchdown")
-            if td and td.get("position_T") is not None:  # the miss from the (diverted) target
-                d = np.subtract(td["position_T"], result.summary["convex"]["target_T"])
-                result.summary["convex"]["miss_from_target"] = float(np.hypot(*d))
+
         if hasattr(guidance, "ignitions"):
             result.summary["relights"] = dict(guidance.ignitions)
             if guidance.refused:
@@ -267,10 +264,15 @@ def plant_options(s: ScenarioSpec, layout: VehicleLayout, base: Path, source: st
 
 
 def build_flight_software(
-    s: ScenarioSpec, vehicle: VehicleData, source: str, base: Path | None = None
+    s: ScenarioSpec,
+    vehicle: VehicleData,
+    source: str,
+    base: Path | None = None,
+    phases: tuple = (),
 ) -> FlightSoftware:
     """The scenario's flight software: the shipped chain (or open-loop commands) at
-    integrator.controller_dt, with its ``[[flight_software]]`` entries applied."""
+    integrator.controller_dt, with its ``[[flight_software]]`` entries applied; ``phases``
+    the built mission phases (the convex planner looks ahead to a predicted ignition)."""
     period = s.integrator.controller_dt
     gnc = None
     if s.controller.type == "open_loop":
@@ -292,7 +294,8 @@ def build_flight_software(
 
             mission = s.mission or MissionSpec()
             planner = ConvexPlanner(gnc.guidance, mission, s.propulsion.min_throttle,
-                                    period=period, latency=mission.convex_latency)  # fmt: skip
+                                    period=period, latency=mission.convex_latency,
+                                    phases=tuple(phases))  # fmt: skip
             at = next(i for i, t in enumerate(tasks) if t.name == "guidance")
             tasks.insert(at, planner)
     from .fsw.user import apply_entries
@@ -383,6 +386,10 @@ def prepare(
         touchdown = Touchdown.build(
             options.planet, *site, layout, list(m.touchdown_points), m.touchdown.model_dump()
         )
+        if m.convex_divert and any(ph.guidance == "convex" for ph in phases):
+            az = s.guidance.azimuth  # the divert: right of the down-range direction
+            d = m.convex_divert
+            touchdown = replace(touchdown, target_T=(-d * math.sin(az), d * math.cos(az)))
     try:
         config = RunConfig(
             t_end=end.time,
@@ -448,7 +455,7 @@ def prepare(
     same = vehicle_raw is None and not s.mounting
     nominal = layout if same else load_vehicle(vehicle_path)
     vehicle = VehicleData.build(nominal, options, plant.tables.env, plant.vm if same else None)
-    fsw = build_flight_software(s, vehicle, str(path), base)
+    fsw = build_flight_software(s, vehicle, str(path), base, tuple(phases))
     return Prepared(s, path, layout, plant, initial, fsw, config, site)
 
 

@@ -366,7 +366,7 @@ CONDITIONS = (
     "vertical_speed_below", "vertical_speed_above", "q_dyn_below", "q_dyn_above",
     "mach_below", "propellant_below", "usable_propellant_below", "ignition_margin_below",
     "time_to_ignition_below",
-    "impact_error_below", "attitude_error_below", "height_below",
+    "impact_error_below", "attitude_error_below", "height_below", "convex_ignition_below",
 )  # fmt: skip
 
 
@@ -379,7 +379,9 @@ class WhenSpec(_Spec):
     residuals), the landing guidance's ignition margin (m) or time to ignition (s), the
     boostback guidance's predicted impact error along the launch azimuth (m, past the target),
     the attitude error (rad, ``_deg`` in files), or the height of the vehicle's lowest point
-    (engine exits or deployed feet, upright) above the pad (m)."""
+    (engine exits or deployed feet, upright) above the pad (m), or the time (s) to the convex
+    planner's predicted ignition (the last moment a burn within ``convex_ignition_margin`` of
+    full thrust still lands; on a phase flying guidance ``convex``)."""
 
     time: NonNeg | None = None
     elapsed: NonNeg | None = None
@@ -400,6 +402,7 @@ class WhenSpec(_Spec):
     impact_error_below: float | None = None
     attitude_error_below: Pos | None = None
     height_below: float | None = None
+    convex_ignition_below: float | None = None
 
     def condition(self) -> tuple[str, Any]:
         given = [(k, getattr(self, k)) for k in CONDITIONS if getattr(self, k) is not None]
@@ -495,13 +498,15 @@ class MissionSpec(_Spec):
     convex_glide_slope: Annotated[float, _within(0.0, 89.0, "convex_glide_slope")] = (
         0.08726646259971647  # 5 deg above the horizontal, about the landing point
     )
-    convex_drag: Literal["previous", "none"] = "previous"  # the previous plan's drag, or none
+    # the drag along the previous plan, that drag linearised in the velocity, or none
+    convex_drag: Literal["previous", "linearised", "none"] = "previous"
     convex_tracking_bandwidth: NonNeg = 0.5  # rad/s: PD on the planned state between solves
     convex_max_tilt: Annotated[float, _within(0.0, 45.0, "convex_max_tilt")] = (
         0.17453292519943295  # 10 deg: the plan's thrust tilt, below what guidance may fly
     )
     convex_freeze: NonNeg = 3.0  # s of plan left below which it is tracked, no longer re-solved
     convex_divert: float = 0.0  # m: the target moved cross-range at ignition (+: right of track)
+    convex_ignition_margin: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.15  # of full thrust
 
 
 class OutputSpec(_Spec):

@@ -23,7 +23,8 @@ from .environment.frames import R_EN, R_IE, geodetic_to_pcpf
 @dataclass(frozen=True)
 class Touchdown:
     """Site plane and limits: ``r_E`` (m, PCPF) and ``R_ET`` (site NED -> PCPF), touchdown
-    ``points_A`` (n, 3) m with ``radii`` (n,) m, and the limits (SI, rad)."""
+    ``points_A`` (n, 3) m with ``radii`` (n,) m, and the limits (SI, rad); the miss is taken
+    from ``target_T`` on the site's plane (the site itself unless the target was diverted)."""
 
     r_E: np.ndarray
     R_ET: np.ndarray
@@ -33,6 +34,7 @@ class Touchdown:
 
     custom: bool = False
     radius: float = 0.0  # distance of the site from the planet's centre (m), derived
+    target_T: tuple = (0.0, 0.0)  # m (north, east) from the site: the target (a divert's)
 
     def __post_init__(self):
         object.__setattr__(self, "radius", float(np.linalg.norm(self.r_E)))
@@ -106,7 +108,7 @@ def record(
         "horizontal_speed": float(math.hypot(v_T[0], v_T[1])),
         "tilt": float(math.acos(min(max(x_up, -1.0), 1.0))),
         "angular_rate": float(np.linalg.norm(omega_rel)),
-        "miss_distance": float(math.hypot(r_T[0], r_T[1])),
+        "miss_distance": float(math.hypot(r_T[0] - td.target_T[0], r_T[1] - td.target_T[1])),
         "position_T": [float(r_T[0]), float(r_T[1])],
         "propellant": float(propellant),
         "propellant_margin": float(propellant if usable is None else usable),

@@ -91,6 +91,26 @@ def touchdown_columns(record: dict | None) -> dict[str, float]:
     return out
 
 
+def phase_columns(summary: dict) -> dict[str, float]:
+    """The propellant (kg) each mission phase burnt, ``propellant_<phase>``: the propellant at
+    its start less that at the next phase's start (or at the end of the run)."""
+    phases = summary.get("phases") or []
+    if not isinstance(phases, list):
+        return {}
+    out = {}
+    for k, ph in enumerate(phases):
+        if ph.get("propellant") is None:
+            continue
+        if k + 1 < len(phases):
+            end = phases[k + 1].get("propellant")
+        else:  # the tanks at the end, per tank
+            left = summary.get("propellant")
+            end = sum(left.values()) if isinstance(left, dict) else left
+        if end is not None:
+            out[f"propellant_{ph['name']}"] = float(ph["propellant"]) - float(end)
+    return out
+
+
 def prepare_case(case: Case):
     """The prepared run of a case (from the files of the current context: disk, or the
     mapping a worker was sent)."""
@@ -146,6 +166,7 @@ def execute_case(
         row.update({k: result.summary[k] for k in SUMMARY_KEYS})
         row.update(touchdown_columns(result.summary.get("touchdown")))
         row.update(tracking_errors(result, after))
+        row.update(phase_columns(result.summary))
         if outputs == "summary":
             result.channels = {}
     except OSError as exc:  # the machine, not the run: fly it again on resume

@@ -17,9 +17,11 @@ the closest reachable point.
 Frame U of the landing site: x up (the geodetic vertical), y north, z east, origin at the
 target; velocities relative to the rotating planet, whose rate omega_U (rad/s) gives the
 Coriolis and centrifugal terms, r'' = g + a_ext - 2 omega x r' - omega x (omega x r) + u (the
-centrifugal term of the site itself belongs in ``g``, the effective gravity). Drag is not
-modelled by the programme: ``a_ext`` (a known acceleration per interval, e.g. the previous
-plan's drag) may carry it; zero by default. The thrust is held over each of the N intervals
+centrifugal term of the site itself belongs in ``g``, the effective gravity). Drag enters as
+``a_ext``: a known acceleration per interval, or an affine model in the velocity, a_k + J_k
+(v_k + v_k+1) / 2 in the interval's mean velocity (the drag linearised about a previous plan
+at the intervals' midpoints: the feedback that a faster vehicle meets more drag); zero by
+default. The thrust is held over each of the N intervals
 (zero-order hold) and the dynamics are discretised exactly for it. All quantities are scaled
 (length: the initial distance; time: sqrt(length / g); mass: the initial mass), so Clarabel
 works on numbers near one; problem data are cvxpy Parameters, so a re-solve with another
@@ -145,6 +147,7 @@ class ConvexDescent:
         self.p = {
             "Phi": cp.Parameter((6, 6)), "G": cp.Parameter((6, 3)),
             "x0": cp.Parameter(6), "xf": cp.Parameter(6), "Ga": cp.Parameter((N, 6)),
+            "GJ": cp.Parameter((6 * N, 3)),  # G J_k per interval, stacked: a velocity feedback
             "mu1": cp.Parameter(N, nonneg=True), "mu2": cp.Parameter(N, nonneg=True),
             "dz_max": cp.Parameter(N + 1, nonneg=True), "dz0": cp.Parameter(N),
             "alpha_dt": cp.Parameter(nonneg=True), "dz_min_f": cp.Parameter(),
@@ -162,7 +165,8 @@ class ConvexDescent:
         c = [x[0] == p["x0"], dz[0] == 0.0]
         cos_t, tan_g = math.cos(lim.theta_max), math.tan(lim.glide_slope)
         for k in range(N):
-            c.append(x[k + 1] == p["Phi"] @ x[k] + p["G"] @ u[k] + p["Ga"][k])
+            c.append(x[k + 1] == p["Phi"] @ x[k] + p["G"] @ u[k] + p["Ga"][k]
+                     + p["GJ"][6 * k : 6 * k + 6, :] @ (x[k, 3:6] + x[k + 1, 3:6]))  # fmt: skip
             c.append(dz[k + 1] == dz[k] - p["alpha_dt"] * s[k] + p["dz0"][k])
         c += [
             cp.norm(u, 2, axis=1) <= s,
@@ -211,7 +215,12 @@ class ConvexDescent:
         z1 = np.log(np.maximum(1.0 - alpha * rho1 * tk, 1e-12))
         Phi, G = discretise(np.asarray(lim.omega_U) * tau, dt)
         gvec = np.array([-1.0, 0.0, 0.0])  # gravity, scaled by g
+        J = np.zeros((N, 3, 3))
+        if isinstance(a_ext, tuple):  # an affine model a + J v (v the interval's mean)
+            a_ext, jac = a_ext
+            J = np.asarray(jac, float) * tau  # 1/s, scaled
         a = np.zeros((N, 3)) if a_ext is None else np.asarray(a_ext, float) / A
+        p["GJ"].value = 0.5 * np.einsum("ij,kjl->kil", G, J).reshape(6 * N, 3)  # (v_k+v_k+1)/2
         p["Phi"].value, p["G"].value = Phi, G
         p["x0"].value = np.r_[np.asarray(r0, float) / L, np.asarray(v0, float) / V]
         p["xf"].value = np.r_[np.asarray(rf, float) / L, np.asarray(vf, float) / V]
@@ -230,7 +239,8 @@ class ConvexDescent:
         if x.value is None:
             nan3, nan = np.full((N + 1, 3), np.nan), np.full(N + 1, np.nan)
             return Plan(tk * tau, nan3, nan3, nan3[:N], nan, nan[:N], math.nan, status, seconds)
-        mass = M * np.exp(z0 + dz.value)
+        with np.errstate(over="ignore"):  # (a failed solve's iterate may be far off)
+            mass = M * np.exp(z0 + dz.value)
         m_int = mass[:N]  # the thrust of interval k at its start's mass
         return Plan(
             t=tk * tau, r_U=x.value[:, 0:3] * L, v_U=x.value[:, 3:6] * V,

@@ -120,10 +120,16 @@ class MissionGuidance:
     plan: object | None = None  # the convex planner's last DescentPlan with a plan
     fallback_frames: int = 0  # frames of the convex law flown on the braking law
     target_T: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m: the divert (NED)
+    ignition_at: float = math.inf  # s: the convex planner's predicted ignition
 
     def take_plan(self, message) -> None:
         """A convex plan (r2m2_pin.gnc.planner.DescentPlan): flown from now on; a failed solve
-        (no plan) hands the burn to the braking law until a plan succeeds."""
+        (no plan) hands the burn to the braking law until a plan succeeds. Before the burn, a
+        message carries the predicted ignition time instead (condition
+        ``convex_ignition_below``)."""
+        if message.ignition is not None:
+            self.ignition_at = message.ignition
+            return
         self.plan = message if message.plan is not None else None
 
     # ------------------------------------------------------------------ frames
@@ -237,6 +243,8 @@ class MissionGuidance:
             if kind == "ignition_margin_below":
                 return margin
             return margin / max(speed, 1.0)
+        if kind == "convex_ignition_below":
+            return self.ignition_at - t
         if kind == "height_below":
             r_T, _, _ = self.site_state(t, nav, vehicle)
             return self.lowest_point_height(nav, r_T, vehicle)

@@ -22,7 +22,7 @@ Frames: the landing site's NED frame T of r2m2_pin.gnc.descent; the programme's 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +37,14 @@ G0 = 9.80665
 # the density's scale height near the ground (m): -1 / (d ln rho / dh) of the US Standard
 # Atmosphere 1976 troposphere, (g0 / (R L) - 1) L / T0 with L = 6.5 K/km, T0 = 288.15 K
 DENSITY_SCALE_HEIGHT = 1.0 / ((G0 / (287.05287 * 0.0065) - 1.0) * 0.0065 / 288.15)
-REPLAN_TOL = 0.25  # s: the final time's search tolerance in a re-plan
+REPLAN_TOL = 0.4  # s: the final time's search tolerance in a re-plan
+IGNITION_TOL = 0.1  # s: the predicted ignition's bisection tolerance
+PREDICT_WITHIN = 6.0  # s: the braking law's time to ignition below which it is predicted
+PREDICT_SLOW = 4.0  # s: ignition further ahead than this is predicted every other period
+COAST_STEP = 0.1  # s: the predicted coast's RK4 step
+# final times tried for a feasible burn, in the stand-in burn's (near the latest ignition the
+# burn is close to it; earlier, the stand-in stops high and the burn is longer)
+FEASIBLE_AT = (1.05, 1.2, 1.5, 2.0, 3.0)
 DRAG_PASSES = 2  # re-solves of the first plan with the drag along the plan before
 
 
@@ -49,6 +56,7 @@ class DescentPlan:
     t0: float
     plan: Plan | None
     status: str
+    ignition: float | None = None  # s: before the burn, its predicted ignition time
 
     def state_T(self, t: float) -> tuple[np.ndarray, np.ndarray] | None:
         """The planned position (m) and velocity (m/s) at ``t`` in the site's NED axes
@@ -100,13 +108,25 @@ class ConvexPlanner:
     _last: DescentPlan | None = None
     _problems: dict = field(default_factory=dict)  # DescentLimits -> ConvexDescent
     _phase: object = None
+    phases: tuple = ()  # the mission's phases (r2m2_pin.phases.Phase), to see a burn coming
     _vehicle: object = None
     _R_IT: np.ndarray | None = None
+    _burn: object = None
+    _ignition: tuple | None = None  # (time, predicted ignition) of the last prediction
+    predictions: list = field(default_factory=list)  # (time, predicted ignition, status)
+    full_thrust_plans: int = 0  # re-plans that needed the throttle margin
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
         self._phase = phase
         self._active = phase is not None and phase.guidance == "convex"
-        self._next, self._last = (t if self._active else math.inf), None
+        self._burn = None  # the phase after this one, if a burn on a predicted ignition
+        if phase is not None and not self._active:
+            names = [ph.name for ph in self.phases]
+            k = names.index(phase.name) + 1 if phase.name in names else len(names)
+            if k < len(names) and self.phases[k].kind == "convex_ignition_below":
+                self._burn = self.phases[k]
+        self._next = t if (self._active or self._burn is not None) else math.inf
+        self._last, self._ignition = None, None
 
     def _limits(self, nav, vehicle, phase) -> DescentLimits:
         from .convex import DescentLimits
@@ -135,9 +155,11 @@ class ConvexPlanner:
         return self._problems[limits]
 
     def _drag(self, plan: Plan | None, t_shift: float, nodes: int, t_f: float, nav, r_T, v_T):
-        """The known drag (N, 3) m/s^2 per interval of a burn of t_f s starting t_shift s into
-        ``plan``: -rho C_D A |v_air| v_air / (2 m) at the plan's velocity, height and mass at
-        the intervals' midpoints (None without a plan or a drag model). The air data are the
+        """The drag per interval of a burn of t_f s starting t_shift s into ``plan``: -rho C_D A
+        |v_air| v_air / (2 m) at the plan's velocity, height and mass at the intervals'
+        midpoints (N, 3) m/s^2; with ``convex_drag = "linearised"`` the affine model (a, J
+        (N, 3, 3) 1/s) of r2m2_pin.gnc.convex, linearised in the velocity. None without a
+        plan or a drag model. The air data are the
         navigated ones now: the wind held, the density scaled with height by the troposphere's
         scale height, the speed of sound held for the Mach number."""
         if plan is None or not plan.optimal or self.params.convex_drag == "none":
@@ -154,21 +176,32 @@ class ConvexPlanner:
         v = np.array([np.interp(ts, plan.t, plan.v_U[:, i]) for i in range(3)]).T - wind_U
         h = np.interp(ts, plan.t, plan.r_U[:, 0])
         m = np.interp(ts, plan.t, plan.mass)
-        speed = np.linalg.norm(v, axis=1)
+        speed = np.maximum(np.linalg.norm(v, axis=1), 1e-6)
         rho = rho0 * np.exp(-(h - float(-r_T[2])) / DENSITY_SCALE_HEIGHT)
         k = rho * np.interp(speed / sound, mach_tab, cda_tab) / (2.0 * m)
-        return -(k * speed)[:, None] * v
+        a = -(k * speed)[:, None] * v
+        # linearised in the velocity: d(-k |v| v)/dv = -k (|v| I + v v^T / |v|)
+        if self.params.convex_drag != "linearised":
+            return a
+        vv = v[:, :, None] * v[:, None, :] / speed[:, None, None]
+        J = -k[:, None, None] * (speed[:, None, None] * np.eye(3) + vv)
+        v_ref = v + wind_U  # the planet-relative velocity it was taken at
+        return a - np.einsum("kij,kj->ki", J, v_ref), J
 
     def _search(self, cd, state, a_ext, bracket, scan: int, tol: float) -> Plan:
         r0, v0, m0, r_f, v_f = state
         return cd.plan(r0, v0, m0, r_f, v_f, a_ext, bracket, scan, tol)
 
     def step(self, t: float, inputs: dict) -> DescentPlan | None:
-        if not self._active or t < self._next - 1e-9 or NavState not in inputs:
+        if t < self._next - 1e-9 or NavState not in inputs:
             return None
         nav, vehicle = inputs[NavState], inputs[VehicleData]
         mg, p = self.mission, self.params
         self._next = t + p.convex_replan
+        if self._burn is not None:
+            return self._predict(t, nav, vehicle)
+        if not self._active:
+            return None
         last = self._last.plan if self._last is not None else None
         t_go = last.t_f - (t - self._last.t0) if last is not None else math.inf
         if t_go < p.convex_freeze:  # the last seconds: the last plan is tracked to its end
@@ -188,15 +221,22 @@ class ConvexPlanner:
             plan = self._search(cd, state, a, (0.9 * t_go, 1.1 * t_go), 3, REPLAN_TOL)
             if not plan.optimal:
                 plan = self._search(cd, state, a, (0.6 * t_go, 1.5 * t_go), 6, REPLAN_TOL)
+            if not plan.optimal:  # behind the plan: the throttle margin is there for this
+                lim = cd.limits
+                full = self._descent(replace(lim, rho2=lim.rho2 / (1.0 - p.convex_throttle_margin)))
+                plan = self._search(full, state, a, (0.6 * t_go, 1.5 * t_go), 6, REPLAN_TOL)
+                if plan.optimal:
+                    plan.status = "optimal"  # (at full thrust: logged as such below)
+                    self.full_thrust_plans += 1
         else:  # the first: drag along a speed falling linearly to the gate's, then iterated
             plan = self._first(cd, state, nav, drag)
         if not plan.optimal:  # the target out of reach: the closest reachable gate
-            self.log.append({"time": t, "status": plan.status, "fuel": math.nan,
-                             "t_f": plan.t_f, "solve_time": plan.solve_time,
-                             "gap": math.nan})  # fmt: skip
             span = plan.t_f if not math.isfinite(t_go) else t_go
             near = cd.plan(*state, None, (0.5 * span, 1.5 * span), 8, min_error=True)
-            if near.optimal:
+            if near.optimal:  # (the failure logged, then the plan flown instead)
+                self.log.append({"time": t, "status": plan.status, "fuel": math.nan,
+                                 "t_f": plan.t_f, "solve_time": plan.solve_time,
+                                 "gap": math.nan})  # fmt: skip
                 plan = near
         self.log.append({"time": t, "status": plan.status, "fuel": plan.fuel, "t_f": plan.t_f,
                          "solve_time": plan.solve_time, "gap": plan.gap})  # fmt: skip
@@ -207,21 +247,15 @@ class ConvexPlanner:
 
     def _first(self, cd, state, nav, drag) -> Plan:
         """The first plan of a burn: the final time searched over the whole bracket, with the
-        drag of a speed falling linearly to the gate's, then (``DRAG_PASSES`` times) with the
-        drag along the plan before, searched +-20 % about its final time."""
-        from .convex import Plan
-
+        drag of :meth:`_standin` (a retrograde burn at the programme's full thrust), then
+        (``DRAG_PASSES`` times) with the drag along the plan before, searched +-20 % about
+        its final time."""
         r0, v0, m0, r_f, v_f = state
-        N, p = cd.N, self.params
+        p = self.params
         guess = None
         if p.convex_drag != "none":
-            t_b = float(np.linalg.norm(v0)) / max(cd.limits.rho2 / m0 - self.mission.site.g, 1.0)
-            ts = np.linspace(0.0, t_b, N + 1)
-            vs = v0 + (np.asarray(v_f) - v0) * (ts / t_b)[:, None]
-            rs = r0 + v0 * ts[:, None] + 0.5 * (np.asarray(v_f) - v0) / t_b * ts[:, None] ** 2
-            first = Plan(ts, rs, vs, np.zeros((N, 3)), np.full(N + 1, m0), np.zeros(N),
-                         0.0, "optimal", 0.0)  # fmt: skip
-            guess = drag(first, 0.0, t_b)
+            first = self._standin(state, nav, cd.limits)
+            guess = drag(first, 0.0, first.t_f)
         plan = cd.plan(r0, v0, m0, r_f, v_f, guess)
         for _ in range(DRAG_PASSES if p.convex_drag != "none" else 0):
             if not plan.optimal:
@@ -232,3 +266,138 @@ class ConvexPlanner:
                 break
             plan = again
         return plan
+
+    # ------------------------------------------------------------------ the ignition
+    def _predict(self, t: float, nav, vehicle) -> DescentPlan | None:
+        """Before a burn that begins on ``convex_ignition_below``: the latest ignition from
+        which a burn within ``convex_ignition_margin`` of full thrust still reaches the gate.
+        The coast is predicted with gravity, the rotating frame and the drag; a delay is
+        feasible when the programme has a tight solution at one of ``FEASIBLE_AT`` times the
+        time a retrograde burn at that thrust takes (:meth:`_standin`, whose drag it is
+        given); bisection over the
+        delay to ``IGNITION_TOL``. Predicted once the braking law's time to ignition is below
+        ``PREDICT_WITHIN`` s, then every ``convex_replan`` s about the last prediction."""
+        mg, p, phase = self.mission, self.params, self._burn
+        if self._ignition is None:
+            ahead = mg.condition("time_to_ignition_below", t, nav, vehicle, phase)
+            if ahead > PREDICT_WITHIN:
+                return None
+        r_T, v_T, self._R_IT = mg.site_state(t, nav, vehicle)
+        self._vehicle = vehicle
+        offset = -float(r_T[2]) - mg.lowest_point_height(nav, r_T, vehicle)
+        r_f, v_f = (p.gate_height + offset, 0.0, 0.0), (-p.gate_speed, 0.0, 0.0)
+        lim = self._limits(nav, vehicle, phase)
+        full = lim.rho2 / (1.0 - p.convex_throttle_margin)
+        cd = self._descent(replace(lim, rho2=(1.0 - p.convex_ignition_margin) * full))
+        if self._ignition is None:
+            lo, hi = 0.0, max(ahead, 0.0) + 6.0
+        else:
+            left = self._ignition[1] - t
+            lo, hi = max(left - 0.5, 0.0), max(left + 0.5, 0.5)
+        r0, v0 = to_U(r_T), to_U(v_T)
+        coast = self._fly(r0, v0, nav.mass, nav, r_T, v_T, hi, cd.limits)
+
+        def feasible(tau: float) -> bool:
+            r, v, m = coast(tau)
+            state = (r, v, m, r_f, v_f)
+            burn = self._standin(state, nav, cd.limits)
+            a = self._drag(burn, 0.0, cd.N, burn.t_f, nav, r_T, v_T)
+            return any(cd.solve(r, v, m, f * burn.t_f, r_f, v_f, a).tight for f in FEASIBLE_AT)
+
+        status = "predicted"
+        if not feasible(lo):
+            t_ign = t + lo  # no later ignition lands within the margin: now
+            status = "ignite_now"
+        else:
+            while feasible(hi) and hi < 60.0:  # the prediction moved later: look further
+                lo, hi = hi, hi + 2.0
+                coast = self._fly(r0, v0, nav.mass, nav, r_T, v_T, hi, cd.limits)
+            while hi - lo > IGNITION_TOL:
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+            t_ign = t + lo
+        self._ignition = (t, t_ign)
+        self.predictions.append((t, t_ign, status))
+        if t_ign - t > PREDICT_SLOW:  # far from it: half as often
+            self._next = t + 2.0 * p.convex_replan
+        return DescentPlan(t, None, status, ignition=t_ign)
+
+    def _standin(self, state, nav, limits) -> Plan:
+        """A stand-in plan for its drag: the retrograde burn at ``limits.rho2`` from ``state``
+        (:meth:`_fly`) until it slows to the gate's speed or reaches the gate's height, on
+        the programme's N intervals."""
+        from .convex import Plan
+
+        r0, v0, m0, r_f, v_f = state
+        N = self.params.convex_nodes
+        r_T = np.array((r0[1], r0[2], -r0[0]))
+        v_T = np.array((v0[1], v0[2], -v0[0]))
+        t_stop = [None]
+        fly = self._fly(r0, v0, m0, nav, r_T, v_T, 120.0, limits, burn=True,
+                        until=(float(r_f[0]), abs(float(v_f[0]))), stopped=t_stop)  # fmt: skip
+        t_b = max(t_stop[0] or 120.0, 1.0)
+        ts = np.linspace(0.0, t_b, N + 1)
+        xs = [fly(s) for s in ts]
+        rs, vs, ms = (np.array([x[i] for x in xs]) for i in range(3))
+        return Plan(ts, rs, vs, np.zeros((N, 3)), ms, np.zeros(N), 0.0, "optimal", 0.0)
+
+    def _fly(self, r0, v0, m0, nav, r_T, v_T, span: float, limits, burn: bool = False,
+             until=None, stopped=None):  # fmt: skip
+        """The fall from (r0, v0, m0) (U) over up to ``span`` s, RK4 at COAST_STEP s: the site's
+        gravity, the rotating frame's terms and the drag of :meth:`_drag`'s air data (taken
+        from ``nav`` at r_T, v_T), coasting or with ``burn`` a retrograde thrust of
+        ``limits.rho2``; ``until`` (height m, speed m/s) stops it at the first of either,
+        its time put in ``stopped[0]``. Returns tau -> (r, v, m), interpolated."""
+        mg = self.mission
+        mach_tab, cda_tab = mg.cda(self._vehicle)
+        rho0 = mg._density(nav)
+        air = math.sqrt(float(nav.v_air_B @ nav.v_air_B))
+        sound = air / nav.mach if nav.mach > 0.0 else 340.0
+        wind = to_U(v_T - self._R_IT.T @ (nav.R_IB @ nav.v_air_B))
+        h0 = float(-r_T[2])
+        wx, wy, wz = limits.omega_U
+        W = np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])  # omega x, as a matrix
+        WW = W @ W
+        g = np.array((-mg.site.g, 0.0, 0.0))
+        thrust = limits.rho2 if burn else 0.0
+        mdot = thrust / limits.v_exhaust
+
+        def f(x):
+            r, v, m = x[:3], x[3:6], x[6]
+            va = v - wind
+            s = math.sqrt(float(va @ va))
+            rho = rho0 * math.exp(-(r[0] - h0) / DENSITY_SCALE_HEIGHT)
+            k = rho * float(np.interp(s / sound, mach_tab, cda_tab)) / (2.0 * m)
+            a = g - k * s * va - 2.0 * (W @ v) - WW @ r
+            if thrust:
+                sv = math.sqrt(float(v @ v))
+                a = a - (thrust / m / max(sv, 1e-6)) * v
+            return np.concatenate((v, a, (-mdot,)))
+
+        n = max(int(math.ceil(span / COAST_STEP)), 1)
+        h = span / n
+        xs = np.empty((n + 1, 7))
+        xs[0] = np.r_[r0, v0, m0]
+        last = n
+        for i in range(n):
+            x = xs[i]
+            k1 = f(x)
+            k2 = f(x + 0.5 * h * k1)
+            k3 = f(x + 0.5 * h * k2)
+            k4 = f(x + h * k3)
+            xs[i + 1] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            if until is not None:
+                nxt = xs[i + 1]
+                if nxt[0] <= until[0] or math.sqrt(float(nxt[3:6] @ nxt[3:6])) <= until[1]:
+                    last = i + 1
+                    if stopped is not None:
+                        stopped[0] = last * h
+                    break
+        ts = np.linspace(0.0, last * h, last + 1)
+        xs = xs[: last + 1]
+
+        def at(tau: float):
+            x = np.array([np.interp(tau, ts, xs[:, j]) for j in range(7)])
+            return x[:3], x[3:6], float(x[6])
+
+        return at

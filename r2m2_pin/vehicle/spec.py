@@ -479,8 +479,8 @@ def load_spec_raw(path: str | Path, what: str = "spec file", _seen: tuple = ()) 
     (relative to this one) is read first and this file's keys replace its keys, tables merged
     key by key and lists of named parts (tanks, engines, ...) entry by entry on ``name`` (a new
     name is appended; an explicitly empty list replaces the parent's, so ``phases = []``
-    removes them). A file may extend one that extends another, up to MAX_EXTENDS files; a
-    cycle is an error."""
+    removes them); a phase's ``when`` is replaced whole. A file may extend one that extends
+    another, up to MAX_EXTENDS files; a cycle is an error."""
     path = Path(path)
     raw = load_toml(path, what)
     parent = raw.pop("extends", None)
@@ -500,11 +500,15 @@ def load_spec_raw(path: str | Path, what: str = "spec file", _seen: tuple = ()) 
     return _merged(load_spec_raw(base_path, what, _seen + (path.resolve(),)), raw)
 
 
+WHOLE = ("when",)  # tables replaced whole, never merged: a phase's one entry condition
+
+
 def _merged(base: Any, top: Any) -> Any:
     if isinstance(base, dict) and isinstance(top, dict):
         out = dict(base)
         for key, value in top.items():
-            out[key] = _merged(base[key], value) if key in base else value
+            merge = key in base and key not in WHOLE
+            out[key] = _merged(base[key], value) if merge else value
         return out
 
     def named(items) -> bool:  # a list of parts, each with its name
