@@ -6,6 +6,7 @@ did not record (no guidance, no fins...) are skipped rather than drawn empty.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -387,6 +388,55 @@ def navigation(r: Result, path: Path) -> Path:
     return _save(fig, path)
 
 
+def landing_plan(r: Result, path: Path) -> Path:
+    """The convex landing burn: each re-plan's trajectory (altitude against down-range and
+    cross-range from the site) and thrust profile, coloured by its solve time, against the
+    flown ones (black); the target (a divert's) and the gate marked."""
+    c = r.summary["convex"]
+    plans = c["plans_flown"]
+    az = float(r.summary.get("landing_site", {}).get("azimuth", 0.0))
+    ca, sa = math.cos(az), math.sin(az)
+    t0, t1 = plans[0]["t0"], plans[-1]["t0"] + plans[-1]["t"][-1]
+    t = r["t"]
+    sel = (t >= t0 - 1.0) & (t <= t1 + 1.0)
+    down, cross = _site_axes(r)
+    alt = -r["r_site_T"][:, 2]
+    fig, ax = plt.subplots(1, 3, figsize=(15, 5.2))
+    cmap = plt.get_cmap("viridis")
+    for k, pl in enumerate(plans):
+        col = cmap(k / max(len(plans) - 1, 1))
+        rr = np.asarray(pl["r_T"])
+        d, x = rr[:, 0] * ca + rr[:, 1] * sa, -rr[:, 0] * sa + rr[:, 1] * ca
+        ax[0].plot(d, -rr[:, 2], "-", color=col, lw=0.8)
+        ax[1].plot(x, -rr[:, 2], "-", color=col, lw=0.8)
+        tt = pl["t0"] + np.asarray(pl["t"])
+        ax[2].step(tt[:-1], np.asarray(pl["thrust"]) / 1e3, where="post", color=col, lw=0.8)
+    ax[0].plot(down[sel], alt[sel], "k-", lw=1.6, label="flown")
+    ax[1].plot(cross[sel], alt[sel], "k-", lw=1.6)
+    ax[2].plot(t[sel], r["thrust"][sel].sum(axis=1) / 1e3, "k-", lw=1.6, label="flown")
+    n, e = c.get("target_T", [0.0, 0.0])
+    for a, x0 in ((ax[0], n * ca + e * sa), (ax[1], -n * sa + e * ca)):
+        a.plot([x0], [0.0], "r+", ms=12, label="target")
+    ax[0].set_xlabel("down-range from the site [m]")
+    ax[1].set_xlabel("cross-range from the site [m]")
+    for a in ax[:2]:
+        a.set_ylabel("altitude of the CoM above the site [m]")
+    ax[2].set_xlabel("time [s]")
+    ax[2].set_ylabel("thrust [kN]")
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(plans[0]["t0"], plans[-1]["t0"]))
+    fig.colorbar(sm, ax=ax[2], label="plan solved at [s]")
+    ax[0].legend(fontsize=8, loc="upper left")
+    ax[2].legend(fontsize=8, loc="lower left")
+    for a in ax:
+        a.grid(True, lw=0.3)
+    g = c.get("gate_error") or {}
+    extra = (f"; at the plan's end the flight is {g['position']:.2f} m, {g['velocity']:.2f} m/s "
+             f"from it" if g else "")  # fmt: skip
+    fig.suptitle(f"Convex landing burn: {len(plans)} plans (thin, by solve time) and the "
+                 f"flight (black){extra}", fontsize=10)  # fmt: skip
+    return _save(fig, path)
+
+
 def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
     """All figures that the recorded channels allow; returns the files written (a vehicle
     without engines or actuators gets no reference-profile or actuator figure)."""
@@ -408,6 +458,8 @@ def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
         out.append(slosh_and_bending(r, folder / "flex.png"))
     if "nav_error_r_N" in r.channels and "nav_sigma_r_N" in r.channels:
         out.append(navigation(r, folder / "navigation.png"))
+    if r.summary.get("convex", {}).get("plans_flown") and "r_site_T" in r.channels:
+        out.append(landing_plan(r, folder / "landing_plan.png"))
     return out
 
 

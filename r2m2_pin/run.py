@@ -109,7 +109,17 @@ class Prepared:
                 "solve_time_p95": float(np.percentile(times, 95)) if times else None,
                 "first_plan": solves[0] if solves else None,
                 "target_T": [float(x) for x in getattr(guidance, "target_T", np.zeros(3))[:2]],
+                "full_thrust_plans": getattr(planner, "full_thrust_plans", 0),
+                "ignition_predictions": [list(x) for x in getattr(planner, "predictions", [])],
             }
+            from .gnc.planner import gate_error, plans_record
+
+            c = result.summary["convex"]
+            c["plans_flown"] = plans_record(getattr(planner, "plans", []), c["target_T"])
+            if "r_site_T" in result.channels and result.channels["t"].size:
+                ch = result.channels
+                c["gate_error"] = gate_error(c["plans_flown"], ch["t"], ch["r_site_T"],
+                                             ch["v_site_T"])  # fmt: skip
 
         if hasattr(guidance, "ignitions"):
             result.summary["relights"] = dict(guidance.ignitions)

@@ -504,6 +504,9 @@ class MissionSpec(_Spec):
     convex_max_tilt: Annotated[float, _within(0.0, 45.0, "convex_max_tilt")] = (
         0.17453292519943295  # 10 deg: the plan's thrust tilt, below what guidance may fly
     )
+    # a re-plan's final time: the time left of the plan before it ("kept", searched about it
+    # only when that is not feasible), or searched about it each time ("searched")
+    convex_replan_time: Literal["kept", "searched"] = "kept"
     convex_freeze: NonNeg = 3.0  # s of plan left below which it is tracked, no longer re-solved
     convex_divert: float = 0.0  # m: the target moved cross-range at ignition (+: right of track)
     convex_ignition_margin: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.15  # of full thrust

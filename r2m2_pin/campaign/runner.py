@@ -169,6 +169,7 @@ def execute_case(
         row.update(phase_columns(result.summary))
         if outputs == "summary":
             result.channels = {}
+            result.summary.get("convex", {}).pop("plans_flown", None)  # (the figure's data)
     except OSError as exc:  # the machine, not the run: fly it again on resume
         row.update(status=UNSTORED, message=f"I/O error: {exc}")
     except Exception as exc:  # noqa: BLE001 - recorded, the campaign goes on

@@ -115,6 +115,7 @@ class ConvexPlanner:
     _ignition: tuple | None = None  # (time, predicted ignition) of the last prediction
     predictions: list = field(default_factory=list)  # (time, predicted ignition, status)
     full_thrust_plans: int = 0  # re-plans that needed the throttle margin
+    plans: list = field(default_factory=list)  # every DescentPlan flown, in order
 
     def enter_phase(self, phase, t: float, inputs: dict) -> None:
         self._phase = phase
@@ -216,9 +217,14 @@ class ConvexPlanner:
         N = cd.N
         drag = lambda pl, shift, tf: self._drag(pl, shift, N, tf, nav, r_T, v_T)  # noqa: E731
         plan = None
-        if last is not None:  # a re-plan: the final time walked by a local search about t_go
+        if last is not None:  # a re-plan: the time left first, else a search about it
             a = drag(last, t - self._last.t0, t_go)
-            plan = self._search(cd, state, a, (0.9 * t_go, 1.1 * t_go), 3, REPLAN_TOL)
+            plan = None
+            if p.convex_replan_time == "kept":
+                plan = cd.solve(*state[:3], t_go, *state[3:], a)
+                plan = plan if plan.tight else None
+            if plan is None:
+                plan = self._search(cd, state, a, (0.9 * t_go, 1.1 * t_go), 3, REPLAN_TOL)
             if not plan.optimal:
                 plan = self._search(cd, state, a, (0.6 * t_go, 1.5 * t_go), 6, REPLAN_TOL)
             if not plan.optimal:  # behind the plan: the throttle margin is there for this
@@ -243,6 +249,7 @@ class ConvexPlanner:
         out = DescentPlan(t, plan if plan.optimal else None, plan.status)
         if plan.optimal:
             self._last = out
+            self.plans.append(out)
         return out
 
     def _first(self, cd, state, nav, drag) -> Plan:
@@ -401,3 +408,37 @@ class ConvexPlanner:
             return x[:3], x[3:6], float(x[6])
 
         return at
+
+
+def plans_record(plans: list[DescentPlan], target_T) -> list[dict]:
+    """The plans flown, for the summary and ``landing_plan.png``: per plan its solve time t0
+    (s), the node times (s from t0), the CoM relative to the site (m, NED: the target's
+    offset ``target_T`` added back), the velocity (m/s, NED) and the thrust per interval (N)."""
+    off = np.array((float(target_T[0]), float(target_T[1]), 0.0))
+    out = []
+    for d in plans:
+        p = d.plan
+        r = np.column_stack((p.r_U[:, 1], p.r_U[:, 2], -p.r_U[:, 0])) + off
+        v = np.column_stack((p.v_U[:, 1], p.v_U[:, 2], -p.v_U[:, 0]))
+        out.append({"t0": d.t0, "t": p.t.round(4).tolist(), "r_T": r.round(3).tolist(),
+                    "v_T": v.round(4).tolist(),
+                    "thrust": np.linalg.norm(p.thrust_U, axis=1).round(1).tolist()})  # fmt: skip
+    return out
+
+
+def gate_error(record: list[dict], t, r_site_T, v_site_T) -> dict | None:
+    """The flown state against the last plan's final state, at the plan's end: position and
+    velocity differences (m, m/s; the flown CoM relative to the site and planet-relative
+    velocity, the recorded truth), or None without a plan."""
+    if not record:
+        return None
+    last = record[-1]
+    t_end = last["t0"] + last["t"][-1]
+    if not t[0] <= t_end <= t[-1]:
+        return None
+    r = np.array([np.interp(t_end, t, r_site_T[:, i]) for i in range(3)])
+    v = np.array([np.interp(t_end, t, v_site_T[:, i]) for i in range(3)])
+    dr, dv = r - np.asarray(last["r_T"][-1]), v - np.asarray(last["v_T"][-1])
+    return {"time": float(t_end), "position": float(np.linalg.norm(dr)),
+            "velocity": float(np.linalg.norm(dv)), "position_T": dr.tolist(),
+            "velocity_T": dv.tolist()}  # fmt: skip

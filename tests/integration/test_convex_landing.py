@@ -60,3 +60,31 @@ def test_a_failed_solve_falls_back_to_the_braking_law(flown):
     guidance.enter(phase, nav.t, fast, vehicle)
     guidance(nav.t, fast, vehicle)
     assert guidance.fallback_frames == before + 1
+
+
+def test_the_flight_ends_where_the_plan_does(flown):
+    """Plan against flight: at the last plan's end (the gate above the pad) the flown CoM
+    (the recorded truth) is within 2 m and 0.5 m/s of the plan's final state, and the
+    summary holds every plan flown for landing_plan.png."""
+    _, r = flown
+    c = r.summary["convex"]
+    g = c["gate_error"]
+    assert g is not None and g["position"] < 2.0 and g["velocity"] < 0.5, g
+    assert len(c["plans_flown"]) == sum(e["status"] == "optimal" for e in c_log(flown))
+
+
+def c_log(flown):
+    p, _ = flown
+    return _planner(p).log
+
+
+def test_a_divert_of_300_m_lands_on_the_new_target():
+    """The target moved 300 m right of the track at ignition (mission.convex_divert): the
+    stage lands within the 5 m limit of the new target, about 300 m from the site."""
+    p = prepare("booster-return-convex", {"mission.convex_divert": 300.0})
+    r = p.run()
+    assert r.status == "landed", r.message
+    td, c = r.summary["touchdown"], r.summary["convex"]
+    assert np.hypot(*c["target_T"]) == pytest.approx(300.0)
+    assert td["miss_distance"] < 5.0
+    assert np.hypot(*td["position_T"]) == pytest.approx(300.0, abs=5.0)

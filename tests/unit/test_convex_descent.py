@@ -178,3 +178,76 @@ def test_bad_limits_are_refused():
         ConvexDescent(DescentLimits(RHO2, RHO1, VE, DRY))
     with pytest.raises(ValueError, match="nodes"):
         ConvexDescent(DescentLimits(RHO1, RHO2, VE, DRY), nodes=2)
+
+
+def test_discretisation_is_the_matrix_exponential():
+    """The Taylor-summed transition equals scipy's expm of the augmented matrix to 1e-14
+    (a fast and a slow rotation, a short and a long interval)."""
+    from scipy.linalg import expm
+
+    for w, dt in (((1e-4, 2e-3, 0.0), 0.03), ((0.3, -0.2, 0.5), 2.0), ((0.0, 0.0, 0.0), 5.0)):
+        Phi, G = discretise(w, dt)
+        W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        M = np.zeros((9, 9))
+        M[0:3, 3:6], M[3:6, 0:3], M[3:6, 3:6], M[3:6, 6:9] = np.eye(3), -W @ W, -2 * W, np.eye(3)
+        E = expm(M * dt)
+        np.testing.assert_allclose(Phi, E[:6, :6], atol=1e-14 * max(1.0, dt))
+        np.testing.assert_allclose(G, E[:6, 6:9], atol=1e-14 * max(1.0, dt * dt))
+
+
+def _drag_about(plan, c, N, linear):
+    """Quadratic drag -c |v| v at the plan's interval midpoints, fixed or linearised."""
+    ts = (np.arange(N) + 0.5) * plan.t_f / N
+    v = np.array([np.interp(ts, plan.t, plan.v_U[:, i]) for i in range(3)]).T
+    s = np.linalg.norm(v, axis=1)
+    a = -(c * s)[:, None] * v
+    if not linear:
+        return a
+    J = -c * (s[:, None, None] * np.eye(3) + v[:, :, None] * v[:, None, :] / s[:, None, None])
+    return a - np.einsum("kij,kj->ki", J, v), J
+
+
+def test_drag_linearised_about_the_plan_matches_the_nonlinear_flight():
+    """A burn in air as dense as the booster's landing burn (drag 700 kN at 300 m/s, about
+    two g): each plan's thrust flown through the nonlinear drag by RK4 (an independent
+    integration). With the drag linearised about the previous plan, the first pass ends
+    within 3 m of the gate (with the drag held fixed along the guess: tens of metres) and
+    the second within 0.5 m and 0.05 m/s: the affine model is consistent with the flight."""
+    from r2m2_pin.gnc.convex import Plan
+
+    lim = DescentLimits(253.5e3, 760.5e3, 2765.0, 27734.0, theta_max=math.radians(10.0),
+                        glide_slope=math.radians(70.0), gravity=9.78)  # fmt: skip
+    cd = ConvexDescent(lim, nodes=50)
+    r0, v0, m0 = np.array([3296.0, 0.9, 319.0]), np.array([-307.0, -0.17, -35.7]), 35968.0
+    gate, v_gate = np.array([20.0, 0.0, 0.0]), np.array([-1.5, 0.0, 0.0])
+    c = 700e3 / m0 / 300.0**2
+
+    def flown(plan):
+        def f(_, x):
+            k = min(int(_ / (plan.t_f / cd.N)), cd.N - 1)
+            v = x[3:]
+            return np.r_[v, plan.thrust_U[k] / plan.mass[k] - 9.78 * np.eye(3)[0]
+                         - c * np.linalg.norm(v) * v]  # fmt: skip
+
+        edges = np.linspace(0.0, plan.t_f, cd.N + 1)
+        x = np.r_[r0, v0]
+        for a, b in zip(edges[:-1], edges[1:]):  # interval by interval: the thrust is held
+            x = solve_ivp(f, (a, b), x, rtol=1e-10, atol=1e-8, first_step=(b - a) / 4).y[:, -1]
+        return x
+
+    ts = np.linspace(0.0, 25.0, 51)
+    guess = Plan(ts, np.zeros((51, 3)), v0 + (v_gate - v0) * (ts / 25.0)[:, None],
+                 np.zeros((50, 3)), np.full(51, m0), np.zeros(50), 0.0, "optimal", 0.0)  # fmt: skip
+    misses = {}
+    for linear in (False, True):
+        plan, out = guess, []
+        for _ in range(2):
+            plan = cd.plan(r0, v0, m0, gate, v_gate, _drag_about(plan, c, cd.N, linear),
+                           (10.0, 40.0), 8, 0.05)  # fmt: skip
+            assert plan.tight
+            x = flown(plan)
+            out.append((np.linalg.norm(x[:3] - gate), np.linalg.norm(x[3:] - v_gate)))
+        misses[linear] = out
+    assert misses[False][0][0] > 10.0  # held fixed along the guess: far off
+    assert misses[True][0][0] < 3.0
+    assert misses[True][1][0] < 0.5 and misses[True][1][1] < 0.05
