@@ -109,3 +109,13 @@ def test_a_divert_of_300_m_is_flown_to_the_new_target():
     assert np.allclose(c["target_T"], right)
     miss = float(np.hypot(*(np.asarray(td["position_T"]) - right)))
     assert td["miss_distance"] == pytest.approx(miss, abs=1e-6) and miss < 15.0
+
+
+def test_landing_plan_figure(flown, tmp_path):
+    """landing_plan.png is drawn from the plans in the summary (one per optimal solve)."""
+    from r2m2_pin.plots import plot_result
+
+    _, r = flown
+    out = [p.name for p in plot_result(r, tmp_path)]
+    assert "landing_plan.png" in out
+    assert (tmp_path / "landing_plan.png").stat().st_size > 20_000
