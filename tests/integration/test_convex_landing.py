@@ -20,6 +20,11 @@ def flown():
     return p, p.run()
 
 
+@pytest.fixture(scope="module")
+def diverted():
+    return prepare("booster-return-convex", {"mission.convex_divert": 300.0}).run()
+
+
 def _planner(p):
     return next(t for t in p.fsw.tasks if t.name == "planner")
 
@@ -85,11 +90,10 @@ def c_log(flown):
     "from the new target at 1.08 m/s across (re-plans infeasible in its last "
     "10 s); the divert itself is flown, see the second test",
 )
-def test_a_divert_of_300_m_lands_on_the_new_target():
+def test_a_divert_of_300_m_lands_on_the_new_target(diverted):
     """The target moved 300 m right of the track at ignition (mission.convex_divert): the
     stage lands within the 5 m limit of the new target, about 300 m from the site."""
-    p = prepare("booster-return-convex", {"mission.convex_divert": 300.0})
-    r = p.run()
+    r = diverted
     assert r.status == "landed", r.message
     td, c = r.summary["touchdown"], r.summary["convex"]
     assert np.hypot(*c["target_T"]) == pytest.approx(300.0)
@@ -97,11 +101,10 @@ def test_a_divert_of_300_m_lands_on_the_new_target():
     assert np.hypot(*td["position_T"]) == pytest.approx(300.0, abs=5.0)
 
 
-def test_a_divert_of_300_m_is_flown_to_the_new_target():
+def test_a_divert_of_300_m_is_flown_to_the_new_target(diverted):
     """The divert moves the touchdown: the stage comes down within 15 m of the new target,
     300 m right of the track, and the touchdown is judged against that target."""
-    p = prepare("booster-return-convex", {"mission.convex_divert": 300.0})
-    r = p.run()
+    r = diverted
     td, c = r.summary["touchdown"], r.summary["convex"]
     assert np.hypot(*c["target_T"]) == pytest.approx(300.0)
     az = r.summary["landing_site"]["azimuth"]
