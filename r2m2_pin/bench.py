@@ -426,7 +426,19 @@ def real_time_factor(prepared_factory: Callable[[], Prepared], flights: int = 3)
         "us_per_rhs_in_flight": wall / max(result.summary["rhs_evaluations"], 1) * 1e6,
         "status": result.status,
         "dt": prepared.config.dt,
+        "convex": convex_solves(result.summary),
     }
+
+
+def convex_solves(summary: dict) -> dict | None:
+    """The convex planner's solves of a flight (None without one): how many, the nodes, and
+    the median and 95th percentile of one solve (s: cvxpy's parameter update, Clarabel and
+    the unpacking, as flown)."""
+    c = summary.get("convex")
+    if not c or not c.get("solves"):
+        return None
+    return {"solves": c["solves"], "plans": c.get("plans"), "nodes": c.get("nodes"),
+            "median_s": c["solve_time_median"], "p95_s": c["solve_time_p95"]}  # fmt: skip
 
 
 def convergence_study(

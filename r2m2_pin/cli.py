@@ -344,6 +344,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         f"{flight['us_per_rhs_in_flight']:.1f} us per RHS including the integrator, "
         f"events, controller and outputs"
     )
+    cv = flight.get("convex")
+    if cv:
+        print(
+            f"convex planner: {cv['solves']} solves for {cv['plans']} plans at N = {cv['nodes']}"
+            f" nodes, per solve median {cv['median_s'] * 1e3:.1f} ms, p95 "
+            f"{cv['p95_s'] * 1e3:.1f} ms (cvxpy with Clarabel, as flown)"
+        )
     report = {"path": path, "rhs_us": parts, "step_us": steps, "flight": flight}
     if args.convergence:
         from .bench import convergence_study

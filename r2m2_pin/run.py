@@ -102,6 +102,7 @@ class Prepared:
             times = [s for cd in planner._problems.values() for s in cd.solve_times]
             result.summary["convex"] = {
                 "plans": len(solves),
+                "nodes": planner.params.convex_nodes,
                 "solves": len(times),  # the programme's, over the final-time searches
                 "failed": [e for e in solves if e["status"] != "optimal"],
                 "fallback_frames": getattr(guidance, "fallback_frames", 0),

@@ -251,3 +251,13 @@ def test_drag_linearised_about_the_plan_matches_the_nonlinear_flight():
     assert misses[False][0][0] > 10.0  # held fixed along the guess: far off
     assert misses[True][0][0] < 3.0
     assert misses[True][1][0] < 0.5 and misses[True][1][1] < 0.05
+
+
+def test_bench_reports_the_solve_times():
+    """r2m2 bench's convex line comes from the flight's summary (none without a planner)."""
+    from r2m2_pin.bench import convex_solves
+
+    assert convex_solves({}) is None and convex_solves({"convex": {"solves": 0}}) is None
+    c = convex_solves({"convex": {"solves": 90, "plans": 20, "nodes": 50,
+                                  "solve_time_median": 0.013, "solve_time_p95": 0.03}})  # fmt: skip
+    assert c == {"solves": 90, "plans": 20, "nodes": 50, "median_s": 0.013, "p95_s": 0.03}
