@@ -160,19 +160,12 @@ class ConvexPlanner:
         |v_air| v_air / (2 m) at the plan's velocity, height and mass at the intervals'
         midpoints (N, 3) m/s^2; with ``convex_drag = "linearised"`` the affine model (a, J
         (N, 3, 3) 1/s) of r2m2_pin.gnc.convex, linearised in the velocity. None without a
-        plan or a drag model. The air data are the
-        navigated ones now: the wind held, the density scaled with height by the troposphere's
-        scale height, the speed of sound held for the Mach number."""
+        plan or a drag model. The air data are :meth:`_air`'s."""
         if plan is None or not plan.optimal or self.params.convex_drag == "none":
             return None
-        mg = self.mission
-        mach_tab, cda_tab = mg.cda(self._vehicle)
-        rho0 = mg._density(nav)
-        air = math.sqrt(float(nav.v_air_B @ nav.v_air_B))
-        if rho0 <= 0.0 or not np.any(cda_tab) or nav.mach <= 0.0:
+        mach_tab, cda_tab, rho0, sound, wind_U = self._air(nav, v_T)
+        if rho0 <= 0.0 or not np.any(cda_tab) or sound is None:
             return None
-        sound = air / nav.mach
-        wind_U = to_U(v_T - self._R_IT.T @ (nav.R_IB @ nav.v_air_B))  # the wind, T then U
         ts = t_shift + (np.arange(nodes) + 0.5) * (t_f / nodes)
         v = np.array([np.interp(ts, plan.t, plan.v_U[:, i]) for i in range(3)]).T - wind_U
         h = np.interp(ts, plan.t, plan.r_U[:, 0])
@@ -188,6 +181,16 @@ class ConvexPlanner:
         J = -k[:, None, None] * (speed[:, None, None] * np.eye(3) + vv)
         v_ref = v + wind_U  # the planet-relative velocity it was taken at
         return a - np.einsum("kij,kj->ki", J, v_ref), J
+
+    def _air(self, nav, v_T):
+        """The navigated air data, held over a burn: (Mach table, C_D A table m^2, density
+        kg/m^3 here (scaled with height by DENSITY_SCALE_HEIGHT where used), speed of sound
+        m/s (None without a Mach number), wind (m/s, U))."""
+        mach_tab, cda_tab = self.mission.cda(self._vehicle)
+        air = math.sqrt(float(nav.v_air_B @ nav.v_air_B))
+        sound = air / nav.mach if nav.mach > 0.0 else None
+        wind_U = to_U(v_T - self._R_IT.T @ (nav.R_IB @ nav.v_air_B))  # the wind, T then U
+        return mach_tab, cda_tab, self.mission._density(nav), sound, wind_U
 
     def _search(self, cd, state, a_ext, bracket, scan: int, tol: float) -> Plan:
         r0, v0, m0, r_f, v_f = state
@@ -356,11 +359,8 @@ class ConvexPlanner:
         ``limits.rho2``; ``until`` (height m, speed m/s) stops it at the first of either,
         its time put in ``stopped[0]``. Returns tau -> (r, v, m), interpolated."""
         mg = self.mission
-        mach_tab, cda_tab = mg.cda(self._vehicle)
-        rho0 = mg._density(nav)
-        air = math.sqrt(float(nav.v_air_B @ nav.v_air_B))
-        sound = air / nav.mach if nav.mach > 0.0 else 340.0
-        wind = to_U(v_T - self._R_IT.T @ (nav.R_IB @ nav.v_air_B))
+        mach_tab, cda_tab, rho0, sound, wind = self._air(nav, v_T)
+        sound = 340.0 if sound is None else sound
         h0 = float(-r_T[2])
         wx, wy, wz = limits.omega_U
         W = np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])  # omega x, as a matrix
