@@ -235,7 +235,13 @@ def test_bench_command_reports_breakdown_rtf_and_convergence():
     ):
         assert words in out, words
     report = json.loads(out[out.index("{") :])
-    assert report["rhs_us"]["rhs_total"] > report["rhs_us"]["pinocchio"] > 0
+    # Both are timed separately and the native path makes them nearly equal, so only their
+    # presence and sign are checked here; their ratio is a benchmark figure, not a test.
+    times = report["rhs_us"]
+    assert times["rhs_total"] > 0 and times["pinocchio"] > 0
+    assert times["ratio_total_to_pinocchio"] == pytest.approx(
+        times["rhs_total"] / times["pinocchio"]
+    )
     assert len(report["convergence"]) == 3 and report["convergence"][-1]["d_position_m"] == 0.0
 
 
