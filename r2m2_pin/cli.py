@@ -84,6 +84,9 @@ def _overrides(items: list[str] | None) -> dict:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from .paths import resolve_spec
+
+    resolve_spec(args.scenario, "scenario")  # a bad name is said before anything loads
     from .fileio import ensure_folder
     from .run import prepare
 
@@ -167,6 +170,13 @@ def _compile_kernels(prepared) -> float:
     return warm_up(prepared.plant, prepared.initial)
 
 
+def event_text(e: dict) -> str:
+    """One event of a result's log as a line: "t = 12.345 s: burnout lox" (what it names
+    after the event's kind, nothing when it names nothing)."""
+    what = "" if e["event"] == "liftoff" else (e.get("tank") or e.get("target") or e.get("name"))
+    return f"t = {e['time']:.3f} s: {e['event']}" + (f" {what}" if what else "")
+
+
 def _print_summary(result, out, figures) -> None:
     s = result.summary
     rows = [
@@ -207,17 +217,7 @@ def _print_summary(result, out, figures) -> None:
             f"its 95 % bounds {100 * nav['nees_inside_95']:.1f} % of the samples",
         ))  # fmt: skip
     for e in result.events:
-        rows.append(
-            (
-                "event",
-                f"t = {e['time']:.3f} s: {e['event']}"
-                + (
-                    f" {e.get('tank') or e.get('target') or e.get('name', '')}"
-                    if e["event"] != "liftoff"
-                    else ""
-                ),
-            )
-        )
+        rows.append(("event", event_text(e)))
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"{key:<{width}}  {value}")
@@ -227,19 +227,25 @@ def _print_summary(result, out, figures) -> None:
 def _cmd_linearize(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    import numpy as np
-
     from .errors import SpecError
-    from .fileio import ensure_folder
-    from .linear import linearize, save_models
-    from .run import prepare
 
     try:
-        times = [float(t) for t in args.times.split(",") if t.strip()]
+        text = ",".join(args.times) if isinstance(args.times, list) else str(args.times)
+        args.times = text
+        times = [float(t) for t in text.replace(" ", ",").split(",") if t.strip()]
     except ValueError:
         raise SpecError("--times", "times", args.times, "expected seconds, e.g. 10,30,60") from None
     if not times or any(not (0.0 <= t < math.inf) for t in times):
         raise SpecError("--times", "times", args.times, "expected times >= 0 s, e.g. 10,30,60")
+    from .paths import resolve_spec
+
+    resolve_spec(args.scenario, "scenario")
+    import numpy as np
+
+    from .fileio import ensure_folder
+    from .linear import linearize, save_models
+    from .run import prepare
+
     _native_extension()
     prepared = prepare(args.scenario, _overrides(args.set))
     late = [t for t in times if t > prepared.config.t_end]
@@ -379,7 +385,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     from .fileio import ensure_folder
     from .jit import kernels_cached
 
-    campaign = load_campaign(args.campaign, args.runs, _overrides(args.set))
+    campaign = load_campaign(args.campaign, args.runs, _overrides(args.set))  # (says bad names)
     out = Path(args.out) if args.out else Path("results") / campaign.spec.name
     check_resume(campaign, out)  # before anything is created or changed
     ensure_folder(out, "campaign folder", create=False)  # created once the cluster answers
@@ -485,6 +491,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 f"{s['p5'] * k:>13.5g}{s['p50'] * k:>13.5g}{s['p95'] * k:>13.5g}"
                 f"{s['min'] * k:>13.5g}{s['max'] * k:>13.5g}"
             )
+    if args.compare:
+        import json
+
+        from .campaign.compare import compare_campaigns, comparison_lines
+        from .fileio import write_text_atomic
+
+        cmp = compare_campaigns(folder, Path(args.compare))
+        print()
+        print("\n".join(comparison_lines(cmp)))
+        write_text_atomic(folder / "comparison.json", json.dumps(cmp, indent=2) + "\n")
     return 0
 
 
@@ -715,10 +731,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="failure criterion, e.g. max_pitch_error_deg=1 (or _error in rad)",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--compare", metavar="FOLDER",
+                   help="a second campaign folder to compare with, run for run when both "
+                        "have the same seed (writes comparison.json)")  # fmt: skip
     p.set_defaults(func=_cmd_report)
     p = sub.add_parser("linearize", help="frozen-time linear models along the nominal flight")
     p.add_argument("scenario", help="scenario file or shipped name")
-    p.add_argument("--times", required=True, help="frozen times in s, e.g. 10,30,60,90")
+    p.add_argument("--times", required=True, nargs="+",
+                   help="frozen times in s: 10,30,60,90 or 10 30 60 90")  # fmt: skip
     p.add_argument("--out", help="folder for linear_models.npz/.mat (default results/<scenario>)")
     p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field")
     p.add_argument(

@@ -19,6 +19,9 @@ class R2M2Error(Exception):
     exit_code = 2
 
 
+FILE = "<file>"  # the field of an error about a whole file
+
+
 class SpecError(R2M2Error):
     """Invalid vehicle or scenario specification, or any other bad input file or argument.
 
@@ -40,7 +43,8 @@ class SpecError(R2M2Error):
         self.value = value
         self.message = message
         shown = "" if value is _MISSING else f" = {short(value)}"
-        super().__init__(f"{source}: {field}{shown}: {message}")
+        where = "" if field in ("", FILE) else f"{field}{shown}: "  # (the file itself: no field)
+        super().__init__(f"{source}: {where}{message}")
 
 
 class OutputError(R2M2Error):
@@ -63,6 +67,13 @@ def short(value: object, limit: int = MAX_VALUE_CHARS) -> str:
     """``repr(value)``, cut to ``limit`` characters so a message stays one short line."""
     text = repr(value).replace("\n", " ")
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def did_you_mean(word: object, options) -> str:
+    """The text ' (did you mean x?)' for the option closest to ``word``, or '' if none is
+    close."""
+    near = difflib.get_close_matches(str(word), [str(o) for o in options], n=1, cutoff=0.6)
+    return f" (did you mean {near[0]}?)" if near else ""
 
 
 def closest(word: object, options, n: int = 3) -> str:

@@ -72,6 +72,22 @@ CHANNELS: dict[str, tuple[str, str]] = {
 }
 
 
+class ChannelError(KeyError):
+    """An unknown channel name; says which recorded channels are close to it."""
+
+    def __init__(self, name: str, channels):
+        import difflib
+
+        names = sorted(channels)
+        near = difflib.get_close_matches(name, names, n=5, cutoff=0.5)
+        hint = f"close: {', '.join(near)}" if near else f"recorded: {', '.join(names[:12])}, ..."
+        self.name, self.message = name, f"no channel {name!r} in this result ({hint})"
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        return self.message
+
+
 @dataclass
 class Result:
     """A finished (or stopped) run: ``status`` "ok", "impact", "diverged", "aborted" or
@@ -89,7 +105,52 @@ class Result:
         return self.status == "ok"
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self.channels[name]
+        """The recorded channel ``name`` (SI units, one row per output sample; see
+        :func:`channel_table`); an unknown name is a :class:`ChannelError` listing close ones."""
+        try:
+            return self.channels[name]
+        except KeyError:
+            raise ChannelError(name, self.channels) from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.channels
+
+    @property
+    def t(self) -> np.ndarray:
+        """The output times (s)."""
+        return self.channels["t"]
+
+    def plot(self, folder: str | Path, prepared=None) -> list[Path]:
+        """Write every figure the recorded channels allow into ``folder``; the files."""
+        from .plots import plot_result
+
+        return plot_result(self, folder, prepared)
+
+    def to_dataframe(self):
+        """The channels as a pandas DataFrame indexed by time (s): one column per scalar
+        channel, ``name[i]`` (``name[i,j]``) per component of a vector (matrix) channel.
+        Needs pandas (``pip install r2m2-pin[pandas]``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError(
+                "Result.to_dataframe needs pandas: pip install 'r2m2-pin[pandas]'"
+            ) from None
+        t = self.channels["t"]
+        columns = {}
+        for name, values in self.channels.items():
+            if name == "t":
+                continue
+            v = np.asarray(values)
+            if v.ndim == 1:
+                columns[name] = v
+            else:
+                flat = v.reshape(len(t), -1)
+                shape = v.shape[1:]
+                for k in range(flat.shape[1]):
+                    idx = ",".join(str(i) for i in np.unravel_index(k, shape))
+                    columns[f"{name}[{idx}]"] = flat[:, k]
+        return pd.DataFrame(columns, index=pd.Index(t, name="t"))
 
     # ------------------------------------------------------------------ files
     def save(self, folder: str | Path, csv_export: bool = True, mat_export: bool = True) -> Path:

@@ -500,6 +500,12 @@ class MissionSpec(_Spec):
     )
     # the drag along the previous plan, that drag linearised in the velocity, or none
     convex_drag: Literal["previous", "linearised", "none"] = "previous"
+    # the body's lift in the plan: linear in the thrust's tilt from the wind along the previous
+    # plan (the plan's thrust direction is then the body's), or left to the tracking law
+    convex_lift: bool = True
+    # a failed re-plan: the closest reachable gate planned instead (True), or the braking law
+    # flown until a re-plan succeeds (False)
+    convex_replan_min_error: bool = False
     convex_tracking_bandwidth: NonNeg = 0.5  # rad/s: PD on the planned state between solves
     convex_max_tilt: Annotated[float, _within(0.0, 45.0, "convex_max_tilt")] = (
         0.17453292519943295  # 10 deg: the plan's thrust tilt, below what guidance may fly
@@ -508,6 +514,9 @@ class MissionSpec(_Spec):
     # only when that is not feasible), or searched about it each time ("searched")
     convex_replan_time: Literal["kept", "searched"] = "kept"
     convex_freeze: NonNeg = 3.0  # s of plan left below which it is tracked, no longer re-solved
+    # those last seconds: the last plan tracked to its end ("plan"), or the braking law's
+    # closed loop to the gate ("braking")
+    convex_final: Literal["plan", "braking"] = "braking"
     convex_divert: float = 0.0  # m: the target moved cross-range at ignition (+: right of track)
     convex_ignition_margin: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.15  # of full thrust
 

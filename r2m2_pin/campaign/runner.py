@@ -351,7 +351,8 @@ def check_resume(campaign: Campaign, out: str | Path, files: dict | None = None)
             "--runs",
             "runs",
             campaign.spec.runs,
-            f"the folder's campaign has {stored['campaign']['runs']} runs; a resume may only add",
+            f"the folder's campaign has {stored['campaign']['runs']} runs; a resume may only add "
+            f"runs to them (give --runs {stored['campaign']['runs']} or more, or another --out)",
         )
 
 

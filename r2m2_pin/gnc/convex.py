@@ -10,7 +10,8 @@ about z0(t) = ln(m0 - alpha rho2 t) (dz = z - z0, alpha = 1 / v_e), and the opti
 ||u|| = sigma, so the relaxation is tight. Thrust pointing within theta_max of the vertical is
 u_up >= cos(theta_max) sigma (Açıkmeşe, Carson & Blackmore, IEEE TCST 21(6), 2013); the glide
 slope r_up >= tan(gamma) ||r_horizontal||; the final approach is vertical (zero horizontal
-velocity and horizontal thrust at the last node). The minimum-landing-error variant (Blackmore,
+velocity and horizontal thrust at the last node); the descent is monotonic (no climb). The
+minimum-landing-error variant (Blackmore,
 Açıkmeşe & Scharf, JGCD 33(4), 2010) first minimises the final horizontal miss, then the fuel to
 the closest reachable point.
 
@@ -21,7 +22,11 @@ centrifugal term of the site itself belongs in ``g``, the effective gravity). Dr
 ``a_ext``: a known acceleration per interval, or an affine model in the velocity, a_k + J_k
 (v_k + v_k+1) / 2 in the interval's mean velocity (the drag linearised about a previous plan
 at the intervals' midpoints: the feedback that a faster vehicle meets more drag); zero by
-default. The thrust is held over each of the N intervals
+default. The body's lift enters as a part of ``a_ext`` linear in the thrust acceleration,
+L_k u_k (:class:`External`): the body flies along the thrust, so tilting the thrust from the
+wind tilts the body and its normal force acts across the flight path, against the thrust's
+lateral part when it dominates (the engine-first booster's lift, towards its base). The
+thrust is held over each of the N intervals
 (zero-order hold) and the dynamics are discretised exactly for it. All quantities are scaled
 (length: the initial distance; time: sqrt(length / g); mass: the initial mass), so Clarabel
 works on numbers near one; problem data are cvxpy Parameters, so a re-solve with another
@@ -61,6 +66,30 @@ class DescentLimits:
     glide_slope: float = math.radians(5.0)
     gravity: float = 9.80665
     omega_U: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class External:
+    """The external (aerodynamic) acceleration of a burn per interval (N), U frame, SI:
+    ``a`` (N, 3) m/s^2 known; ``J`` (N, 3, 3) 1/s its derivative in the interval's mean
+    velocity (None: none); ``L`` (N, 3, 3) its part per unit thrust acceleration, a_L = L u
+    (None: none)."""
+
+    a: np.ndarray
+    J: np.ndarray | None = None
+    L: np.ndarray | None = None
+
+
+def external(a_ext, nodes: int) -> External:
+    """``a_ext`` as :class:`External`: None (none), an (N, 3) array, an (a, J) tuple or an
+    External."""
+    if a_ext is None:
+        return External(np.zeros((nodes, 3)))
+    if isinstance(a_ext, External):
+        return a_ext
+    if isinstance(a_ext, tuple):
+        return External(np.asarray(a_ext[0], float), np.asarray(a_ext[1], float))
+    return External(np.asarray(a_ext, float))
 
 
 @dataclass
@@ -145,7 +174,8 @@ class ConvexDescent:
         self.solve_times: list[float] = []  # s, every solve's (cvxpy's and the solver's)
         N = self.N
         self.p = {
-            "Phi": cp.Parameter((6, 6)), "G": cp.Parameter((6, 3)),
+            "Phi": cp.Parameter((6, 6)),
+            "GU": cp.Parameter((6 * N, 3)),  # G (I + L_k) per interval, stacked: the lift
             "x0": cp.Parameter(6), "xf": cp.Parameter(6), "Ga": cp.Parameter((N, 6)),
             "GJ": cp.Parameter((6 * N, 3)),  # G J_k per interval, stacked: a velocity feedback
             "mu1": cp.Parameter(N, nonneg=True), "mu2": cp.Parameter(N, nonneg=True),
@@ -165,7 +195,7 @@ class ConvexDescent:
         c = [x[0] == p["x0"], dz[0] == 0.0]
         cos_t, tan_g = math.cos(lim.theta_max), math.tan(lim.glide_slope)
         for k in range(N):
-            c.append(x[k + 1] == p["Phi"] @ x[k] + p["G"] @ u[k] + p["Ga"][k]
+            c.append(x[k + 1] == p["Phi"] @ x[k] + p["GU"][6 * k : 6 * k + 6, :] @ u[k] + p["Ga"][k]
                      + p["GJ"][6 * k : 6 * k + 6, :] @ (x[k, 3:6] + x[k + 1, 3:6]))  # fmt: skip
             c.append(dz[k + 1] == dz[k] - p["alpha_dt"] * s[k] + p["dz0"][k])
         c += [
@@ -180,6 +210,11 @@ class ConvexDescent:
             # at the nodes before it (at the point itself the cone is its apex: no interior)
             cp.norm(x[1:N, 1:3] - np.ones((N - 1, 1)) @ x[N : N + 1, 1:3], 2, axis=1) * tan_g
             <= x[1:N, 0] - x[N, 0],
+            # no climb: a burn that stops short of the gate and climbs back has no place in a
+            # landing, and without this the coarse nodes admit one that dips through the gate
+            # between them (constant thrust over an interval: v_up <= 0 at its ends holds
+            # within it, so the height falls monotonically to the gate's)
+            x[1:, 3] <= 0.0,
             x[N, 0] == p["xf"][0],
             x[N, 3:6] == p["xf"][3:6],
             u[N - 1, 1:3] == 0.0,  # upright thrust at touchdown
@@ -215,13 +250,15 @@ class ConvexDescent:
         z1 = np.log(np.maximum(1.0 - alpha * rho1 * tk, 1e-12))
         Phi, G = discretise(np.asarray(lim.omega_U) * tau, dt)
         gvec = np.array([-1.0, 0.0, 0.0])  # gravity, scaled by g
-        J = np.zeros((N, 3, 3))
-        if isinstance(a_ext, tuple):  # an affine model a + J v (v the interval's mean)
-            a_ext, jac = a_ext
-            J = np.asarray(jac, float) * tau  # 1/s, scaled
-        a = np.zeros((N, 3)) if a_ext is None else np.asarray(a_ext, float) / A
+        ext = external(a_ext, N)
+        a = ext.a / A
+        J = np.zeros((N, 3, 3)) if ext.J is None else ext.J * tau  # 1/s, scaled
         p["GJ"].value = 0.5 * np.einsum("ij,kjl->kil", G, J).reshape(6 * N, 3)  # (v_k+v_k+1)/2
-        p["Phi"].value, p["G"].value = Phi, G
+        B = np.broadcast_to(G, (N, 6, 3))
+        if ext.L is not None:  # (dimensionless: an acceleration per acceleration)
+            B = B + np.einsum("ij,kjl->kil", G, ext.L)
+        p["GU"].value = np.ascontiguousarray(B).reshape(6 * N, 3)
+        p["Phi"].value = Phi
         p["x0"].value = np.r_[np.asarray(r0, float) / L, np.asarray(v0, float) / V]
         p["xf"].value = np.r_[np.asarray(rf, float) / L, np.asarray(vf, float) / V]
         p["Ga"].value = (a + gvec) @ G.T  # G (gravity + a_ext), per interval
@@ -239,13 +276,15 @@ class ConvexDescent:
         if x.value is None:
             nan3, nan = np.full((N + 1, 3), np.nan), np.full(N + 1, np.nan)
             return Plan(tk * tau, nan3, nan3, nan3[:N], nan, nan[:N], math.nan, status, seconds)
-        with np.errstate(over="ignore"):  # (a failed solve's iterate may be far off)
+        with np.errstate(over="ignore", invalid="ignore"):  # (a failed solve's iterate)
             mass = M * np.exp(z0 + dz.value)
         m_int = mass[:N]  # the thrust of interval k at its start's mass
+        with np.errstate(invalid="ignore"):
+            fuel = float(mass[0] - mass[-1])
         return Plan(
             t=tk * tau, r_U=x.value[:, 0:3] * L, v_U=x.value[:, 3:6] * V,
             thrust_U=u.value * A * m_int[:, None], mass=mass, gamma=s.value * A * m_int,
-            fuel=float(mass[0] - mass[-1]), status=status, solve_time=seconds,
+            fuel=fuel, status=status, solve_time=seconds,
         )  # fmt: skip
 
     def solve(self, r0_U, v0_U, m0: float, t_f: float, r_f=(0.0, 0.0, 0.0),

@@ -306,20 +306,30 @@ class MissionGuidance:
         if mode == "convex":  # the planned thrust, else (no plan, a failed solve) braking
             planned = None if self.plan is None else self.plan.thrust_T(t)
             left = math.inf if self.plan is None else self.plan.t0 + self.plan.plan.t_f - t
-            if planned is None or left < p.convex_freeze:  # no plan, or the last seconds:
+            last = left < p.convex_freeze and p.convex_final == "braking"
+            if planned is None or last:  # no plan, or the last seconds on the braking law:
                 if left >= p.convex_freeze:  # the braking law's closed loop to the gate
                     self.fallback_frames += 1
-                thrust_T = self._landing_thrust(t, nav, vehicle, "landing", r_T, v_T)
-            else:  # its horizontal acceleration, the body's lift counted as the braking law does
-                wn = p.convex_tracking_bandwidth  # and a PD on the planned state between solves
+                # (slower than the gate's descent, or climbing: the terminal law's descent at
+                # the gate's speed, where the braking law would hold the vehicle up)
+                law = "terminal" if float(v_T[2]) < p.gate_speed else "landing"
+                thrust_T = self._landing_thrust(t, nav, vehicle, law, r_T, v_T)
+            else:  # the plan, and a PD on the planned state between solves
+                wn = p.convex_tracking_bandwidth
+                fix = np.zeros(3)  # (the PD's acceleration, m/s^2)
                 if wn > 0.0:
                     ref = self.plan.state_T(t)
                     dr, dv = ref[0] - r_T, ref[1] - v_T  # (the plan's CoM, as r_T)
-                    planned = planned + nav.mass * (wn * wn * dr + 2.0 * wn * dv)
-                up = max(-float(planned[2]), 0.0)
-                a_h = planned[:2] / nav.mass
+                    fix = wn * wn * dr + 2.0 * wn * dv
+                up = max(-float(planned[2]) - nav.mass * float(fix[2]), 0.0)
                 per_rad = up / nav.mass + self._lift_per_rad(nav, vehicle)
-                thrust_T = self._tilted(nav, vehicle, a_h, up, per_rad, p.landing_max_tilt)
+                if p.convex_lift:  # the plan's tilt is the body's (its lift planned), the PD's
+                    tan_h = -planned[:2] / min(float(planned[2]), -1.0)  # tilt added to it
+                    tan_h = tan_h + fix[:2] * per_rad / (per_rad * per_rad + LIFT_EPS * LIFT_EPS)
+                    thrust_T = self._leaned(nav, vehicle, tan_h, up, p.landing_max_tilt)
+                else:  # its horizontal acceleration, the body's lift counted as braking does
+                    a_h = planned[:2] / nav.mass + fix[:2]
+                    thrust_T = self._tilted(nav, vehicle, a_h, up, per_rad, p.landing_max_tilt)
             mag = math.sqrt(float(thrust_T @ thrust_T))
             if out is not None:
                 out["thrust"] = mag
@@ -397,8 +407,18 @@ class MissionGuidance:
         # regularised inverse: no tilt where thrust and lift cancel (and the sign turns)
         signed = n * per_rad / (per_rad * per_rad + LIFT_EPS * LIFT_EPS)
         tilt = min(abs(signed), tilt_max)
-        d = a_h / n * math.copysign(1.0, signed)
-        s = math.tan(tilt) * up
+        return self._leaned(nav, vehicle, a_h / n * math.copysign(math.tan(tilt), signed), up,
+                            tilt_max)  # fmt: skip
+
+    def _leaned(self, nav, vehicle, tan_h, up: float, tilt_max: float):
+        """Thrust (N, T axes) of vertical component ``up`` (N) leaning by ``tan_h`` (the tilt's
+        tangent towards north and east), within ``tilt_max``, the full thrust of the phase's
+        engines not exceeded (braking first)."""
+        n = math.hypot(tan_h[0], tan_h[1])
+        if n < 1e-12:
+            return np.array((0.0, 0.0, -up))
+        d = np.asarray(tan_h[:2], float) / n
+        s = min(n, math.tan(tilt_max)) * up
         full = self._available_thrust(vehicle, nav, self.phase)
         if s * s + up * up > full * full:  # braking first: the tilt takes what thrust is left
             s = math.sqrt(max(full * full - up * up, 0.0))

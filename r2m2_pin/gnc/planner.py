@@ -46,6 +46,11 @@ COAST_STEP = 0.1  # s: the predicted coast's RK4 step
 # burn is close to it; earlier, the stand-in stops high and the burn is longer)
 FEASIBLE_AT = (1.05, 1.2, 1.5, 2.0, 3.0)
 DRAG_PASSES = 2  # re-solves of the first plan with the drag along the plan before
+# the body's lift per radian: its secant at the previous plan's angle of attack (LIFT_SECANT)
+# or, as flown, at LIFT_ALPHA_MIN for every angle (the secant's feedback on the next plan's
+# tilt made the plans oscillate from one solve to the next)
+LIFT_SECANT = False
+LIFT_ALPHA_MIN = math.radians(2.0)  # rad
 
 
 @dataclass
@@ -155,12 +160,22 @@ class ConvexPlanner:
             self._problems[limits] = ConvexDescent(limits, self.params.convex_nodes)
         return self._problems[limits]
 
-    def _drag(self, plan: Plan | None, t_shift: float, nodes: int, t_f: float, nav, r_T, v_T):
-        """The drag per interval of a burn of t_f s starting t_shift s into ``plan``: -rho C_D A
-        |v_air| v_air / (2 m) at the plan's velocity, height and mass at the intervals'
-        midpoints (N, 3) m/s^2; with ``convex_drag = "linearised"`` the affine model (a, J
-        (N, 3, 3) 1/s) of r2m2_pin.gnc.convex, linearised in the velocity. None without a
-        plan or a drag model. The air data are :meth:`_air`'s."""
+    def _drag(self, plan: Plan | None, t_shift: float, nodes: int, t_f: float, nav, r_T, v_T,
+              thrust: float = 0.0):  # fmt: skip
+        """The aerodynamic acceleration per interval of a burn of t_f s starting t_shift s into
+        ``plan`` (r2m2_pin.gnc.convex.External, or None without a plan or a drag model):
+
+        - the drag -rho C_D A |v_air| v_air / (2 m) at the plan's velocity, height and mass at
+          the intervals' midpoints (N, 3) m/s^2; with ``convex_drag = "linearised"`` its
+          derivative J (N, 3, 3) 1/s in the velocity;
+        - with ``convex_lift`` the body's lift L (N, 3, 3), a_L = L u: the force across the
+          wind of the body tilted by the thrust, q S c_L(alpha) P u / Gamma, with P the
+          projection across the wind, Gamma the plan's thrust (N; ``thrust`` where it has
+          none) and c_L the lift per radian of :meth:`_lift_slope` at the plan's angle.
+
+        The air data are :meth:`_air`'s."""
+        from .convex import External
+
         if plan is None or not plan.optimal or self.params.convex_drag == "none":
             return None
         mach_tab, cda_tab, rho0, sound, wind_U = self._air(nav, v_T)
@@ -172,15 +187,44 @@ class ConvexPlanner:
         m = np.interp(ts, plan.t, plan.mass)
         speed = np.maximum(np.linalg.norm(v, axis=1), 1e-6)
         rho = rho0 * np.exp(-(h - float(-r_T[2])) / DENSITY_SCALE_HEIGHT)
-        k = rho * np.interp(speed / sound, mach_tab, cda_tab) / (2.0 * m)
+        mach = speed / sound
+        k = rho * np.interp(mach, mach_tab, cda_tab) / (2.0 * m)
         a = -(k * speed)[:, None] * v
-        # linearised in the velocity: d(-k |v| v)/dv = -k (|v| I + v v^T / |v|)
-        if self.params.convex_drag != "linearised":
+        J = None
+        if self.params.convex_drag == "linearised":  # d(-k |v| v)/dv = -k (|v| I + v v^T / |v|)
+            vv = v[:, :, None] * v[:, None, :] / speed[:, None, None]
+            J = -k[:, None, None] * (speed[:, None, None] * np.eye(3) + vv)
+            a = a - np.einsum("kij,kj->ki", J, v + wind_U)  # (about the planet-relative v)
+        L = None
+        if self.params.convex_lift and self._vehicle is not None and self._vehicle.aero is not None:
+            mid = (np.arange(len(plan.gamma)) + 0.5) * (plan.t_f / len(plan.gamma))
+            gamma = np.interp(ts, mid, plan.gamma) if np.any(plan.gamma) else np.zeros(nodes)
+            gamma = np.where(gamma > 0.0, gamma, thrust)
+            w = v / speed[:, None]  # the wind's direction (of the body's air velocity)
+            if LIFT_SECANT and np.any(plan.thrust_U):
+                T = np.array([np.interp(ts, mid, plan.thrust_U[:, i]) for i in range(3)]).T
+                b = T / np.maximum(np.linalg.norm(T, axis=1), 1e-9)[:, None]
+                alpha = np.arccos(np.clip(-np.einsum("ki,ki->k", b, w), -1.0, 1.0))
+            else:
+                alpha = np.zeros(nodes)
+            q_s = 0.5 * rho * speed * speed * self._vehicle.aero.reference_area
+            c_l = np.array([self._lift_slope(mk, ak) for mk, ak in zip(mach, alpha)])
+            P = np.eye(3) - w[:, :, None] * w[:, None, :]
+            scale = np.where(gamma > 0.0, q_s * c_l / np.maximum(gamma, 1.0), 0.0)
+            L = scale[:, None, None] * P
+        if J is None and L is None:
             return a
-        vv = v[:, :, None] * v[:, None, :] / speed[:, None, None]
-        J = -k[:, None, None] * (speed[:, None, None] * np.eye(3) + vv)
-        v_ref = v + wind_U  # the planet-relative velocity it was taken at
-        return a - np.einsum("kij,kj->ki", J, v_ref), J
+        return External(a, J, L)
+
+    def _lift_slope(self, mach: float, alpha: float) -> float:
+        """The body's lift per radian (force across the wind over q S, per rad of the body's
+        angle from the retrograde direction; negative: towards its base) at ``alpha`` (rad, at
+        least 2 deg: the secant through zero), from the active table: -(c_X sin a + c_Z cos a)
+        / a at alpha_tot = 180 deg - a."""
+        db = self._vehicle.aero
+        d = max(float(alpha), LIFT_ALPHA_MIN)
+        c = db.lookup(mach, math.pi - d, 0.0, math.pi - d)
+        return -(c.cx * math.sin(d) + c.cz * math.cos(d)) / d
 
     def _air(self, nav, v_T):
         """The navigated air data, held over a burn: (Mach table, C_D A table m^2, density
@@ -218,28 +262,37 @@ class ConvexPlanner:
                  (-p.gate_speed, 0.0, 0.0))  # fmt: skip
         cd = self._descent(self._limits(nav, vehicle, self._phase))
         N = cd.N
-        drag = lambda pl, shift, tf: self._drag(pl, shift, N, tf, nav, r_T, v_T)  # noqa: E731
+        drag = lambda pl, shift, tf: self._drag(pl, shift, N, tf, nav, r_T, v_T, cd.limits.rho2)  # noqa: E731
         plan = None
         if last is not None:  # a re-plan: the time left first, else a search about it
             a = drag(last, t - self._last.t0, t_go)
+            lim = cd.limits
+            # behind the plan: the margins are there for this (full thrust, guidance's tilt)
+            rho2, tilt = lim.rho2 / (1.0 - p.convex_throttle_margin), p.landing_max_tilt
+            full = self._descent(replace(lim, rho2=rho2, theta_max=max(tilt, lim.theta_max)))
             plan = None
-            if p.convex_replan_time == "kept":
+            if p.convex_replan_time == "kept":  # the time left
                 plan = cd.solve(*state[:3], t_go, *state[3:], a)
                 plan = plan if plan.tight else None
-            if plan is None:
+            if plan is None:  # about it
                 plan = self._search(cd, state, a, (0.9 * t_go, 1.1 * t_go), 3, REPLAN_TOL)
+            if not plan.optimal and p.convex_replan_time == "kept":  # the time left, with margins
+                plan = full.solve(*state[:3], t_go, *state[3:], a)
+                if plan.tight:
+                    self.full_thrust_plans += 1
+                else:
+                    plan.status = plan.status if not plan.optimal else "relaxation_not_tight"
             if not plan.optimal:
                 plan = self._search(cd, state, a, (0.6 * t_go, 1.5 * t_go), 6, REPLAN_TOL)
-            if not plan.optimal:  # behind the plan: the throttle margin is there for this
-                lim = cd.limits
-                full = self._descent(replace(lim, rho2=lim.rho2 / (1.0 - p.convex_throttle_margin)))
+            if not plan.optimal:
                 plan = self._search(full, state, a, (0.6 * t_go, 1.5 * t_go), 6, REPLAN_TOL)
                 if plan.optimal:
                     plan.status = "optimal"  # (at full thrust: logged as such below)
                     self.full_thrust_plans += 1
         else:  # the first: drag along a speed falling linearly to the gate's, then iterated
             plan = self._first(cd, state, nav, drag)
-        if not plan.optimal:  # the target out of reach: the closest reachable gate
+        # the target out of reach: the closest reachable gate (a re-plan: only if asked to)
+        if not plan.optimal and (last is None or p.convex_replan_min_error):
             span = plan.t_f if not math.isfinite(t_go) else t_go
             near = cd.plan(*state, None, (0.5 * span, 1.5 * span), 8, min_error=True)
             if near.optimal:  # (the failure logged, then the plan flown instead)
@@ -311,7 +364,7 @@ class ConvexPlanner:
             r, v, m = coast(tau)
             state = (r, v, m, r_f, v_f)
             burn = self._standin(state, nav, cd.limits)
-            a = self._drag(burn, 0.0, cd.N, burn.t_f, nav, r_T, v_T)
+            a = self._drag(burn, 0.0, cd.N, burn.t_f, nav, r_T, v_T, cd.limits.rho2)
             return any(cd.solve(r, v, m, f * burn.t_f, r_f, v_f, a).tight for f in FEASIBLE_AT)
 
         status = "predicted"

@@ -215,6 +215,22 @@ CASES = {
         ("s.toml", "UTF-8"),
     ),
     "scenario-folder": lambda tmp: (["simulate", folder(tmp, "s")], 2, ("folder",)),
+    # a misspelt name: the closest shipped one suggested, only specs of the kind listed
+    "scenario-misspelt": lambda tmp: (
+        ["simulate", "booster_return"],
+        2,
+        ("no such scenario", "did you mean booster-return?", "shipped scenarios: "),
+    ),  # fmt: skip
+    "vehicle-for-scenario": lambda tmp: (
+        ["simulate", "ring9_booster"],
+        2,
+        ("is a vehicle, not a scenario", "booster-return"),
+    ),  # fmt: skip
+    "scenario-for-campaign": lambda tmp: (
+        ["montecarlo", "booster-return", "--quiet"],
+        2,
+        ("is a scenario, not a campaign", "booster-return-dispersions"),
+    ),  # fmt: skip
     "campaign-binary": _montecarlo(BINARY, words=("c.toml", "UTF-8")),
     "campaign-folder": _montecarlo(None, words=("c.toml", "folder")),
     "aero-table-binary": _file_override("aero.table", "t.toml", BINARY, "benchmark-ascent"),
@@ -413,7 +429,7 @@ CASES = {
     "resume-other-dispersion": _resume(
         "--set", "dispersions[0].sigma_rel=0.5", words=("campaign.json", "sigma_rel")
     ),
-    "resume-fewer-runs": _resume("--runs", "2", words=("runs", "may only add")),
+    "resume-fewer-runs": _resume("--runs", "2", words=("runs", "may only add runs", "or more")),
 }
 
 

@@ -88,6 +88,41 @@ def test_the_relaxation_is_tight_and_every_constraint_holds(threed):
     np.testing.assert_allclose(plan.v_U[-1], 0.0, atol=1e-5)
     np.testing.assert_allclose(plan.thrust_U[-1, 1:], 0.0, atol=1e-6 * RHO2)
     assert plan.mass[-1] >= DRY and plan.fuel == pytest.approx(plan.mass[0] - plan.mass[-1])
+    assert np.all(plan.v_U[1:, 0] <= 1e-6 * np.linalg.norm(v0))  # no climb
+
+
+@pytest.mark.parametrize("kappa", [0.0, 0.5, 2.0])
+def test_lift_linear_in_the_thrust_is_flown_as_planned(kappa):
+    """The body's lift as a part of the external acceleration linear in the thrust
+    acceleration, a_L = -kappa P u with P the projection across a vertical wind (the lateral
+    axes): the plan replayed through r'' = g + (I + L) u by an independent integration
+    (scipy, to 1e-10) ends on the gate; with the lift stronger than the thrust's own lateral
+    part (kappa > 1, the engine-first booster's at high dynamic pressure) the plan tilts the
+    thrust away from the target early, and towards it without lift."""
+    from r2m2_pin.gnc.convex import External
+
+    lim = DescentLimits(RHO1, RHO2, VE, DRY, theta_max=math.radians(15.0),
+                        glide_slope=math.radians(30.0), gravity=G0)  # fmt: skip
+    cd = ConvexDescent(lim, nodes=40)
+    r0, v0 = np.array([2500.0, 0.0, 150.0]), np.array([-200.0, 0.0, 0.0])
+    P = np.diag([0.0, 1.0, 1.0])
+    L = np.broadcast_to(-kappa * P, (cd.N, 3, 3)).copy()
+    plan = cd.plan(r0, v0, M0, a_ext=External(np.zeros((cd.N, 3)), None, L), tol=0.02)
+    assert plan.tight
+
+    def f(t, x):
+        k = min(int(t / (plan.t_f / cd.N)), cd.N - 1)
+        u = plan.thrust_U[k] / plan.mass[k]
+        return np.r_[x[3:], (np.eye(3) + L[k]) @ u - G0 * np.eye(3)[0]]
+
+    edges = np.linspace(0.0, plan.t_f, cd.N + 1)
+    x = np.r_[r0, v0]
+    for a, b in zip(edges[:-1], edges[1:]):  # the thrust held per interval
+        x = solve_ivp(f, (a, b), x, rtol=1e-10, atol=1e-8).y[:, -1]
+    # (the plan's mass at the intervals' starts: the replay is first order in the mass)
+    assert np.linalg.norm(x[:3] - plan.r_U[-1]) < 0.5 and np.linalg.norm(x[3:]) < 0.1
+    first = plan.thrust_U[: cd.N // 4, 2].mean()
+    assert (first > 0.0) if kappa > 1.0 else (first < 0.0)
 
 
 def test_the_plan_follows_its_own_dynamics(threed):
@@ -261,3 +296,35 @@ def test_bench_reports_the_solve_times():
     c = convex_solves({"convex": {"solves": 90, "plans": 20, "nodes": 50,
                                   "solve_time_median": 0.013, "solve_time_p95": 0.03}})  # fmt: skip
     assert c == {"solves": 90, "plans": 20, "nodes": 50, "median_s": 0.013, "p95_s": 0.03}
+
+
+@pytest.mark.parametrize("mach", [0.3, 0.8, 1.5])
+def test_the_planned_lift_is_the_plants_force_across_the_wind(mach):
+    """The planner's lift per radian (r2m2_pin.gnc.planner) against the plant's own body
+    loads (r2m2_pin.aero.loads: the flight condition from the body-axis air velocity, the
+    table lookup and eq. 6) of the shipped booster's descent table: the body flying engine
+    first, tilted 2 deg from the wind, feels q S c_L d across the wind, along the tilt's
+    direction (c_L < 0: towards its base, against the thrust's lateral part), to 1e-9."""
+    from types import SimpleNamespace
+
+    from r2m2_pin.aero.database import load_database
+    from r2m2_pin.aero.loads import aero_state, body_loads
+    from r2m2_pin.gnc.planner import LIFT_ALPHA_MIN, ConvexPlanner
+
+    from ..conftest import VEHICLES
+
+    db = load_database(VEHICLES / "aero" / "ring9_booster_descent.toml")
+    planner = ConvexPlanner(None, None, 0.4)
+    planner._vehicle = SimpleNamespace(aero=db)
+    c_l = planner._lift_slope(mach, 0.0)
+    d, speed, rho = LIFT_ALPHA_MIN, 340.0 * mach, 1.1
+    # body axes, x towards the nose: the air velocity of a body falling engine first, its
+    # nose tilted by d from the retrograde direction towards +z
+    state = aero_state(-speed * math.cos(d), 0.0, speed * math.sin(d), rho, 340.0)
+    F_B = np.array(body_loads(db, state, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)).F_B)
+    wind = np.array((-math.cos(d), 0.0, math.sin(d)))  # the air velocity's direction
+    tilt = np.array((math.sin(d), 0.0, math.cos(d)))  # across it, towards the nose's lean
+    assert abs(F_B @ wind) > 0.0 and abs(tilt @ wind) < 1e-15
+    q_s = 0.5 * rho * speed**2 * db.reference_area
+    assert F_B @ tilt == pytest.approx(q_s * c_l * d, rel=1e-9)
+    assert c_l < 0.0

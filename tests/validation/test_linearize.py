@@ -127,6 +127,10 @@ def test_cli_writes_models_that_load_back(tmp_path):
     mat = loadmat(tmp_path / "linear_models.mat")
     np.testing.assert_array_equal(mat["A"], data["A"])
     assert main(["linearize", "benchmark-ascent", "--times", "x", "--out", str(tmp_path)]) == 2
+    # the times also as separate words, as a shell user writes them
+    spaced = tmp_path / "spaced"
+    assert main(["linearize", "benchmark-ascent", "--times", "20", "40", "--out", str(spaced)]) == 0
+    np.testing.assert_array_equal(np.load(spaced / "linear_models.npz")["A"], data["A"])
 
 
 def _frozen_response(plant, t, q, v, x, held_in, du, dw, lm, horizon=1.0, dt=0.005):
