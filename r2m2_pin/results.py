@@ -256,7 +256,7 @@ def _jsonable(value):
 
 
 def channel_table() -> str:
-    """Markdown table of every channel (for the README)."""
+    """Markdown table of every channel (for docs/scenarios.md)."""
     rows = ["| channel | unit | meaning (frame) |", "|---|---|---|"]
     rows += [f"| `{k}` | {u} | {m} |" for k, (u, m) in CHANNELS.items()]
     return "\n".join(rows)

@@ -1,4 +1,4 @@
-"""The top-level Python API (r2m2_pin.simulate, ...): what the README lists, typed, and
+"""The top-level Python API (r2m2_pin.simulate, ...): what the docs list, typed, and
 each function doing what its CLI command does."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import r2m2_pin as r2
 from ..conftest import ROOT
 
 
-def test_the_public_api_is_exactly_what_the_readme_lists():
-    text = (ROOT / "README.md").read_text()
+def test_the_public_api_is_exactly_what_the_docs_list():
+    text = (ROOT / "docs" / "python-api.md").read_text()
     para = text[text.index("The public names, exactly") :].split("\n\n")[0]
     listed = set(re.findall(r"`(\w+)`", para)) - {"__all__"}
     assert listed == set(r2.__all__)

@@ -142,13 +142,13 @@ def test_the_documented_mode_frequencies_are_the_models(flights):
     assert omega / (2 * math.pi) == pytest.approx(float(hz), abs=0.05)
     assert omega == pytest.approx(float(rad), abs=0.05)
     cut = re.search(r"rad/s; ([\d.]+) Hz at the cut-off loads", comment).group(1)
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "docs" / "slosh-bending.md").read_text()
     lift = re.search(
         r"EI = 2e9 N m\^2: ([\d.]+) and ([\d.]+) Hz at lift-off, "
         r"([\d.]+) and ([\d.]+) Hz at cut-off",
         readme,
     )
-    assert lift, "the README's bending frequencies"
+    assert lift, "the docs' bending frequencies"
     f_lift = modal_frequencies(vm, pj, pj.bending)[::2] / (2 * math.pi)  # y and z planes equal
     i = int(np.searchsorted(flex["t"], 110.0 - 1e-9))
     vm.set_tank_masses(flex["propellant"][i])

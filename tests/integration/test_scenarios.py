@@ -250,4 +250,5 @@ def test_readme_documents_every_channel():
 
     from ..conftest import ROOT
 
-    assert channel_table() in (ROOT / "README.md").read_text(), "README channel table is stale"
+    page = (ROOT / "docs" / "scenarios.md").read_text()
+    assert channel_table() in page, "the channel table of docs/scenarios.md is stale"
