@@ -14,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib import ticker  # noqa: E402
 
 from .fileio import write_atomic  # noqa: E402
 from .results import Result  # noqa: E402
@@ -42,20 +43,29 @@ def _legend(ax, n: int) -> None:
 
 
 def reference_profiles(r: Result, path: Path) -> Path:
-    """Fig. 20: throttle per engine and commanded roll, pitch, yaw against time."""
+    """Fig. 20: throttle per engine and the commanded roll, pitch, yaw against time; an attitude
+    command that stays zero all flight gets no panel (named in the title as not used)."""
     t = r["t"]
-    fig, ax = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
+    used = []
+    if "euler_cmd" in r.channels:
+        used = [k for k in range(3) if np.any(np.abs(r["euler_cmd"][:, k]) > 1e-12)]
+    fig, ax = plt.subplots(1 + len(used), 1, figsize=(8, 2 + 2 * len(used)), sharex=True,
+                           squeeze=False)  # fmt: skip
+    ax = ax[:, 0]
     names = _names(r, "engines", r["throttle"].shape[1], "engine")
+    styles = ("-", "--", "-.", ":")
     for k, name in enumerate(names):
-        ax[0].plot(t, r["throttle"][:, k], label=name)
+        ax[0].plot(t, r["throttle"][:, k], styles[(k // 10) % 4], label=name)
     _legend(ax[0], len(names))
     ax[0].set_ylabel("throttle [-]")
-    if "euler_cmd" in r.channels:
-        for k, name in enumerate(("roll", "pitch", "yaw")):
-            ax[k + 1].plot(t, r["euler_cmd"][:, k] * DEG)
-            ax[k + 1].set_ylabel(f"{name} cmd [deg]")
+    axis_names = ("roll", "pitch", "yaw")
+    for a, k in zip(ax[1:], used):
+        a.plot(t, r["euler_cmd"][:, k] * DEG)
+        a.set_ylabel(f"{axis_names[k]} cmd [deg]")
     ax[-1].set_xlabel("time [s]")
-    fig.suptitle("Reference profiles")
+    idle = [axis_names[k] for k in range(3) if k not in used] if "euler_cmd" in r.channels else []
+    fig.suptitle("Reference profiles" + (f" ({', '.join(idle)} command not used: zero)"
+                                         if idle else ""))  # fmt: skip
     return _save(fig, path)
 
 
@@ -72,6 +82,8 @@ def mass_properties(r: Result, path: Path) -> Path:
     for k, (name, style) in enumerate((("I_xx", "-"), ("I_yy", "-"), ("I_zz", "--"))):
         ax[2].plot(t, inertia[:, k, k], style, lw=2.5 if name == "I_yy" else 1.2, label=name)
     ax[2].set_yscale("log")
+    ax[2].yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax[2].yaxis.set_major_formatter(ticker.LogFormatterSciNotation(labelOnlyBase=False))
     ax[2].set_ylabel("MoI [kg m^2]")
     ax[2].legend()
     ax[-1].set_xlabel("time [s]")
@@ -179,6 +191,16 @@ def _phase_spans(r: Result) -> list[tuple[str, float, float]]:
     return [(p["name"], starts[k], starts[k + 1]) for k, p in enumerate(phases)]
 
 
+def _phase_colours(n: int) -> list:
+    """A distinct colour per phase: the default cycle up to 10, tab20 up to 20, then a
+    continuous map."""
+    if n <= 10:
+        return plt.rcParams["axes.prop_cycle"].by_key()["color"][: max(n, 1)]
+    if n <= 20:
+        return list(plt.get_cmap("tab20").colors[:n])
+    return [plt.get_cmap("turbo")(k / (n - 1)) for k in range(n)]
+
+
 def _shade_phases(ax, spans) -> None:
     for k, (_, a, b) in enumerate(spans):
         if k % 2:
@@ -202,22 +224,29 @@ def mission_trajectory(r: Result, path: Path) -> Path:
     fig, ax = plt.subplots(1, 3, figsize=(15, 5.5))
     ax[0].plot(down / 1000.0, alt, "k-", lw=1.0)
     ax[1].plot(cross, alt, "k-", lw=1.0)
-    ax[2].plot(cross, down / 1000.0, "k-", lw=1.0)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, (name, start, _) in enumerate(_phase_spans(r)):
+    ax[2].plot(cross / 1000.0, down / 1000.0, "k-", lw=1.0)
+    spans = _phase_spans(r)
+    colours = _phase_colours(len(spans))
+    placed: list[tuple[float, float]] = []  # labelled markers, in axes fractions
+    x0, x1 = float(np.min(down)) / 1000.0, float(np.max(down)) / 1000.0
+    y0, y1 = float(np.min(alt)), float(np.max(alt))
+    for k, (name, start, _) in enumerate(spans):
         i = min(int(np.searchsorted(t, start)), len(t) - 1)
-        c = colours[k % len(colours)]
+        c = colours[k]
         ax[0].plot(down[i] / 1000.0, alt[i], "o", color=c, label=f"{name} ({start:.0f} s)")
-        ax[0].annotate(name, (down[i] / 1000.0, alt[i]), fontsize=7, xytext=(4, 3),
-                       textcoords="offset points")  # fmt: skip
+        where = ((down[i] / 1000.0 - x0) / max(x1 - x0, 1e-9), (alt[i] - y0) / max(y1 - y0, 1e-9))
+        if all(math.hypot(where[0] - a, where[1] - b) > 0.06 for a, b in placed):
+            ax[0].annotate(name, (down[i] / 1000.0, alt[i]), fontsize=7, xytext=(4, 3),
+                           textcoords="offset points")  # fmt: skip
+            placed.append(where)  # (close to a labelled one: the legend names it)
         ax[1].plot(cross[i], alt[i], "o", color=c)
-        ax[2].plot(cross[i], down[i] / 1000.0, "o", color=c)
+        ax[2].plot(cross[i] / 1000.0, down[i] / 1000.0, "o", color=c)
     ax[0].set_xlabel("down-range from the landing site [km]")
     ax[0].set_ylabel("altitude above the site [km]")
     ax[0].legend(fontsize=7, loc="best")
     ax[1].set_xlabel("cross-range from the landing site [m]")
     ax[1].set_ylabel("altitude above the site [km]")
-    ax[2].set_xlabel("cross-range [m]")
+    ax[2].set_xlabel("cross-range [km]")
     ax[2].set_ylabel("down-range [km]")
     ax[2].set_title("ground track", fontsize=9)
     for a in ax:
@@ -234,25 +263,28 @@ def mission_timeline(r: Result, path: Path) -> Path:
     spans = _phase_spans(r)
     fig, ax = plt.subplots(5, 1, figsize=(10, 12), sharex=True,
                            gridspec_kw={"height_ratios": [1.2, 2, 1.5, 1.5, 1.5]})  # fmt: skip
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = _phase_colours(len(spans))
     for k, (name, a, b) in enumerate(spans):
-        ax[0].barh(k, b - a, left=a, color=colours[k % len(colours)])
+        ax[0].barh(k, b - a, left=a, color=colours[k])
         ax[0].text(b, k, f" {name}", va="center", fontsize=7)
     ax[0].set_yticks([])
     ax[0].invert_yaxis()
     ax[0].set_ylabel("phase")
     names = _names(r, "engines", r["throttle"].shape[1], "engine")
-    for k, name in enumerate(names):
-        ax[1].plot(t, r["throttle"][:, k] + 0.012 * k, lw=1.0, label=name)
-    _legend(ax[1], len(names))
-    ax[1].set_ylabel("throttle per engine [-]\n(offset 0.012 each)")
+    styles = ("-", "--", ":", "-.")
+    for k, name in enumerate(names):  # engines that share a throttle draw on top of each other
+        ax[1].plot(t, r["throttle"][:, k], styles[k % 4], lw=2.2 - 1.6 * k / max(len(names), 1),
+                   label=name)  # fmt: skip
+    if names:
+        ax[1].legend(fontsize=7, ncol=1, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    ax[1].set_ylabel("throttle per engine [-]")
     ax[2].plot(t, r["alpha_tot"] * DEG)
     ax[2].set_ylabel("total angle of\nattack [deg]")
     ax[3].plot(t, r["q_dyn"] / 1000.0)
     ax[3].set_ylabel("dynamic pressure [kPa]")
-    axial = -r["f_sensed_B"][:, 0] / 9.80665 if "f_sensed_B" in r.channels else r["load_factor"]
+    axial = r["f_sensed_B"][:, 0] / 9.80665 if "f_sensed_B" in r.channels else r["load_factor"]
     ax[4].plot(t, r["load_factor"], label="total |f| / g0")
-    ax[4].plot(t, axial, "--", label="axial (-f_x / g0)")
+    ax[4].plot(t, axial, "--", label="axial f_x / g0 (+ under thrust)")
     ax[4].set_ylabel("load factor [-]")
     ax[4].legend(fontsize=7)
     for a in ax[1:]:

@@ -233,6 +233,7 @@ def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Pat
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     written = []
     stored = [
@@ -276,6 +277,7 @@ def _figures(folder: Path, rows: list[dict], outputs, damaged: list) -> list[Pat
         a.hist(values[np.isfinite(values)], bins=_bins(values))
         a.set_title(f"{name} [{unit}]" if unit else name, fontsize=9)
         a.set_ylabel("runs", fontsize=8)
+        a.yaxis.set_major_locator(MaxNLocator(integer=True))  # (runs are counted)
     for a in np.ravel(axes)[len(names) :]:
         a.axis("off")
     fig.tight_layout()
@@ -327,6 +329,7 @@ def _landing_figure(folder: Path, rows: list[dict], landing: dict, limits: dict)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     touched = [r for r in rows if r.get("touchdown_miss_distance") is not None]
     legs = any(r.get("touchdown_max_leg_force") is not None for r in touched)
@@ -376,6 +379,7 @@ def _landing_figure(folder: Path, rows: list[dict], landing: dict, limits: dict)
             a.legend(fontsize=8)
         a.set_xlabel(label)
         a.set_ylabel("runs")
+        a.yaxis.set_major_locator(MaxNLocator(integer=True))
     fig.suptitle(f"Touchdown of {len(touched)} of {len(rows)} runs")
     fig.tight_layout()
     path = folder / "landing.png"

@@ -159,6 +159,42 @@ def test_the_mission_figures(mission, tmp_path):
         assert (tmp_path / name).stat().st_size > 20_000
 
 
+def test_the_mission_figures_read_cleanly(mission, tmp_path, monkeypatch):
+    """What a reader of the mission figures sees: a colour of its own per phase, no phase
+    label on top of another, one unit per axis of the ground track, the throttle of each
+    engine as flown (no offsets) with its legend beside the panel, and the axial load factor
+    positive under thrust."""
+    import math
+
+    from matplotlib.colors import to_hex
+
+    import r2m2_pin.plots as plots
+
+    figures = {}
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.setdefault(path.name, fig))
+    _, r = mission
+    plots.plot_result(r, tmp_path)
+    phases, throttle, _, _, load = figures["mission_timeline.png"].axes
+    bars = [to_hex(b.get_facecolor()) for b in phases.patches]
+    assert len(bars) == len(r.summary["phases"]) >= 12 and len(set(bars)) == len(bars)
+    names = r.summary["parts"]["engines"]
+    assert [ln.get_label() for ln in throttle.lines[: len(names)]] == names
+    for k, line in enumerate(throttle.lines[: len(names)]):
+        np.testing.assert_array_equal(line.get_ydata(), r["throttle"][:, k])
+    anchor = throttle.get_legend().get_bbox_to_anchor().transformed(throttle.transAxes.inverted())
+    assert anchor.x0 >= 0.99  # beside the panel, not over the data
+    axial = next(ln for ln in load.lines if "axial" in ln.get_label())
+    burning = r["thrust"].sum(axis=1) > 1e5
+    assert np.median(np.asarray(axial.get_ydata())[burning]) > 1.0
+    trajectory = figures["mission_trajectory.png"].axes
+    assert "[km]" in trajectory[2].get_xlabel() and "[km]" in trajectory[2].get_ylabel()
+    ax = trajectory[0]
+    spots = [ax.transAxes.inverted().transform(ax.transData.transform(t.xy)) for t in ax.texts]
+    for i, a in enumerate(spots):
+        for b in spots[i + 1 :]:
+            assert math.hypot(*(a - b)) > 0.05, "two phase labels on top of each other"
+
+
 def test_the_animation_poses_the_legs(mission):
     """The animation's joint setter puts each recorded leg angle on its deploy joint: stowed
     at lift-off, 135 deg at the end."""

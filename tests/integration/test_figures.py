@@ -65,6 +65,15 @@ def test_inertia_and_incidence_panels_are_readable(benchmark, captured, tmp_path
     moi = captured["mci.png"].axes[2]
     styles = {line.get_label(): (line.get_linestyle(), line.get_linewidth()) for line in moi.lines}
     assert styles["I_yy"] != styles["I_zz"], "I_yy must stay visible under I_zz"
+    low, high = moi.get_ylim()
+    labelled = [
+        t for t in moi.get_yticklabels() if t.get_text() and low <= t.get_position()[1] <= high
+    ]
+    assert len(labelled) >= 3, "the log inertia axis labels more than its decades"
+    ref = captured["reference_profiles.png"].axes
+    for a in ref[1:]:  # no panel of a command that stays zero
+        assert np.any(np.abs(a.lines[0].get_ydata()) > 0.0), a.get_ylabel()
+    assert len(ref) - 1 == sum(np.any(benchmark["euler_cmd"][:, k] != 0.0) for k in range(3))
     incidence = captured["trajectory.png"].axes[4]
     assert "angle of attack" in incidence.get_ylabel() and "sideslip" in incidence.get_ylabel()
 
@@ -95,6 +104,11 @@ def test_campaign_statistics_and_histograms_in_degrees(tmp_path, captured, capsy
     row = next(line.split() for line in text.splitlines() if line.startswith("max_pitch_error"))
     assert row[1] == "deg"
     assert float(row[2]) == pytest.approx(np.degrees(stored["mean"]), rel=1e-4)
+    for a in captured["histograms.png"].axes:  # runs are counted: whole-number ticks
+        if not a.axison:
+            continue  # (an unused panel)
+        ticks = [v for v in a.get_yticks() if a.get_ylim()[0] <= v <= a.get_ylim()[1]]
+        assert all(float(v).is_integer() for v in ticks), ticks
     titles = [a.get_title() for a in captured["histograms.png"].axes if a.get_title()]
     assert "max_pitch_error [deg]" in titles and "altitude [m]" in titles
     shutil.rmtree(out)
