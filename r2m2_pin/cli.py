@@ -282,24 +282,33 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
 
         write_margins_csv(margins, out / "margins.csv")
         files.append(out / "margins.csv")
-        k = int(np.argmax([m.condition["q_dyn"] for m in models]))  # Nichols chart at max q
-        w, resp = loop_response(
-            models[k], *laws[k], prepared.config.controller_dt, "pitch", args.delay
-        )
-        label = f"pitch loop, t = {models[k].time:.1f} s"
+        loops = []  # the Nichols chart: the pitch and yaw loops at every frozen time
+        for m, law in zip(models, laws):
+            for axis in ("pitch", "yaw"):
+                w, resp = loop_response(m, *law, prepared.config.controller_dt, axis, args.delay)
+                loops.append((f"{axis}, t = {m.time:.1f} s", w, resp))
         if not args.no_plots:
-            files += stability_figures(margins, out, (label, w, resp))
+            files += stability_figures(margins, out, loops)
+        # gain margins as the figure draws them: the reduction and the increase that
+        # destabilise, both positive dB ("-": none, or an axis without a linear actuator)
         print(
-            f"{'t [s]':>8} {'axis':<6}{'GM low dB':>10}{'GM high dB':>11}{'PM deg':>8}"
+            f"{'t [s]':>8} {'axis':<6}{'GM red dB':>10}{'GM inc dB':>10}{'PM deg':>8}"
             f"{'DM s':>8}{'wc rad/s':>9}{'M_alpha':>9}{'SM cal':>8}"
         )
+
+        def cell(value: float, width: int, digits: int) -> str:
+            return f"{value:{width}.{digits}f}" if math.isfinite(value) else f"{'-':>{width}}"
+
         for r in margins:
             print(
-                f"{r.time:8.2f} {r.axis:<6}{r.gain_margin_low_db:10.2f}"
-                f"{r.gain_margin_high_db:11.2f}"
-                f"{r.phase_margin_deg:8.1f}{r.delay_margin_s:8.3f}{r.crossover_rad_s:9.2f}"
-                f"{r.m_alpha:9.3f}{r.static_margin_cal:8.2f}"
+                f"{r.time:8.2f} {r.axis:<6}{cell(-r.gain_margin_low_db, 10, 2)}"
+                f"{cell(r.gain_margin_high_db, 10, 2)}{cell(r.phase_margin_deg, 8, 1)}"
+                f"{cell(r.delay_margin_s, 8, 3)}{cell(r.crossover_rad_s, 9, 2)}"
+                f"{cell(r.m_alpha, 9, 3)}{cell(r.static_margin_cal, 8, 2)}"
             )
+        print("GM red / inc: the gain reduction / increase that destabilises the loop (dB); -: "
+              "no such crossing, or an axis without a linear actuator (roll on the on-off RCS "
+              "alone, any axis after cut-off: not analysed)")  # fmt: skip
     print(
         f"{'t [s]':>8}{'Mach':>7}{'q [kPa]':>9}{'mass [t]':>10}  "
         "fastest unstable / slowest poles [1/s]"

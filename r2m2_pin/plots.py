@@ -109,52 +109,56 @@ def tracking(r: Result, path: Path) -> Path:
 
 
 def actuators(r: Result, path: Path) -> Path:
-    """Fig. 25: TVC of the first gimballed engine, fins (command dashed, actual solid), each
-    fin's local angle of attack (what nulling drives to zero), RCS thrust per thruster."""
+    """Fig. 25: TVC pitch and yaw of every gimballed engine, fins, each fin's local angle of
+    attack (what nulling drives to zero), RCS thrust per thruster; commands dashed and wider
+    under the actual values (solid), legends beside the panels."""
     t = r["t"]
-    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    fig, ax = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
     tvc, tvc_cmd = r["tvc"], r["tvc_cmd"]
     if tvc.size:
-        gimballed = r.summary.get("parts", {}).get("gimballed") or [True] * (tvc.shape[1] // 2)
-        e = gimballed.index(True) if True in gimballed else 0
-        name = _names(r, "engines", tvc.shape[1] // 2, "engine")[e]
+        n = tvc.shape[1] // 2
+        gimballed = r.summary.get("parts", {}).get("gimballed") or [True] * n
+        names = _names(r, "engines", n, "engine")
+        engines = [e for e in range(n) if e < len(gimballed) and gimballed[e]] or list(range(n))
+        colours = _phase_colours(len(engines))
         for c, axis in enumerate(("pitch", "yaw")):
-            line = ax[0].plot(t, tvc[:, 2 * e + c] * DEG, label=f"{axis} actual")[0]
-            ax[0].plot(
-                t,
-                tvc_cmd[:, 2 * e + c] * DEG,
-                "--",
-                color=line.get_color(),
-                label=f"{axis} command",
-            )
-        ax[0].legend(fontsize=7, ncol=2)
-        ax[0].set_ylabel(f"TVC {name} [deg]")
+            a = ax[c]
+            for k, e in enumerate(engines):
+                a.plot(t, tvc_cmd[:, 2 * e + c] * DEG, "--", color=colours[k], lw=2.2,
+                       alpha=0.5)  # fmt: skip
+                a.plot(t, tvc[:, 2 * e + c] * DEG, color=colours[k], lw=1.0, label=names[e])
+            a.set_ylabel(f"TVC {axis} [deg]\n(-- command)")
+            _side_legend(a, len(engines))
     fins = r["fins"]
     names = _names(r, "fins", fins.shape[1] if fins.ndim == 2 else 0, "fin")
+    colours = _phase_colours(len(names))
     for k, name in enumerate(names):
-        line = ax[1].plot(t, fins[:, k] * DEG, label=f"{name}")[0]
-        ax[1].plot(t, r["fins_cmd"][:, k] * DEG, "--", color=line.get_color())
+        ax[2].plot(t, r["fins_cmd"][:, k] * DEG, "--", color=colours[k], lw=2.2, alpha=0.5)
+        ax[2].plot(t, fins[:, k] * DEG, color=colours[k], lw=1.0, label=f"{name}")
         if "fin_alpha" in r.channels:  # where the fins are in an airflow (q > 100 Pa)
             shown = np.where(r["q_dyn"] > 100.0, r["fin_alpha"][:, k] * DEG, np.nan)
-            ax[2].plot(t, shown, color=line.get_color(), label=name)
-    _legend(ax[1], len(names))
-    _legend(ax[2], len(names))
-    ax[1].set_ylabel("fins [deg]\n(-- command)")
-    ax[2].set_ylabel("fin local AoA [deg]\n(q > 100 Pa)")
+            ax[3].plot(t, shown, color=colours[k], label=name)
+    _side_legend(ax[2], len(names))
+    _side_legend(ax[3], len(names))
+    ax[2].set_ylabel("fins [deg]\n(-- command)")
+    ax[3].set_ylabel("fin local AoA [deg]\n(q > 100 Pa)")
     rcs = r["rcs_thrust"] if "rcs_thrust" in r.channels else r["rcs"]
     names = _names(r, "thrusters", rcs.shape[1] if rcs.ndim == 2 else 0, "RCS")
+    colours = _phase_colours(len(names))
     for k, name in enumerate(names):
-        ax[3].step(
-            t,
-            rcs[:, k] / 1000.0 + 1.2 * k * max(rcs.max() / 1000.0, 1e-9),
-            where="post",
-            label=name,
-        )
-    _legend(ax[3], len(names))
-    ax[3].set_ylabel("RCS thrust [kN]\n(stacked)")
+        ax[4].step(t, rcs[:, k] / 1000.0, where="post", color=colours[k], label=name)
+    _side_legend(ax[4], len(names))
+    ax[4].set_ylabel("RCS thrust [kN]")
     ax[-1].set_xlabel("time [s]")
     fig.suptitle("Actuator actions")
     return _save(fig, path)
+
+
+def _side_legend(ax, n: int) -> None:
+    """A legend beside the panel (right of it), never over the data."""
+    if n:
+        ax.legend(fontsize=7, ncol=1 if n <= 12 else 2, loc="upper left",
+                  bbox_to_anchor=(1.0, 1.0))  # fmt: skip
 
 
 def trajectory(r: Result, path: Path) -> Path:
@@ -497,8 +501,10 @@ def plot_result(r: Result, folder: str | Path, prepared=None) -> list[Path]:
 
 def stability_figures(rows, folder: Path, nichols=None) -> list[Path]:
     """``margins.png``: gain margins (reduction and increase, dB), phase and delay margins of
-    the pitch and yaw loops against flight time; ``nichols.png``: the Nichols chart of one loop
-    (``nichols`` = (label, frequency rad/s, complex L)) with the -1 point."""
+    the pitch and yaw loops against flight time, with the 6 dB and 30 deg requirements;
+    ``nichols.png``: the Nichols chart of the loops ``nichols`` (a list of (label, frequency
+    rad/s, complex L); one tuple is taken as a list of one) with the -1 point and marks at
+    1, 3, 10 and 30 rad/s."""
     folder = Path(folder)
     fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     for axis, style in (("pitch", "-o"), ("yaw", "--s")):
@@ -510,27 +516,41 @@ def stability_figures(rows, folder: Path, nichols=None) -> list[Path]:
         )
         ax[1].plot(t, [r.phase_margin_deg for r in sel], style, label=axis)
         ax[2].plot(t, [r.delay_margin_s for r in sel], style, label=axis)
-    ax[0].axhline(6.0, color="k", lw=0.8, ls=":")
-    ax[1].axhline(30.0, color="k", lw=0.8, ls=":")
-    ax[0].set_ylabel("gain margin [dB]")
+    ax[0].axhline(6.0, color="k", lw=0.8, ls=":", label="6 dB requirement")
+    ax[1].axhline(30.0, color="k", lw=0.8, ls=":", label="30 deg requirement")
+    ax[0].set_ylabel("gain margin [dB]\n(reduction, increase: both > 0)")
     ax[1].set_ylabel("phase margin [deg]")
     ax[2].set_ylabel("delay margin [s]")
     ax[0].legend(fontsize=7, ncol=2)
     ax[1].legend(fontsize=7)
+    ax[2].legend(fontsize=7)
     ax[-1].set_xlabel("flight time [s]")
-    fig.suptitle("Attitude-loop stability margins (frozen time)")
+    fig.suptitle("Attitude-loop stability margins (frozen time; roll on the on-off RCS alone "
+                 "has no linear loop to analyse)")  # fmt: skip
     out = [_save(fig, folder / "margins.png")]
     if nichols is not None:
-        label, w, resp = nichols
-        fig, a = plt.subplots(figsize=(7, 6))
-        phase = np.degrees(np.unwrap(np.angle(resp)))
-        phase -= 360.0 * np.round((phase[-1] + 180.0) / 360.0)  # the -180 deg line in view
-        a.plot(phase, 20 * np.log10(np.abs(resp)), label=label)
+        loops = [nichols] if isinstance(nichols, tuple) else list(nichols)
+        fig, a = plt.subplots(figsize=(8, 6.5))
+        colours = _phase_colours(len(loops))
+        marks = (1.0, 3.0, 10.0, 30.0)
+        for k, (label, w, resp) in enumerate(loops):
+            phase = np.degrees(np.unwrap(np.angle(resp)))
+            phase -= 360.0 * np.round((phase[-1] + 180.0) / 360.0)  # the -180 deg line in view
+            gain = 20 * np.log10(np.abs(resp))
+            style = "-" if label.startswith("pitch") else "--"
+            a.plot(phase, gain, style, color=colours[k], lw=1.2, label=label)
+            for f in marks:  # frequency marks along the curve
+                if w[0] <= f <= w[-1]:
+                    i = int(np.argmin(np.abs(np.asarray(w) - f)))
+                    a.plot(phase[i], gain[i], "o", color=colours[k], ms=3)
+                    if k == 0:
+                        a.annotate(f"{f:g} rad/s", (phase[i], gain[i]), fontsize=7,
+                                   xytext=(4, 2), textcoords="offset points")  # fmt: skip
         a.plot([-180.0], [0.0], "r+", ms=14, mew=2, label="-1")
         a.set_xlabel("open-loop phase [deg]")
         a.set_ylabel("open-loop gain [dB]")
         a.grid(True, lw=0.4)
-        a.legend()
-        a.set_title("Nichols chart")
+        a.legend(fontsize=7, ncol=2)
+        a.set_title(f"Nichols chart (dots at {', '.join(f'{f:g}' for f in marks)} rad/s)")
         out.append(_save(fig, folder / "nichols.png"))
     return out

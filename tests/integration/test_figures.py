@@ -45,9 +45,19 @@ def test_actuator_figure_shows_commands_fin_incidence_and_named_traces(
     benchmark, captured, tmp_path
 ):
     plots.plot_result(benchmark, tmp_path)
-    tvc, fins, alpha, rcs = captured["actuators.png"].axes
-    assert {"pitch actual", "pitch command", "yaw actual", "yaw command"} <= set(_labels(tvc))
+    pitch, yaw, fins, alpha, rcs = captured["actuators.png"].axes
     names = benchmark.summary["parts"]
+    gimballed = [n for n, g in zip(names["engines"], names["gimballed"]) if g]
+    for k, a in enumerate((pitch, yaw)):  # every gimballed engine, command dashed under it
+        assert _labels(a) == gimballed and "command" in a.get_ylabel()
+        dashed = [ln for ln in a.lines if ln.get_linestyle() == "--"]
+        solid = [ln for ln in a.lines if ln.get_linestyle() == "-"]
+        assert len(dashed) == len(solid) == len(gimballed)
+        assert all(d.get_linewidth() > s.get_linewidth() for d, s in zip(dashed, solid))
+        e = names["engines"].index(gimballed[-1])
+        np.testing.assert_allclose(
+            solid[-1].get_ydata(), np.degrees(benchmark["tvc"][:, 2 * e + k])
+        )
     assert _labels(fins) == names["fins"]
     assert sum(1 for line in fins.lines if line.get_linestyle() == "--") == len(names["fins"])
     assert "local AoA" in alpha.get_ylabel() and _labels(alpha) == names["fins"]
@@ -56,6 +66,11 @@ def test_actuator_figure_shows_commands_fin_incidence_and_named_traces(
         alpha.lines[0].get_ydata()[airflow], np.degrees(benchmark["fin_alpha"][airflow, 0])
     )
     assert _labels(rcs) == names["thrusters"] and "kN" in rcs.get_ylabel()
+    for k, line in enumerate(rcs.lines):  # thrust values, not stacked offsets
+        np.testing.assert_allclose(line.get_ydata(), benchmark["rcs_thrust"][:, k] / 1000.0)
+    for a in (pitch, yaw, fins, alpha, rcs):  # legends beside the panels
+        anchor = a.get_legend().get_bbox_to_anchor().transformed(a.transAxes.inverted())
+        assert anchor.x0 >= 0.99
     throttle = captured["reference_profiles.png"].axes[0]
     assert _labels(throttle) == names["engines"]
 

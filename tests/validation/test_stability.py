@@ -123,6 +123,38 @@ def test_cli_analysis_writes_margins_and_figures(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
 
 
+def test_the_margins_read_the_same_in_the_table_and_the_figures(tmp_path, monkeypatch, capsys):
+    """The console's gain reduction is the figure's (positive dB), the requirement lines are
+    labelled, roll's empty rows say why, and the Nichols chart holds the pitch and yaw loops of
+    every frozen time with frequency marks."""
+    import r2m2_pin.plots as plots
+    from r2m2_pin.cli import main
+
+    figures = {}
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.setdefault(path.name, fig))
+    argv = ["linearize", "benchmark-ascent", "--times", "20", "45", "--analysis"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    rows = [
+        line.split() for line in text.splitlines() if line.strip().startswith(("20.00", "45.00"))
+    ]
+    pitch = [r for r in rows if len(r) > 2 and r[1] == "pitch"]
+    gm, _, nichols = figures["margins.png"].axes[0], None, figures["nichols.png"].axes[0]
+    reduction = next(ln for ln in gm.lines if ln.get_label() == "pitch: reduction")
+    np.testing.assert_allclose([float(r[2]) for r in pitch], reduction.get_ydata(), atol=0.01)
+    assert all(float(r[2]) > 0.0 for r in pitch)
+    labels = [t.get_text() for t in gm.get_legend().get_texts()]
+    assert "6 dB requirement" in labels
+    pm = figures["margins.png"].axes[1]
+    assert "30 deg requirement" in [t.get_text() for t in pm.get_legend().get_texts()]
+    assert "without a linear actuator" in text and "roll on the on-off RCS" in text
+    loops = [t.get_text() for t in nichols.get_legend().get_texts()]
+    assert {"pitch, t = 20.0 s", "yaw, t = 20.0 s", "pitch, t = 45.0 s", "yaw, t = 45.0 s"} <= set(
+        loops
+    )
+    assert sum(1 for ln in nichols.lines if ln.get_marker() == "o") >= 8  # frequency marks
+
+
 def _frozen_closed_loop(prepared, lm, state, axis: int, gain: float, horizon=12.0, dt=0.01):
     """The frozen nonlinear plant under the scenario's own (nonlinear) controller, with the
     moment command of ``axis`` scaled by ``gain`` about its value at the point: perturbation
