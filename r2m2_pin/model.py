@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from .errors import SpecError
 from .jit import kernel
@@ -131,7 +132,7 @@ class VehicleModel:
         self.set_tank_masses(self.tank_masses)
 
     # ------------------------------------------------------------------ mass properties
-    def set_tank_masses(self, masses) -> None:
+    def set_tank_masses(self, masses: ArrayLike) -> None:
         """Set the propellant mass of every tank (kg, layout order) and update the base inertia.
 
         Dynamic parameters (m, m c, I about the frame origin) are linear in the parts, so the
@@ -147,7 +148,7 @@ class VehicleModel:
             self.tank_parameters(masses)
         )
 
-    def tank_parameters(self, masses) -> np.ndarray:
+    def tank_parameters(self, masses: ArrayLike) -> np.ndarray:
         """The base body's dynamic parameters (10,) for tank ``masses`` (kg), the tank states
         kept, Pinocchio's model left as it is (a vehicle without flexible bodies): what
         :meth:`set_tank_masses` gives Pinocchio, for a caller that sets it itself."""

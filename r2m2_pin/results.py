@@ -10,13 +10,20 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import MISSING, OutputError, SpecError
 from .fileio import read_json, read_npz, read_text, write_atomic, write_text_atomic
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas
+
+    from .run import Prepared
 
 #: name -> (unit, frame / meaning)
 CHANNELS: dict[str, tuple[str, str]] = {
@@ -75,7 +82,7 @@ CHANNELS: dict[str, tuple[str, str]] = {
 class ChannelError(KeyError):
     """An unknown channel name; says which recorded channels are close to it."""
 
-    def __init__(self, name: str, channels):
+    def __init__(self, name: str, channels: Mapping[str, np.ndarray]):
         import difflib
 
         names = sorted(channels)
@@ -120,13 +127,13 @@ class Result:
         """The output times (s)."""
         return self.channels["t"]
 
-    def plot(self, folder: str | Path, prepared=None) -> list[Path]:
+    def plot(self, folder: str | Path, prepared: Prepared | None = None) -> list[Path]:
         """Write every figure the recorded channels allow into ``folder``; the files."""
         from .plots import plot_result
 
         return plot_result(self, folder, prepared)
 
-    def to_dataframe(self):
+    def to_dataframe(self) -> pandas.DataFrame:
         """The channels as a pandas DataFrame indexed by time (s): one column per scalar
         channel, ``name[i]`` (``name[i,j]``) per component of a vector (matrix) channel.
         Needs pandas (``pip install r2m2-pin[pandas]``)."""

@@ -105,6 +105,60 @@ def _display_track(result, planet):
     return np.array(pos), np.array(rot), np.array(R_LI)
 
 
+READOUTS = 40  # readout panels over an animation (each a texture; one shows at a time)
+
+
+def readout_text(result, k: int) -> str:
+    """The on-screen readout of sample k: time, phase, altitude and planet-relative speed."""
+    t = float(result["t"][k])
+    phases = result.summary.get("phases") or []
+    name = ""
+    for ph in phases:
+        if float(ph["start"]) <= t + 1e-9:
+            name = ph["name"].replace("_", " ")
+    alt = float(result["altitude"][k]) if "altitude" in result.channels else float("nan")
+    v = result["v_rel_N"][k] if "v_rel_N" in result.channels else None
+    speed = float(np.linalg.norm(v)) if v is not None else float("nan")
+    head = f"t = {t:.1f} s" + (f"   {name}" if name else "")
+    return f"{head}\naltitude {alt / 1000.0:.2f} km   speed {speed:.0f} m/s"
+
+
+def _readout_png(text: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(4.0, 0.8), dpi=100)
+    fig.patch.set_facecolor("white")
+    fig.text(0.03, 0.5, text, fontsize=11, va="center", ha="left", family="monospace")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def readout_schedule(n_frames: int, panels: int = READOUTS) -> list[tuple[int, int]]:
+    """(first, last) animation frame of each readout panel: the frames split evenly."""
+    n = max(1, min(panels, n_frames))
+    edges = np.linspace(0, n_frames, n + 1).round().astype(int)
+    return [(int(a), int(b) - 1) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
+def readout_keyframes(schedule: list[tuple[int, int]], n_frames: int) -> list[list]:
+    """Per panel, its keyframes [(frame, shown)]: hidden from the start to the frame before its
+    first, shown from its first to its last, hidden after; the animation interpolates between
+    keyframes, so equal neighbours hold the state and a change takes one frame."""
+    out = []
+    for i, (first, last) in enumerate(schedule):
+        keys = [] if i == 0 else [(0, False), (first - 1, False)]
+        keys += [(first, True), (last, True)]
+        if last + 1 < n_frames:
+            keys += [(last + 1, False), (n_frames - 1, False)]
+        out.append(sorted(set(keys)))
+    return out
+
+
 def _timeline_png(t_end: float, phases: list | None = None) -> bytes:
     """The time bar under the vehicle; a mission's phases as coloured, named spans on it."""
     import matplotlib
@@ -225,6 +279,26 @@ def animate(
     hud["marker"].set_object(
         g.Box([0.012 * bar, 0.012 * bar, 0.05 * bar]), g.MeshBasicMaterial(color=0xFF0000)
     )
+    frames = np.unique(np.linspace(0, len(t) - 1, min(max_frames, len(t))).astype(int))
+    schedule = readout_schedule(len(frames))
+    # above the time bar, turned to face the default camera (45 deg about the vertical)
+    shown = tf.translation_matrix([0.0, 0.0, -1.2 * size + 0.22 * bar]) @ tf.rotation_matrix(
+        math.pi / 4.0, [0.0, 0.0, 1.0]
+    )
+    # (meshcat animates position and orientation, not scale: a panel off duty waits far below
+    # the ground, beyond the camera's far plane)
+    hidden = tf.translation_matrix([0.0, 0.0, -1.0e6]) @ shown
+    keys = readout_keyframes(schedule, len(frames))
+    switches: dict[int, list] = {}  # frame -> [(panel, transform)]
+    for i, (first, _) in enumerate(schedule):
+        text = readout_text(result, int(frames[first]))
+        hud[f"readout/{i}"].set_object(
+            g.Box([1.0 * bar, 0.001 * bar, 0.2 * bar]),
+            g.MeshBasicMaterial(map=g.ImageTexture(image=g.PngImage(_readout_png(text)))),
+        )
+        hud[f"readout/{i}"].set_transform(shown if i == 0 else hidden)
+        for frame, on in keys[i]:
+            switches.setdefault(frame, []).append((i, shown if on else hidden))
     # meshcat's camera is y-up: (x, z, -y) of the scene
     vis["/Cameras/default/rotated/<object>"].set_property(
         "position", [1.4 * size + 2.0, 0.4 * size + 1.0, 1.4 * size + 2.0]
@@ -232,7 +306,6 @@ def animate(
     vis["/Cameras/default/rotated/<object>"].set_property("far", 2.0e5)
     vis["/Grid"].set_property("visible", False)  # the world moves; the ground plane is ours
 
-    frames = np.unique(np.linspace(0, len(t) - 1, min(max_frames, len(t))).astype(int))
     anim = meshcat.animation.Animation(default_framerate=fps)
     q = pin.neutral(model)
     rows = {key: result[channel].reshape(len(t), -1) for key, channel in JOINT_CHANNELS.items()
@@ -284,6 +357,8 @@ def animate(
             fv[f"{root}/hud/marker"].set_transform(
                 tf.translation_matrix([x, -0.004 * bar, -1.2 * size])
             )
+            for i, T in switches.get(frame, ()):  # the readout of these frames
+                fv[f"{root}/hud/readout/{i}"].set_transform(T)
     viz.viewer = vis
     if serve:  # a browser that connects later starts from the first frame, not the raw scene
         k = frames[0]

@@ -23,15 +23,29 @@ def test_the_public_api_is_exactly_what_the_docs_list():
         assert getattr(r2, name) is not None
 
 
-def test_every_public_function_is_typed():
-    for name in r2.__all__:
-        obj = getattr(r2, name)
-        if not inspect.isfunction(obj):
-            continue
-        sig = inspect.signature(obj)
-        assert sig.return_annotation is not inspect.Signature.empty, name
-        for p in sig.parameters.values():
-            assert p.annotation is not inspect.Parameter.empty, f"{name}({p.name})"
+def _callables(obj):
+    """A public function, or a public class's own public methods (and __init__)."""
+    if inspect.isfunction(obj):
+        yield obj.__name__, obj
+    elif inspect.isclass(obj):
+        for name, m in vars(obj).items():
+            if name.startswith("_") and name != "__init__":
+                continue
+            f = m.__func__ if isinstance(m, (classmethod, staticmethod)) else m
+            f = f.fget if isinstance(f, property) else f
+            if inspect.isfunction(f):
+                yield f"{obj.__name__}.{name}", f
+
+
+def test_everything_public_is_typed():
+    for public in r2.__all__:
+        for name, f in _callables(getattr(r2, public)):
+            sig = inspect.signature(f)
+            if not name.endswith("__init__"):
+                assert sig.return_annotation is not inspect.Signature.empty, name
+            for p in sig.parameters.values():
+                if p.name not in ("self", "cls"):
+                    assert p.annotation is not inspect.Parameter.empty, f"{name}({p.name})"
 
 
 @pytest.fixture(scope="module")

@@ -248,3 +248,39 @@ def test_a_dropped_stage_flies_on_ballistically(mission_folder):
     expected = at[:3, 3] + v * tau + np.array([0.0, 0.0, -0.5 * 9.81 * tau**2])
     np.testing.assert_allclose(track(k)[0][:3, 3], expected, atol=1e-9)
     np.testing.assert_allclose(track(k)[0][:3, :3], at[:3, :3], atol=1e-12)
+
+
+def test_the_animation_has_a_readout_of_time_altitude_speed_and_phase(mission_folder):
+    """One readout panel shows at a time (the frames split evenly among them), each with the
+    time, phase, altitude and speed of its first frame; the recorded scene holds them all."""
+    from r2m2_pin.results import Result
+    from r2m2_pin.viz import (
+        READOUTS,
+        animate,
+        readout_keyframes,
+        readout_schedule,
+        readout_text,
+    )
+
+    r = Result.load(mission_folder)
+    k = int(np.searchsorted(r["t"], 320.0))
+    text = readout_text(r, k)
+    assert f"t = {r['t'][k]:.1f} s" in text and "landing burn" in text
+    assert f"altitude {r['altitude'][k] / 1000.0:.2f} km" in text
+    assert f"speed {np.linalg.norm(r['v_rel_N'][k]):.0f} m/s" in text
+    schedule = readout_schedule(150)
+    covered = [f for a, b in schedule for f in range(a, b + 1)]
+    assert covered == list(range(150)) and len(schedule) == READOUTS
+    keys = readout_keyframes(schedule, 150)
+    for frame in range(150):  # exactly one panel shown at every frame, none fading
+        shown = []
+        for panel in keys:
+            before = [on for f, on in panel if f <= frame]
+            after = [on for f, on in panel if f >= frame]
+            assert before and after and before[-1] == after[0], (frame, panel)
+            shown.append(before[-1])
+        assert sum(shown) == 1, frame
+    vis = animate(r, max_frames=150)
+    hud = vis.window.tree["meshcat"]["r2m2"]["hud"]["readout"]
+    assert sorted(int(name) for name in hud) == list(range(READOUTS))
+    assert all(hud[name].object is not None for name in hud)
