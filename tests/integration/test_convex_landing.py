@@ -69,14 +69,14 @@ def test_a_failed_solve_falls_back_to_the_braking_law(flown):
 
 def test_the_flight_ends_where_the_plan_does(flown):
     """Plan against flight: at the last plan's end (the gate above the pad) the flown CoM
-    (the recorded truth) is within 7 m and 1 m/s of the plan's final state (measured 5.8 m,
-    0.88 m/s, the position almost all height: the last 3 s fly the braking law's closed loop,
-    which reaches the gate about 3 s after the plan would; issue 28 asks for 2 m and
-    0.5 m/s), and the summary holds every plan flown for landing_plan.png."""
+    (the recorded truth) is within 5 m and 0.5 m/s of the plan's final state (measured 3.4 m,
+    0.19 m/s, the position almost all height: the last 5 s fly the braking law's closed loop,
+    which reaches the gate's height a little early; issue 28 asks for 2 m and 0.5 m/s), and
+    the summary holds every plan flown for landing_plan.png."""
     _, r = flown
     c = r.summary["convex"]
     g = c["gate_error"]
-    assert g is not None and g["position"] < 7.0 and g["velocity"] < 1.0, g
+    assert g is not None and g["position"] < 5.0 and g["velocity"] < 0.5, g
     assert len(c["plans_flown"]) == sum(e["status"] == "optimal" for e in c_log(flown))
 
 
