@@ -96,6 +96,18 @@ class Site:
         return Site(r_E, R_EN(lat, lon), alt, float(np.linalg.norm(g_eff)), down)
 
 
+LIFT_ANGLE = math.radians(2.0)  # rad: the tilt at which the body's lift per radian is taken
+
+
+def lift_slope(db, mach: float, angle: float = LIFT_ANGLE) -> float:
+    """The engine-first body's lift per radian from aerodynamic table ``db`` at ``mach``: the
+    force across the wind over q S, per rad of the body's tilt ``angle`` from the retrograde
+    direction (the secant through zero; negative: towards its base), -(c_X sin a + c_Z cos a)
+    / a at alpha_tot = 180 deg - a."""
+    c = db.lookup(mach, math.pi - angle, 0.0, math.pi - angle)
+    return -(c.cx * math.sin(angle) + c.cz * math.cos(angle)) / angle
+
+
 @dataclass
 class MissionGuidance:
     """Guidance of a phased mission: ``guidance(t, nav, vehicle) -> Reference`` by the active
@@ -353,10 +365,7 @@ class MissionGuidance:
         db = vehicle.aero
         if db is None:
             return 0.0
-        d = math.radians(2.0)
-        c = db.lookup(nav.mach, math.pi - d, 0.0, math.pi - d)
-        lift = -(c.cx * math.sin(d) + c.cz * math.cos(d))
-        return lift * nav.q_dyn * db.reference_area / nav.mass / d
+        return lift_slope(db, nav.mach) * nav.q_dyn * db.reference_area / nav.mass
 
     def _landing_thrust(self, t, nav, vehicle, mode, r_T, v_T) -> np.ndarray:
         """Thrust vector (N, T axes) of the landing or terminal law.

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..fsw.vehicle import VehicleData
 from ..navigation import NavState
+from .descent import LIFT_ANGLE, lift_slope
 
 if TYPE_CHECKING:  # cvxpy is imported only when a convex phase plans (it takes a second)
     from .convex import ConvexDescent, DescentLimits, Plan
@@ -46,11 +47,9 @@ COAST_STEP = 0.1  # s: the predicted coast's RK4 step
 # burn is close to it; earlier, the stand-in stops high and the burn is longer)
 FEASIBLE_AT = (1.05, 1.2, 1.5, 2.0, 3.0)
 DRAG_PASSES = 2  # re-solves of the first plan with the drag along the plan before
-# the body's lift per radian: its secant at the previous plan's angle of attack (LIFT_SECANT)
-# or, as flown, at LIFT_ALPHA_MIN for every angle (the secant's feedback on the next plan's
-# tilt made the plans oscillate from one solve to the next)
-LIFT_SECANT = False
-LIFT_ALPHA_MIN = math.radians(2.0)  # rad
+# the body's lift per radian at 2 deg for every angle (its secant at the previous plan's own
+# angle of attack fed back on the next plan's tilt and made the plans oscillate)
+LIFT_ALPHA_MIN = LIFT_ANGLE  # rad
 
 
 @dataclass
@@ -171,7 +170,7 @@ class ConvexPlanner:
         - with ``convex_lift`` the body's lift L (N, 3, 3), a_L = L u: the force across the
           wind of the body tilted by the thrust, q S c_L(alpha) P u / Gamma, with P the
           projection across the wind, Gamma the plan's thrust (N; ``thrust`` where it has
-          none) and c_L the lift per radian of :meth:`_lift_slope` at the plan's angle.
+          none) and c_L the lift per radian of :meth:`_lift_slope`.
 
         The air data are :meth:`_air`'s."""
         from .convex import External
@@ -201,14 +200,8 @@ class ConvexPlanner:
             gamma = np.interp(ts, mid, plan.gamma) if np.any(plan.gamma) else np.zeros(nodes)
             gamma = np.where(gamma > 0.0, gamma, thrust)
             w = v / speed[:, None]  # the wind's direction (of the body's air velocity)
-            if LIFT_SECANT and np.any(plan.thrust_U):
-                T = np.array([np.interp(ts, mid, plan.thrust_U[:, i]) for i in range(3)]).T
-                b = T / np.maximum(np.linalg.norm(T, axis=1), 1e-9)[:, None]
-                alpha = np.arccos(np.clip(-np.einsum("ki,ki->k", b, w), -1.0, 1.0))
-            else:
-                alpha = np.zeros(nodes)
             q_s = 0.5 * rho * speed * speed * self._vehicle.aero.reference_area
-            c_l = np.array([self._lift_slope(mk, ak) for mk, ak in zip(mach, alpha)])
+            c_l = np.array([self._lift_slope(mk, 0.0) for mk in mach])
             P = np.eye(3) - w[:, :, None] * w[:, None, :]
             scale = np.where(gamma > 0.0, q_s * c_l / np.maximum(gamma, 1.0), 0.0)
             L = scale[:, None, None] * P
@@ -217,14 +210,9 @@ class ConvexPlanner:
         return External(a, J, L)
 
     def _lift_slope(self, mach: float, alpha: float) -> float:
-        """The body's lift per radian (force across the wind over q S, per rad of the body's
-        angle from the retrograde direction; negative: towards its base) at ``alpha`` (rad, at
-        least 2 deg: the secant through zero), from the active table: -(c_X sin a + c_Z cos a)
-        / a at alpha_tot = 180 deg - a."""
-        db = self._vehicle.aero
-        d = max(float(alpha), LIFT_ALPHA_MIN)
-        c = db.lookup(mach, math.pi - d, 0.0, math.pi - d)
-        return -(c.cx * math.sin(d) + c.cz * math.cos(d)) / d
+        """The body's lift per radian (r2m2_pin.gnc.descent.lift_slope) of the active table at
+        ``alpha`` (rad, at least LIFT_ALPHA_MIN: the secant through zero)."""
+        return lift_slope(self._vehicle.aero, mach, max(float(alpha), LIFT_ALPHA_MIN))
 
     def _air(self, nav, v_T):
         """The navigated air data, held over a burn: (Mach table, C_D A table m^2, density
